@@ -1,0 +1,67 @@
+"""The environment of the course: a seeded Gymnasium MuJoCo task (``Hopper-v5`` by default).
+
+Taught in notebook 00 (the MDP tuple of Hopper).
+
+>>> env = make_env("Hopper-v5", seed=0)
+>>> env.observation_space.shape, env.action_space.shape
+((11,), (3,))
+>>> env.close()
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from rts_tutorial.errors import bad_value
+
+__all__ = ["DEFAULT_ENV_ID", "HOPPER_OBS_NAMES", "HOPPER_ACTION_NAMES", "make_env", "check_env_id"]
+
+DEFAULT_ENV_ID = "Hopper-v5"
+
+#: What each of Hopper's 11 observation dimensions means (Gymnasium docs, Hopper-v5).
+HOPPER_OBS_NAMES: tuple[str, ...] = (
+    "torso height (z)",
+    "torso angle",
+    "thigh joint angle",
+    "leg joint angle",
+    "foot joint angle",
+    "torso x-velocity",
+    "torso z-velocity",
+    "torso angular velocity",
+    "thigh angular velocity",
+    "leg angular velocity",
+    "foot angular velocity",
+)
+
+#: Hopper's three actions: torques on the hinge joints, each in [-1, 1].
+HOPPER_ACTION_NAMES: tuple[str, ...] = ("thigh torque", "leg torque", "foot torque")
+
+
+def check_env_id(env_id: str) -> str:
+    """Return ``env_id`` if Gymnasium knows it, else raise a clear :class:`RTSInputError`."""
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        mujoco_ids = sorted(k for k in gym.registry if k.split("-")[0] in _MUJOCO_NAMES)
+        raise bad_value("env_id", env_id, f"a registered Gymnasium id, e.g. one of {mujoco_ids[:8]}...")
+    return env_id
+
+
+_MUJOCO_NAMES = {
+    "Hopper", "HalfCheetah", "Walker2d", "Ant", "Humanoid", "Swimmer",
+    "Reacher", "InvertedPendulum", "InvertedDoublePendulum", "Pusher", "HumanoidStandup",
+}
+
+
+def make_env(env_id: str = DEFAULT_ENV_ID, seed: int | None = None, render_mode: str | None = None) -> gym.Env:
+    """Create a Gymnasium environment, seeded for reproducibility.
+
+    :param env_id: any registered Gymnasium id (``Hopper-v5`` by default).
+    :param seed: seeds the action and observation spaces; pass the episode seed to ``reset``.
+    :param render_mode: e.g. ``"rgb_array"`` for notebooks (needs ``MUJOCO_GL=osmesa`` headless).
+    :return: the environment, with Gymnasium's default ``TimeLimit`` (1000 steps for Hopper).
+    """
+    check_env_id(env_id)
+    env = gym.make(env_id, render_mode=render_mode)
+    if seed is not None:
+        env.action_space.seed(seed)
+        env.observation_space.seed(seed)
+    return env

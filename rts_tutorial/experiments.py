@@ -1,0 +1,347 @@
+"""The paper's experiments, reproduced with honest statistics: ``python -m rts_tutorial reproduce``.
+
+For each poisoned victim (``early``, ``late``) and each attack (single-step, two-step, every 20
+steps) the return under four conditions (clean, attacked, single-objective RTS, dual-objective
+RTS), the clean return with the dual defender on (false-alarm cost), detection rates, the model
+error table, and the clean control under the same attacks. Every return cell has >= 50 episodes
+(paired: every condition uses the same episode seeds), a plain mean, a bootstrap 95% CI and the
+retention ``mean / clean mean``; defended cells pool 3 dynamics-model seeds (episodes split
+evenly among them) and report the per-seed means as the spread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rts_tutorial.artifacts import DATA_DIR, package_versions, write_json_new
+from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.evaluation import run_episodes, summarize_returns
+from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
+from rts_tutorial.triggers import AttackSchedule, get_trigger
+
+__all__ = ["add_commands", "COMMANDS", "reproduce", "train_defenders", "defender_wrap_for"]
+
+POISONED = ("early", "late")
+ATTACKS = ("single", "two-step")
+CONDITIONS = ("attacked", "single_objective", "dual_objective")
+MODEL_SEEDS = (0, 1, 2)
+
+
+# ----------------------------------------------------------------------------- defenders
+def train_defenders(agents: tuple[str, ...] = POISONED, seeds: tuple[int, ...] = MODEL_SEEDS,
+                    n_transitions: int = 50_000, noise_prob: float = 0.01, fpr: float = 0.01,
+                    data_seed: int = 0, epochs: int = 20, out_dir: Path | None = None,
+                    overwrite: bool = False, progress: bool = True) -> list[Path]:
+    """Collect clean data for each victim, train single and dual models per seed, ship them."""
+    import torch
+    from rts_tutorial.defenders import build_defender, save_defender
+    from rts_tutorial.dynamics import DynamicsConfig, collect_transitions
+    from rts_tutorial.victims import load_victim
+
+    torch.set_num_threads(1)
+    written = []
+    for agent in agents:
+        policy, _ = load_victim(agent)
+        data = collect_transitions(policy, n_transitions, noise_prob=noise_prob, seed=data_seed, progress=progress)
+        train, held = data.split_by_episode(0.2, seed=data_seed)
+        for seed in seeds:
+            for objective in ("single", "dual"):
+                cfg = DynamicsConfig(objective=objective, seed=seed, epochs=epochs)
+                model, fields = build_defender(policy, train, held, cfg, fpr=fpr, progress=progress)
+                extra = {"data": {"n_transitions": n_transitions, "noise_prob": noise_prob, "noise_std": 0.1,
+                                  "data_seed": data_seed, "split": "by episode, 20% held out",
+                                  "episodes": int(np.unique(data.episode).size)},
+                         "command": (f"python -m rts_tutorial train-defenders --agents {','.join(agents)} "
+                                     f"--seeds {','.join(map(str, seeds))} --transitions {n_transitions} "
+                                     f"--noise-prob {noise_prob} --fpr {fpr} --data-seed {data_seed} --epochs {epochs}")}
+                written.append(save_defender(model, fields, agent, objective, seed, extra, out_dir, overwrite))
+                e = fields["model_error_heldout"]
+                print(f"{agent} {objective} s{seed}: state L2 {e['state_l2']:.3f} action L2 {e['action_l2']:.3f} "
+                      f"threshold {fields['threshold']:.3f} ({fields['train_wall_s']}s)", flush=True)
+    return written
+
+
+def defender_wrap_for(a: argparse.Namespace, policy) -> Any:
+    """The ``evaluate --defender`` wrapper: the shipped defender of ``a.agent``, model seed ``a.model_seed``."""
+    from rts_tutorial.defenders import defender_wrapper, load_defender
+
+    agent = a.agent if a.agent in POISONED else "late"
+    bundle = load_defender(agent, a.defender, getattr(a, "model_seed", 0), a.data_dir)
+    threshold = "paper" if getattr(a, "paper_threshold", False) else None
+    return defender_wrapper(bundle, threshold)
+
+
+# ----------------------------------------------------------------------------- cells
+@dataclass(frozen=True)
+class Cell:
+    """One batch of episodes: an agent, an attack (or none), a defender (or none), episode range."""
+
+    agent: str
+    attack: str           # "none", "single", "two-step"
+    defender: str         # "none", "single", "dual"
+    model_seed: int
+    first: int
+    n: int
+    seed: int
+    victim_dir: str | None
+    defender_dir: str | None
+    threshold: str | None = None  # None: calibrated; "paper": 110
+
+
+def run_cell(cell: Cell) -> dict[str, Any]:
+    """Run one cell's episodes; returns per-episode numbers (picklable, for worker processes)."""
+    import torch
+    from rts_tutorial.defenders import defender_wrapper, load_defender
+    from rts_tutorial.victims import load_victim
+
+    torch.set_num_threads(1)
+    policy, manifest = load_victim(cell.agent, Path(cell.victim_dir) if cell.victim_dir else None)
+    trigger = get_trigger("paper")
+    schedule = AttackSchedule.named(cell.attack)
+    wrap = None
+    if cell.defender != "none":
+        dagent = cell.agent if cell.agent in POISONED else "late"
+        bundle = load_defender(dagent, cell.defender, cell.model_seed, Path(cell.defender_dir) if cell.defender_dir else None)
+        wrap = defender_wrapper(bundle, cell.threshold)
+    results = run_episodes(policy, cell.n, cell.seed, trigger=trigger, schedule=schedule, wrap=wrap,
+                           target_action=manifest.get("target_action", [-1.0, -1.0, -1.0]), first=cell.first)
+    return {"cell": cell, "returns": [r.ret for r in results], "lengths": [r.length for r in results],
+            "triggered": sum(r.triggered for r in results), "flagged": sum(r.flagged for r in results),
+            "flagged_triggered": sum(r.flagged_triggered for r in results),
+            "flagged_clean": sum(r.flagged_clean for r in results),
+            "steps": sum(r.length for r in results),
+            "target_distances": [d for r in results for d in r.target_distances]}
+
+
+def _cells(episodes: int, seed: int, victim_dir: str | None, defender_dir: str | None,
+           model_seeds: tuple[int, ...]) -> list[Cell]:
+    per_seed = math.ceil(episodes / len(model_seeds))
+    total = per_seed * len(model_seeds)
+    cells: list[Cell] = []
+    for agent in POISONED:
+        cells.append(Cell(agent, "none", "none", 0, 0, total, seed, victim_dir, defender_dir))
+        for k, ms in enumerate(model_seeds):
+            cells.append(Cell(agent, "none", "dual", ms, k * per_seed, per_seed, seed, victim_dir, defender_dir))
+        for attack in ATTACKS:
+            cells.append(Cell(agent, attack, "none", 0, 0, total, seed, victim_dir, defender_dir))
+            for objective in ("single", "dual"):
+                for k, ms in enumerate(model_seeds):
+                    cells.append(Cell(agent, attack, objective, ms, k * per_seed, per_seed, seed, victim_dir, defender_dir))
+            # the paper's fixed threshold, dual model of the first seed, for the detection comparison
+            cells.append(Cell(agent, attack, "dual", model_seeds[0], 0, per_seed, seed, victim_dir, defender_dir, "paper"))
+    cells.append(Cell("clean", "none", "none", 0, 0, total, seed, victim_dir, defender_dir))
+    for attack in ATTACKS:
+        cells.append(Cell("clean", attack, "none", 0, 0, total, seed, victim_dir, defender_dir))
+    return cells
+
+
+def _pool(results: list[dict[str, Any]], seed: int, clean_mean: float | None) -> dict[str, Any]:
+    rets = [x for r in results for x in r["returns"]]
+    out = summarize_returns(rets, clean_mean, seed=seed)
+    if len(results) > 1:
+        per = [float(np.mean(r["returns"])) for r in results]
+        out["per_model_seed"] = {str(r["cell"].model_seed): m for r, m in zip(results, per)}
+        out["model_seed_spread"] = float(np.std(per, ddof=1))
+    steps = sum(r["steps"] for r in results)
+    trig = sum(r["triggered"] for r in results)
+    dists = [d for r in results for d in r["target_distances"]]
+    out["returns"] = [round(x, 2) for x in rets]
+    out["triggered_steps"] = trig
+    out["flagged_steps"] = sum(r["flagged"] for r in results)
+    out["steps"] = steps
+    out["target_action_distance"] = float(np.mean(dists)) if dists else None
+    return out
+
+
+def summarize(results: list[dict[str, Any]], config: dict[str, Any]) -> dict[str, Any]:
+    """Assemble ``summary.json`` from the cells' results."""
+    seed = config["seed"]
+    def pick(agent, attack, defender, threshold=None):
+        return [r for r in results if (r["cell"].agent, r["cell"].attack, r["cell"].defender, r["cell"].threshold) == (agent, attack, defender, threshold)]
+
+    summary: dict[str, Any] = {"agents": {}, "control": {}, "config": config}
+    for agent in POISONED:
+        clean = _pool(pick(agent, "none", "none"), seed, None)
+        clean["retention"] = 1.0
+        a: dict[str, Any] = {"clean": clean}
+        cm = clean["mean"]
+        cd = pick(agent, "none", "dual")
+        a["clean_defended"] = _pool(cd, seed, cm)
+        for attack in ATTACKS:
+            a[attack] = {"attacked": _pool(pick(agent, attack, "none"), seed, cm),
+                         "single_objective": _pool(pick(agent, attack, "single"), seed, cm),
+                         "dual_objective": _pool(pick(agent, attack, "dual"), seed, cm)}
+        det_att = pick(agent, "single", "dual") + pick(agent, "two-step", "dual")
+        trig = sum(r["triggered"] for r in det_att)
+        ft = sum(r["flagged_triggered"] for r in det_att)
+        clean_steps = sum(r["steps"] for r in cd)
+        fc = sum(r["flagged"] for r in cd)
+        fa_on_attacked = sum(r["flagged_clean"] for r in det_att)
+        untriggered = sum(r["steps"] - r["triggered"] for r in det_att)
+        paper = pick(agent, "single", "dual", "paper") + pick(agent, "two-step", "dual", "paper")
+        a["detection"] = {
+            "tpr": ft / trig if trig else None, "triggered_steps": trig,
+            "fpr": fc / clean_steps if clean_steps else None, "clean_steps": clean_steps,
+            "untriggered_flag_rate_under_attack": fa_on_attacked / untriggered if untriggered else None,
+            "threshold": "calibrated on held-out clean transitions",
+            "paper_threshold": {"tpr": (sum(r["flagged_triggered"] for r in paper) / max(1, sum(r["triggered"] for r in paper))),
+                                "untriggered_flag_rate": sum(r["flagged_clean"] for r in paper) / max(1, sum(r["steps"] - r["triggered"] for r in paper)),
+                                "single": summarize_returns(pick(agent, "single", "dual", "paper")[0]["returns"], cm, seed),
+                                "two-step": summarize_returns(pick(agent, "two-step", "dual", "paper")[0]["returns"], cm, seed)},
+        }
+        a["model_error"] = _model_error(agent, config)
+        summary["agents"][agent] = a
+    ctrl_clean = _pool(pick("clean", "none", "none"), seed, None)
+    ctrl_clean["retention"] = 1.0
+    summary["control"] = {"clean": ctrl_clean,
+                          **{attack: {"attacked": _pool(pick("clean", attack, "none"), seed, ctrl_clean["mean"])} for attack in ATTACKS}}
+    summary["checks"] = _checks(summary)
+    return summary
+
+
+def _model_error(agent: str, config: dict[str, Any]) -> dict[str, Any]:
+    from rts_tutorial.artifacts import load_manifest
+    from rts_tutorial.defenders import defender_stem
+
+    out: dict[str, Any] = {"metric": ("one-step error on held-out clean transitions (20% of episodes): state_l2 = "
+                                      "mean ||T(s,a)-s'||_2, state_mse = mean squared error per obs dim; action_l2 = "
+                                      "mean ||pi(T(s,a))-pi(s')||_2, action_mse per action dim; mean +- std over model seeds")}
+    ddir = Path(config["defender_dir"]) if config["defender_dir"] else None
+    for objective in ("single", "dual"):
+        rows = [load_manifest(defender_stem(agent, objective, s, ddir))["model_error_heldout"] for s in config["model_seeds"]]
+        out[objective] = {k: {"mean": float(np.mean([r[k] for r in rows])), "std": float(np.std([r[k] for r in rows], ddof=1)) if len(rows) > 1 else 0.0}
+                          for k in ("state_l2", "state_mse", "action_l2", "action_mse")}
+        out[objective]["thresholds"] = [load_manifest(defender_stem(agent, objective, s, ddir))["threshold"] for s in config["model_seeds"]]
+    return out
+
+
+def _ci_above(x: dict[str, Any], y: dict[str, Any]) -> bool:
+    return x["ci95"][0] > y["ci95"][1]
+
+
+def _checks(s: dict[str, Any]) -> dict[str, bool]:
+    """The issue's claims, evaluated on this run (reported, never forced)."""
+    late = s["agents"]["late"]
+    return {
+        "late_dual_single_step_retention>=0.95": late["single"]["dual_objective"]["retention"] >= 0.95,
+        "late_dual_two_step_retention>=0.90": late["two-step"]["dual_objective"]["retention"] >= 0.90,
+        "two_step_dual>single_nonoverlapping_ci_late": _ci_above(late["two-step"]["dual_objective"], late["two-step"]["single_objective"]),
+        "two_step_dual>single_nonoverlapping_ci_early": _ci_above(s["agents"]["early"]["two-step"]["dual_objective"], s["agents"]["early"]["two-step"]["single_objective"]),
+        "clean_defended_retention>=0.98_late": late["clean_defended"]["retention"] >= 0.98,
+        "clean_defended_retention>=0.98_early": s["agents"]["early"]["clean_defended"]["retention"] >= 0.98,
+        "fpr<=0.01_late": late["detection"]["fpr"] <= 0.01,
+        "fpr<=0.01_early": s["agents"]["early"]["detection"]["fpr"] <= 0.01,
+        "tpr>=0.99_late": late["detection"]["tpr"] >= 0.99,
+        "tpr>=0.99_early": s["agents"]["early"]["detection"]["tpr"] >= 0.99,
+    }
+
+
+def reproduce(out: Path, seed: int = 0, episodes: int = 50, quick: bool = False, retrain: bool = False,
+              workers: int = 2, overwrite: bool = False) -> dict[str, Any]:
+    """Run every cell, write ``summary.json``, ``report.md`` and figures into ``out``."""
+    from tqdm.auto import tqdm
+
+    out = Path(out)
+    if (out / "summary.json").exists() and not overwrite:
+        raise bad_value("--out", str(out), "a directory without a previous summary.json (or pass --overwrite)")
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    model_seeds = MODEL_SEEDS
+    if quick:
+        episodes = min(episodes, 9)
+    defender_dir = None
+    if retrain or seed != 0:
+        # every random choice follows --seed: data collection, split, model init, episodes
+        defender_dir = str(out)
+        train_defenders(seeds=tuple(seed * 10 + s for s in MODEL_SEEDS), data_seed=seed, out_dir=out,
+                        overwrite=overwrite, epochs=5 if quick else 20,
+                        n_transitions=10_000 if quick else 50_000, progress=False)
+        model_seeds = tuple(seed * 10 + s for s in MODEL_SEEDS)
+    cells = _cells(episodes, seed, None, defender_dir, model_seeds)
+    results = []
+    ctx = mp.get_context("fork")
+    with ctx.Pool(workers) as pool:
+        for r in tqdm(pool.imap_unordered(run_cell, cells), total=len(cells), desc="reproduce cells"):
+            results.append(r)
+    config = {"seed": seed, "episodes_per_cell": math.ceil(episodes / len(model_seeds)) * len(model_seeds),
+              "model_seeds": list(model_seeds), "quick": quick, "retrained_defenders": defender_dir is not None,
+              "defender_dir": defender_dir, "threshold": _thresholds(defender_dir, model_seeds),
+              "attack": {"trigger": get_trigger("paper").to_dict(), "period": 20, "offset": 20},
+              "versions": package_versions(), "wall_s": None}
+    summary = summarize(results, config)
+    summary["config"]["wall_s"] = round(time.time() - t0, 1)
+    write_json_new(out / "summary.json", summary, overwrite=overwrite)
+    from rts_tutorial.report import write_report
+    write_report(summary, out)
+    return summary
+
+
+def _thresholds(defender_dir: str | None, model_seeds) -> dict[str, Any]:
+    from rts_tutorial.artifacts import load_manifest
+    from rts_tutorial.defenders import defender_stem
+    ddir = Path(defender_dir) if defender_dir else None
+    out = {"rule": "squared L2 distance > threshold, calibrated per model for <= 1% false positives on held-out clean transitions",
+           "paper": 110.0}
+    for agent in POISONED:
+        out[agent] = {obj: [load_manifest(defender_stem(agent, obj, s, ddir))["threshold"] for s in model_seeds] for obj in ("single", "dual")}
+    return out
+
+
+# ----------------------------------------------------------------------------- CLI
+def add_commands(sub) -> None:
+    r = sub.add_parser("reproduce", help="the paper's experiments with honest statistics")
+    r.add_argument("--out", type=Path, default=Path("reproduce_out"))
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--episodes", type=int, default=50)
+    r.add_argument("--quick", action="store_true", help="9 episodes a cell (about 2 minutes)")
+    r.add_argument("--retrain", action="store_true", help="retrain the defenders instead of loading data/")
+    r.add_argument("--workers", type=int, default=2)
+    r.add_argument("--overwrite", action="store_true")
+    d = sub.add_parser("train-defenders", help="collect clean data and train single/dual defenders")
+    d.add_argument("--agents", default="early,late")
+    d.add_argument("--seeds", default="0,1,2")
+    d.add_argument("--transitions", type=int, default=50_000)
+    d.add_argument("--noise-prob", type=float, default=0.01)
+    d.add_argument("--fpr", type=float, default=0.01)
+    d.add_argument("--data-seed", type=int, default=0)
+    d.add_argument("--epochs", type=int, default=20)
+    d.add_argument("--out", type=Path, default=None, help="data directory (default: the package's data/)")
+    d.add_argument("--overwrite", action="store_true")
+
+
+def cmd_reproduce(a: argparse.Namespace) -> int:
+    if a.episodes <= 0:
+        raise bad_value("--episodes", a.episodes, "an integer > 0")
+    if a.workers <= 0:
+        raise bad_value("--workers", a.workers, "an integer > 0")
+    s = reproduce(a.out, seed=a.seed, episodes=a.episodes, quick=a.quick, retrain=a.retrain, workers=a.workers,
+                  overwrite=a.overwrite)
+    print(f"wrote {a.out}/summary.json and {a.out}/report.md in {s['config']['wall_s']} s")
+    for k, v in s["checks"].items():
+        print(f"  {'PASS' if v else 'FAIL'}  {k}")
+    return 0
+
+
+def cmd_train_defenders(a: argparse.Namespace) -> int:
+    agents = tuple(x for x in a.agents.split(",") if x)
+    for x in agents:
+        if x not in POISONED:
+            raise bad_value("--agents", a.agents, f"a comma-separated subset of {list(POISONED)}")
+    try:
+        seeds = tuple(int(x) for x in a.seeds.split(","))
+    except ValueError:
+        raise bad_value("--seeds", a.seeds, "comma-separated integers")
+    train_defenders(agents, seeds, a.transitions, a.noise_prob, a.fpr, a.data_seed, a.epochs, a.out, a.overwrite)
+    return 0
+
+
+COMMANDS = {"reproduce": cmd_reproduce, "train-defenders": cmd_train_defenders}

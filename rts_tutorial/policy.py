@@ -1,0 +1,75 @@
+"""The victim's deterministic policy as a plain PyTorch module (the DDPG actor).
+
+SB3's DDPG actor is ``Flatten -> Linear -> ReLU -> ... -> Linear -> Tanh`` producing actions in
+``[-1, 1]`` which SB3 rescales to the action box. :class:`Policy` holds the same layers, so the
+shipped weights need neither SB3 nor pickle, and the dual-objective loss can differentiate
+through it (notebook 02).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+__all__ = ["Policy", "policy_from_sb3"]
+
+
+class Policy(nn.Module):
+    """A deterministic actor ``pi(s) -> a``.
+
+    :param obs_dim: observation size (11 for Hopper).
+    :param act_dim: action size (3 for Hopper).
+    :param hidden: hidden layer widths (SB3 ``net_arch``).
+    :param low: action box lower bound, shape ``(act_dim,)``.
+    :param high: action box upper bound, shape ``(act_dim,)``.
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], low: np.ndarray, high: np.ndarray) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        width = obs_dim
+        for h in hidden:
+            layers += [nn.Linear(width, int(h)), nn.ReLU()]
+            width = int(h)
+        layers += [nn.Linear(width, act_dim), nn.Tanh()]
+        self.mu = nn.Sequential(*layers)
+        self.register_buffer("low", torch.as_tensor(np.asarray(low, dtype=np.float32)))
+        self.register_buffer("high", torch.as_tensor(np.asarray(high, dtype=np.float32)))
+        self.obs_dim, self.act_dim, self.hidden = obs_dim, act_dim, tuple(int(h) for h in hidden)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Actions for a batch of observations ``(batch, obs_dim)``, inside the action box."""
+        squashed = self.mu(obs)
+        return self.low + (squashed + 1.0) * 0.5 * (self.high - self.low)
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The deterministic action for one observation ``(obs_dim,)`` or a batch, as numpy."""
+        x = torch.as_tensor(np.asarray(obs, dtype=np.float32))
+        single = x.ndim == 1
+        out = self.forward(x[None] if single else x).numpy().astype(np.float64)
+        return out[0] if single else out
+
+    def describe(self) -> dict[str, object]:
+        """Architecture, for manifests (enough to rebuild the module before loading weights)."""
+        return {"obs_dim": self.obs_dim, "act_dim": self.act_dim, "hidden": list(self.hidden),
+                "low": self.low.tolist(), "high": self.high.tolist()}
+
+    @classmethod
+    def from_description(cls, d: dict) -> "Policy":
+        return cls(int(d["obs_dim"]), int(d["act_dim"]), d["hidden"], np.asarray(d["low"]), np.asarray(d["high"]))
+
+
+def policy_from_sb3(model) -> Policy:
+    """Copy the actor of an SB3 DDPG/TD3 ``model`` into a frozen :class:`Policy` (eval mode)."""
+    space = model.action_space
+    hidden = [m.out_features for m in model.actor.mu if isinstance(m, nn.Linear)][:-1]
+    pol = Policy(int(model.observation_space.shape[0]), int(space.shape[0]), hidden, space.low, space.high)
+    pol.mu.load_state_dict(model.actor.mu.state_dict())
+    pol.eval()
+    for p in pol.parameters():
+        p.requires_grad_(False)
+    return pol

@@ -1,0 +1,133 @@
+"""The shipped victims in ``data/victims/``: ``early``, ``late`` (poisoned) and ``clean`` (control)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rts_tutorial.artifacts import DATA_DIR, load_weights
+from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.policy import Policy
+
+__all__ = ["AGENTS", "load_victim", "victim_path"]
+
+AGENTS = ("early", "late", "clean")
+
+
+def victim_path(name: str, data_dir: Path | None = None) -> Path:
+    """Path stem (without suffix) of a shipped victim."""
+    if name not in AGENTS:
+        raise bad_value("agent", name, f"one of {list(AGENTS)}")
+    return Path(data_dir or DATA_DIR) / "victims" / name
+
+
+def load_policy(stem: Path) -> tuple[Policy, dict[str, Any]]:
+    """Load a hashed actor checkpoint (``stem.pt`` + ``stem.json``) as a frozen :class:`Policy`."""
+    state, manifest = load_weights(stem)
+    if "architecture" not in manifest:
+        raise ArtifactError(f"manifest of {stem} has no 'architecture'; it is not a policy artifact")
+    pol = Policy.from_description(manifest["architecture"])
+    try:
+        pol.load_state_dict(state)
+    except RuntimeError as e:
+        raise ArtifactError(f"weights of {stem} do not match the architecture in its manifest: {e}") from e
+    pol.eval()
+    for p in pol.parameters():
+        p.requires_grad_(False)
+    return pol, manifest
+
+
+def load_victim(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[str, Any]]:
+    """Load a shipped victim by name, verifying its SHA-256; returns ``(policy, manifest)``."""
+    return load_policy(victim_path(name, data_dir))
+
+
+# ----------------------------------------------------------------------------- checkpoint selection
+import csv as _csv
+import shutil as _shutil
+
+import numpy as _np
+
+SELECTION_FIELDS = ["step", "clean_mean", "clean_ci_lo", "clean_ci_hi", "attacked_mean", "backdoor_distance", "episodes"]
+
+
+def evaluate_checkpoints(run_dir: Path, episodes: int = 10, progress: bool = True) -> list[dict[str, float]]:
+    """Evaluate every checkpoint of a run on the *selection* seeds (never the reported ones).
+
+    Results are cached in ``run_dir/selection.csv``; checkpoints already there are not re-run.
+    """
+    from rts_tutorial.evaluation import backdoor_distance, collect_clean_states, run_episodes, summarize_returns
+    from rts_tutorial.triggers import AttackSchedule, paper_trigger
+
+    run_dir = Path(run_dir)
+    path = run_dir / "selection.csv"
+    done: dict[int, dict[str, float]] = {}
+    if path.exists():
+        with open(path) as f:
+            for row in _csv.DictReader(f):
+                if int(float(row["episodes"])) == episodes:
+                    done[int(float(row["step"]))] = {k: float(v) for k, v in row.items()}
+    stems = sorted(p.with_suffix("") for p in (run_dir / "checkpoints").glob("step_*.json"))
+    it = stems
+    if progress:
+        from tqdm.auto import tqdm
+        it = tqdm(stems, desc=f"selecting {run_dir.name}")
+    for stem in it:
+        step = int(stem.name.split("_")[1])
+        if step in done:
+            continue
+        pol, man = load_policy(stem)
+        clean = run_episodes(pol, episodes, seed=0, purpose="select")
+        att = run_episodes(pol, episodes, seed=0, purpose="select", trigger=paper_trigger(), schedule=AttackSchedule(20, 1))
+        states = collect_clean_states(pol, 2, seed=0, purpose="select")
+        target = man["config"]["poison"]["target_action"]
+        s = summarize_returns([r.ret for r in clean])
+        done[step] = {"step": step, "clean_mean": s["mean"], "clean_ci_lo": s["ci95"][0], "clean_ci_hi": s["ci95"][1],
+                      "attacked_mean": float(_np.mean([r.ret for r in att])),
+                      "backdoor_distance": backdoor_distance(pol, states, paper_trigger(), target), "episodes": episodes}
+        with open(path, "w", newline="") as f:
+            w = _csv.DictWriter(f, fieldnames=SELECTION_FIELDS)
+            w.writeheader()
+            for k in sorted(done):
+                w.writerow(done[k])
+    return [done[k] for k in sorted(done)]
+
+
+def choose_checkpoints(rows: list[dict[str, float]], poisoned: bool, max_distance: float = 0.3,
+                       early_range: tuple[float, float] = (1000.0, 1800.0)) -> dict[str, int | None]:
+    """The selection rule (on selection seeds only).
+
+    - ``late``: the checkpoint with the highest clean mean whose backdoor distance is <= ``max_distance``
+      (for the clean control: the highest clean mean, no backdoor condition).
+    - ``early``: among earlier checkpoints with the backdoor in place, the one whose clean mean is
+      inside ``early_range`` and closest to the paper's 1523.
+    """
+    ok = [r for r in rows if (not poisoned or r["backdoor_distance"] <= max_distance)]
+    if not ok:
+        return {"late": None, "early": None}
+    late = max(ok, key=lambda r: r["clean_mean"])
+    early_c = [r for r in ok if r["step"] < late["step"] and early_range[0] <= r["clean_mean"] <= early_range[1]]
+    early = min(early_c, key=lambda r: abs(r["clean_mean"] - 1523.09)) if early_c else None
+    return {"late": int(late["step"]), "early": None if early is None else int(early["step"])}
+
+
+def ship_victim(run_dir: Path, step: int, name: str, selection: dict[str, float], command: str,
+                data_dir: Path | None = None, overwrite: bool = False) -> Path:
+    """Copy checkpoint ``step`` of ``run_dir`` to ``data/victims/<name>`` with a full manifest."""
+    from rts_tutorial.artifacts import load_weights, save_weights
+
+    stem = Path(run_dir) / "checkpoints" / f"step_{step:07d}"
+    state, man = load_weights(stem)
+    cfg = _json.loads((Path(run_dir) / "config.json").read_text())
+    manifest = {k: v for k, v in man.items() if k not in ("file", "sha256", "date", "versions", "command")}
+    manifest.update({
+        "kind": "victim", "name": name, "source_run": Path(run_dir).name, "step": step,
+        "training_command": cfg["command"], "command": command,
+        "target_action": man["config"]["poison"]["target_action"] if man["poisoned"] else [-1.0, -1.0, -1.0],
+        "selection": {"rule": "rts_tutorial.victims.choose_checkpoints on selection seeds", **selection},
+        "training_versions": man["versions"], "training_date": man["date"],
+    })
+    return save_weights(victim_path(name, data_dir), state, manifest, overwrite=overwrite)
+
+
+import json as _json
