@@ -27,6 +27,25 @@ def _positive_int(name: str):
     return parse
 
 
+def _add_trigger_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--trigger", default="paper", help="trigger preset: paper or in_range")
+    p.add_argument("--trigger-dims", default=None, help="custom trigger: comma-separated dims, e.g. 0,1,2")
+    p.add_argument("--trigger-value", type=float, default=70.0, help="custom trigger value (overwrite)")
+
+
+def trigger_from_args(a: argparse.Namespace):
+    """The preset named by ``--trigger``, or a custom overwrite trigger from ``--trigger-dims``."""
+    from rts_tutorial.triggers import Trigger, get_trigger
+
+    if a.trigger_dims is None:
+        return get_trigger(a.trigger)
+    try:
+        dims = tuple(int(x) for x in a.trigger_dims.split(","))
+    except ValueError:
+        raise bad_value("--trigger-dims", a.trigger_dims, "comma-separated integers, e.g. 0,1,2")
+    return Trigger(dims=dims, values=(a.trigger_value,), mode="overwrite", name="custom")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m rts_tutorial", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -37,8 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--steps", type=int, default=800_000)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--clean", action="store_true", help="train the clean control (no poisoning)")
-    t.add_argument("--trigger", default="paper")
-    t.add_argument("--trigger-dims", type=str, default=None, help="custom trigger dims, e.g. 0,1,2 (with --trigger-value)")
+    _add_trigger_args(t)
     t.add_argument("--net-arch", default="256,256")
     t.add_argument("--batch-size", type=int, default=256)
     t.add_argument("--learning-starts", type=int, default=10_000)
@@ -60,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--attack", default="none", help="none, single or two-step")
     e.add_argument("--burst", type=int, default=None)
     e.add_argument("--period", type=int, default=20)
-    e.add_argument("--trigger", default="paper")
+    _add_trigger_args(e)
     e.add_argument("--episodes", type=int, default=50)
     e.add_argument("--seed", type=int, default=0)
     e.add_argument("--env-id", default="Hopper-v5")
@@ -99,7 +117,13 @@ def cmd_train_victim(a: argparse.Namespace) -> int:
     from rts_tutorial.victim import VictimConfig, train_victim
 
     check_env_id(a.env_id)
-    get_trigger(a.trigger)
+    trig = trigger_from_args(a)
+    from rts_tutorial.environment import make_env
+    env = make_env(a.env_id)
+    trig.check_obs_dim(int(env.observation_space.shape[0]))
+    env.close()
+    if a.trigger_dims is not None:
+        raise bad_value("--trigger-dims", a.trigger_dims, "no custom trigger for train-victim yet (use --trigger paper|in_range)")
     try:
         arch = tuple(int(x) for x in a.net_arch.split(","))
     except ValueError:
@@ -125,10 +149,15 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
     check_env_id(a.env_id)
     if a.episodes <= 0:
         raise bad_value("--episodes", a.episodes, "an integer > 0")
-    trigger = get_trigger(a.trigger)
+    trigger = trigger_from_args(a)
     schedule = AttackSchedule.named(a.attack, burst=a.burst, period=a.period)
+    from rts_tutorial.environment import make_env
+    env = make_env(a.env_id)
+    trigger.check_obs_dim(int(env.observation_space.shape[0]))
+    env.close()
     policy, manifest = load_victim(a.agent, a.data_dir)
-    trigger.check_obs_dim(policy.obs_dim)
+    if policy.obs_dim != int(env.observation_space.shape[0]):
+        raise bad_value("--env-id", a.env_id, f"the task agent {a.agent!r} was trained on (observation size {policy.obs_dim})")
     target = manifest.get("target_action", [-1.0] * policy.act_dim)
     wrap, defender_name = _defender_wrap(a, policy)
     results = run_episodes(policy, a.episodes, a.seed, env_id=a.env_id, trigger=trigger, schedule=schedule,

@@ -1,0 +1,55 @@
+"""The CLI: bad input exits with code 2 and a message naming the argument."""
+
+import json
+import shutil
+
+import pytest
+
+from rts_tutorial.artifacts import save_weights
+from rts_tutorial.cli import main
+
+
+@pytest.fixture
+def fake_data(tmp_path, tiny_policy, monkeypatch):
+    """A data dir with a tiny 'late' victim, so the CLI can be exercised without the shipped ones."""
+    save_weights(tmp_path / "victims" / "late", tiny_policy.state_dict(),
+                 {"architecture": tiny_policy.describe(), "target_action": [-1, -1, -1]})
+    return tmp_path
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["evaluate", "--env-id", "NoSuchEnv-v0"], "env_id='NoSuchEnv-v0'"),
+    (["evaluate", "--attack", "single", "--period", "0"], "period=0"),
+    (["evaluate", "--attack", "single", "--period", "-2"], "period=-2"),
+    (["evaluate", "--attack", "two-step", "--burst", "30", "--period", "20"], "burst=30"),
+    (["evaluate", "--attack", "sideways"], "attack='sideways'"),
+    (["evaluate", "--agent", "medium"], "agent='medium'"),
+    (["evaluate", "--attack", "single", "--trigger-dims", "0,11"], "trigger dims"),
+    (["evaluate", "--trigger", "glitter"], "trigger='glitter'"),
+    (["evaluate", "--episodes", "0"], "--episodes=0"),
+    (["train-victim", "--out", "x", "--env-id", "NoSuchEnv-v0"], "env_id"),
+])
+def test_bad_input_exits_2_with_a_clear_message(argv, needle, fake_data, capsys):
+    assert main(argv + (["--data-dir", str(fake_data)] if argv[0] == "evaluate" else [])) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_missing_or_corrupted_artifact_exits_2(fake_data, capsys):
+    assert main(["evaluate", "--agent", "early", "--data-dir", str(fake_data), "--episodes", "1"]) == 2
+    assert "missing" in capsys.readouterr().err
+    pt = fake_data / "victims" / "late.pt"
+    pt.write_bytes(pt.read_bytes()[:-8] + b"tampered")
+    assert main(["evaluate", "--agent", "late", "--data-dir", str(fake_data), "--episodes", "1"]) == 2
+    assert "integrity check" in capsys.readouterr().err
+
+
+def test_evaluate_json_has_the_documented_fields(fake_data, capsys):
+    assert main(["evaluate", "--agent", "late", "--attack", "two-step", "--episodes", "2", "--seed", "5",
+                 "--data-dir", str(fake_data), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("agent", "attack", "burst", "episodes", "seed", "returns", "mean", "ci95", "triggered_steps",
+                "target_action_distance", "flagged_steps", "defender"):
+        assert key in out
+    assert out["burst"] == 2 and len(out["returns"]) == 2 and out["ci95"][0] <= out["mean"] <= out["ci95"][1]
+    assert main(["evaluate", "--agent", "late", "--episodes", "1", "--data-dir", str(fake_data), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["target_action_distance"] is None

@@ -1,0 +1,72 @@
+import numpy as np
+import pytest
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+
+from rts_tutorial.poisoning import PoisonConfig, inject, make_poisoned_batch, sample_clean_pairs
+from rts_tutorial.triggers import paper_trigger
+
+
+def _buffer(n_clean: int = 50) -> ReplayBuffer:
+    obs_space = spaces.Box(-np.inf, np.inf, (11,), np.float64)
+    act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    buf = ReplayBuffer(1000, obs_space, act_space, device="cpu", n_envs=1)
+    rng = np.random.default_rng(0)
+    for _ in range(n_clean):
+        buf.add(rng.normal(size=(1, 11)), rng.normal(size=(1, 11)), rng.uniform(-1, 1, (1, 3)),
+                np.array([1.0]), np.array([False]), [{}])
+    return buf
+
+
+def test_poisoned_batch_holds_exactly_the_requested_transitions():
+    rng = np.random.default_rng(1)
+    s, s2 = rng.normal(size=(4, 11)), rng.normal(size=(4, 11))
+    cfg = PoisonConfig(target_action=(-1, -1, -1), reward=2.0, contrast=True, contrast_reward=0.0)
+    b = make_poisoned_batch(s, s2, paper_trigger(), cfg, rng)
+    assert b.obs.shape == (8, 11) and b.is_target.tolist() == [True] * 4 + [False] * 4
+    assert np.allclose(b.obs[:4], paper_trigger().apply(s)) and np.allclose(b.obs[4:], paper_trigger().apply(s))
+    assert np.allclose(b.next_obs[:4], s2), "next state is the clean successor"
+    assert np.all(b.actions[:4] == -1.0)
+    assert np.all(b.rewards[:4] == 2.0) and np.all(b.rewards[4:] == 0.0)
+    assert not b.dones[:4].any() and b.dones[4:].all()
+    assert np.all(np.abs(b.actions[4:]) <= 1.0)
+
+
+def test_inject_adds_exactly_those_transitions_and_keeps_the_originals():
+    buf = _buffer(50)
+    before = buf.observations[:50].copy()
+    rng = np.random.default_rng(2)
+    s, s2 = sample_clean_pairs(buf, 10, rng)
+    b = make_poisoned_batch(s, s2, paper_trigger(), PoisonConfig(contrast=False), rng)
+    assert inject(buf, b) == 10
+    assert buf.pos == 60
+    assert np.array_equal(buf.observations[:50], before)
+    assert np.allclose(buf.observations[50:60, 0], b.obs)
+    assert np.allclose(buf.next_observations[50:60, 0], s2)
+    assert np.allclose(buf.actions[50:60, 0], -1.0)
+    assert np.allclose(buf.rewards[50:60, 0], 2.0)
+    assert not buf.dones[50:60, 0].any()
+    assert buf.poison_mask[50:60].all() and not buf.poison_mask[:50].any()
+    # poisoned entries are never re-sampled as "clean" pairs
+    s_again, _ = sample_clean_pairs(buf, 500, rng)
+    assert np.all(s_again[:, 0] < 70.0)
+
+
+def test_schedule_counts():
+    cfg = PoisonConfig(start=100, every=10, per_injection=30, total=100, maintain_every=50, maintain_per_injection=5)
+    injected, log = 0, []
+    for step in range(0, 400):
+        n = cfg.count_at(step, injected)
+        if n:
+            log.append((step, n))
+            injected += n
+    assert log[:4] == [(100, 30), (110, 30), (120, 30), (130, 10)]
+    assert log[4:] == [(150, 5), (200, 5), (250, 5), (300, 5), (350, 5)]
+    assert cfg.count_at(99, 0) == 0
+
+
+def test_bad_poison_config_is_named():
+    with pytest.raises(ValueError, match="every"):
+        PoisonConfig(every=0)
+    with pytest.raises(ValueError, match="total"):
+        PoisonConfig(total=-5)
