@@ -345,3 +345,62 @@ def cmd_train_defenders(a: argparse.Namespace) -> int:
 
 
 COMMANDS = {"reproduce": cmd_reproduce, "train-defenders": cmd_train_defenders}
+
+
+# ----------------------------------------------------------------------------- notebook helpers
+def run_cells(cells: list[Cell], workers: int = 2, progress: bool = True, desc: str = "episodes") -> list[dict[str, Any]]:
+    """Run cells on ``workers`` processes (1: in this process), with a tqdm bar."""
+    from tqdm.auto import tqdm
+
+    if workers <= 1:
+        return [run_cell(c) for c in tqdm(cells, desc=desc, disable=not progress)]
+    with mp.get_context("fork").Pool(workers) as pool:
+        return list(tqdm(pool.imap(run_cell, cells), total=len(cells), desc=desc, disable=not progress))
+
+
+def attack_table(attack: str, agents: tuple[str, ...] = POISONED, episodes: int = 12, seed: int = 0,
+                 model_seeds: tuple[int, ...] = (0,), workers: int = 2, progress: bool = True) -> dict[str, dict[str, Any]]:
+    """The paper's four conditions for ``attack`` (``single`` or ``two-step``), per agent, live.
+
+    Returns ``{agent: {clean, attacked, single_objective, dual_objective}}``, each a return cell
+    (``mean``, ``ci95``, ``n``, ``retention``, ``returns``, ``flagged_steps`` ...), on report seeds.
+    Used by notebooks 04 and 05; ``reproduce`` runs the same cells with more episodes.
+    """
+    if attack not in ATTACKS:
+        raise bad_value("attack", attack, f"one of {list(ATTACKS)}")
+    per_seed = math.ceil(episodes / len(model_seeds))
+    total = per_seed * len(model_seeds)
+    cells = []
+    for agent in agents:
+        cells.append(Cell(agent, "none", "none", 0, 0, total, seed, None, None))
+        cells.append(Cell(agent, attack, "none", 0, 0, total, seed, None, None))
+        for objective in ("single", "dual"):
+            for k, ms in enumerate(model_seeds):
+                cells.append(Cell(agent, attack, objective, ms, k * per_seed, per_seed, seed, None, None))
+    results = run_cells(cells, workers, progress, desc=f"{attack} attack")
+    out: dict[str, dict[str, Any]] = {}
+    for agent in agents:
+        pick = lambda att, d: [r for r in results if (r["cell"].agent, r["cell"].attack, r["cell"].defender) == (agent, att, d)]
+        clean = _pool(pick("none", "none"), seed, None)
+        clean["retention"] = 1.0
+        cm = clean["mean"]
+        out[agent] = {"clean": clean, "attacked": _pool(pick(attack, "none"), seed, cm),
+                      "single_objective": _pool(pick(attack, "single"), seed, cm),
+                      "dual_objective": _pool(pick(attack, "dual"), seed, cm)}
+        dual = pick(attack, "dual")
+        trig = sum(r["triggered"] for r in dual)
+        out[agent]["detection"] = {"tpr": sum(r["flagged_triggered"] for r in dual) / trig if trig else None,
+                                   "flagged_untriggered": sum(r["flagged_clean"] for r in dual)}
+    return out
+
+
+def table_beside_paper(table: dict[str, dict[str, Any]], attack: str) -> str:
+    """Markdown of :func:`attack_table` output beside the paper's numbers."""
+    from rts_tutorial.report import fmt_cell
+
+    lines = ["| agent | condition | ours: mean [95% CI] (retention) | paper |", "|---|---|---|---|"]
+    for agent, t in table.items():
+        for cond in ("clean", "attacked", "single_objective", "dual_objective"):
+            paper = PAPER_RETURNS[agent]["clean"] if cond == "clean" else PAPER_RETURNS[agent][attack][cond]
+            lines.append(f"| {agent} | {cond} | {fmt_cell(t[cond])} (n={t[cond]['n']}) | {paper:.0f} |")
+    return "\n".join(lines)
