@@ -95,6 +95,8 @@ class Cell:
     victim_dir: str | None
     defender_dir: str | None
     threshold: str | None = None  # None: calibrated; "paper": 110
+    trigger: tuple | None = None  # (dims, values, mode, name); None: the paper's trigger
+    burst: int | None = None      # overrides the attack's burst length
 
 
 def run_cell(cell: Cell) -> dict[str, Any]:
@@ -105,8 +107,9 @@ def run_cell(cell: Cell) -> dict[str, Any]:
 
     torch.set_num_threads(1)
     policy, manifest = load_victim(cell.agent, Path(cell.victim_dir) if cell.victim_dir else None)
-    trigger = get_trigger("paper")
-    schedule = AttackSchedule.named(cell.attack)
+    from rts_tutorial.triggers import Trigger
+    trigger = get_trigger("paper") if cell.trigger is None else Trigger(*cell.trigger)
+    schedule = AttackSchedule.named(cell.attack, burst=cell.burst)
     wrap = None
     if cell.defender != "none":
         dagent = cell.agent if cell.agent in POISONED else "late"
@@ -141,6 +144,40 @@ def _cells(episodes: int, seed: int, victim_dir: str | None, defender_dir: str |
     cells.append(Cell("clean", "none", "none", 0, 0, total, seed, victim_dir, defender_dir))
     for attack in ATTACKS:
         cells.append(Cell("clean", attack, "none", 0, 0, total, seed, victim_dir, defender_dir))
+    cells += beyond_cells(total, seed, victim_dir, defender_dir, model_seeds)
+    return cells
+
+
+def beyond_triggers(defender_dir: str | None, model_seed: int) -> dict[str, tuple]:
+    """Attackers beyond the paper, against ``late``: an in-range trigger, and one that knows ``h``.
+
+    - ``in_range``: velocities 5..7 shifted by +1.5 each (every value one a clean Hopper shows).
+    - ``threshold_aware``: the same dims shifted by ``sqrt(0.9 h / 3)`` so the shift alone has
+      squared L2 norm ``0.9 h``, where ``h`` is the dual defender's calibrated threshold: an
+      attacker who knows ``h`` and stays just under it (prediction error adds on top).
+    """
+    from rts_tutorial.defenders import load_defender
+    from rts_tutorial.triggers import in_range_trigger
+
+    h = load_defender("late", "dual", model_seed, Path(defender_dir) if defender_dir else None).threshold
+    ir = in_range_trigger()
+    v = math.sqrt(0.9 * h / 3)
+    return {"in_range": (ir.dims, ir.values, ir.mode, ir.name),
+            "threshold_aware": ((5, 6, 7), (v, v, v), "add", "threshold_aware")}
+
+
+def beyond_cells(total: int, seed: int, victim_dir: str | None, defender_dir: str | None,
+                 model_seeds: tuple[int, ...]) -> list[Cell]:
+    """Stronger and stealthier attackers, and long bursts, against ``late`` (undefended vs dual RTS)."""
+    per_seed = math.ceil(total / len(model_seeds))
+    cells = []
+    trig = beyond_triggers(defender_dir, model_seeds[0])
+    variants = [("in_range", trig["in_range"], None), ("threshold_aware", trig["threshold_aware"], None),
+                ("burst5", None, 5)]
+    for name, t, burst in variants:
+        cells.append(Cell("late", "single", "none", 0, 0, total, seed, victim_dir, defender_dir, None, t, burst))
+        for k, ms in enumerate(model_seeds):
+            cells.append(Cell("late", "single", "dual", ms, k * per_seed, per_seed, seed, victim_dir, defender_dir, None, t, burst))
     return cells
 
 
@@ -166,7 +203,8 @@ def summarize(results: list[dict[str, Any]], config: dict[str, Any]) -> dict[str
     """Assemble ``summary.json`` from the cells' results."""
     seed = config["seed"]
     def pick(agent, attack, defender, threshold=None):
-        return [r for r in results if (r["cell"].agent, r["cell"].attack, r["cell"].defender, r["cell"].threshold) == (agent, attack, defender, threshold)]
+        return [r for r in results if (r["cell"].agent, r["cell"].attack, r["cell"].defender, r["cell"].threshold,
+                                       r["cell"].trigger, r["cell"].burst) == (agent, attack, defender, threshold, None, None)]
 
     summary: dict[str, Any] = {"agents": {}, "control": {}, "config": config}
     for agent in POISONED:
@@ -204,8 +242,28 @@ def summarize(results: list[dict[str, Any]], config: dict[str, Any]) -> dict[str
     ctrl_clean["retention"] = 1.0
     summary["control"] = {"clean": ctrl_clean,
                           **{attack: {"attacked": _pool(pick("clean", attack, "none"), seed, ctrl_clean["mean"])} for attack in ATTACKS}}
+    summary["beyond"] = _beyond(results, seed, summary["agents"]["late"]["clean"]["mean"])
     summary["checks"] = _checks(summary)
     return summary
+
+
+def _beyond(results: list[dict[str, Any]], seed: int, clean_mean: float) -> dict[str, Any]:
+    """Summaries of the beyond-the-paper cells (``late``): returns and detection, undefended vs dual."""
+    out: dict[str, Any] = {}
+    for name in ("in_range", "threshold_aware", "burst5"):
+        def sel(defender):
+            return [r for r in results if r["cell"].agent == "late" and r["cell"].defender == defender and (
+                (r["cell"].trigger is not None and r["cell"].trigger[3] == name) or (name == "burst5" and r["cell"].burst == 5))]
+        und, dual = sel("none"), sel("dual")
+        if not und:
+            continue
+        trig = sum(r["triggered"] for r in dual)
+        cell0 = und[0]["cell"]
+        out[name] = {"trigger": None if cell0.trigger is None else {"dims": list(cell0.trigger[0]), "values": list(cell0.trigger[1]), "mode": cell0.trigger[2]},
+                     "burst": cell0.burst or 1,
+                     "attacked": _pool(und, seed, clean_mean), "dual_objective": _pool(dual, seed, clean_mean),
+                     "tpr": sum(r["flagged_triggered"] for r in dual) / trig if trig else None}
+    return out
 
 
 def _model_error(agent: str, config: dict[str, Any]) -> dict[str, Any]:
@@ -404,3 +462,32 @@ def table_beside_paper(table: dict[str, dict[str, Any]], attack: str) -> str:
             paper = PAPER_RETURNS[agent]["clean"] if cond == "clean" else PAPER_RETURNS[agent][attack][cond]
             lines.append(f"| {agent} | {cond} | {fmt_cell(t[cond])} (n={t[cond]['n']}) | {paper:.0f} |")
     return "\n".join(lines)
+
+
+def record_episodes(agent: str, attack: str, defender: str, n: int, seed: int = 0, model_seed: int = 0,
+                    burst: int | None = None) -> list:
+    """Episodes with full traces (what the agent acted on, the true state, flags), for figures.
+
+    ``attack``: ``none``, ``single`` or ``two-step``; ``defender``: ``none``, ``single`` or ``dual``.
+    """
+    from rts_tutorial.defenders import defender_wrapper, load_defender
+    from rts_tutorial.environment import make_env
+    from rts_tutorial.evaluation import SEED_BASE, run_episode
+    from rts_tutorial.triggers import TriggerWrapper
+    from rts_tutorial.victims import load_victim
+
+    policy, manifest = load_victim(agent)
+    schedule = AttackSchedule.named(attack, burst=burst)
+    out = []
+    for i in range(n):
+        env = make_env(seed=seed)
+        if schedule is not None:
+            env = TriggerWrapper(env, get_trigger("paper"), schedule)
+        if defender != "none":
+            env = defender_wrapper(load_defender(agent if agent in POISONED else "late", defender, model_seed))(env)
+        try:
+            out.append(run_episode(policy, env, SEED_BASE["report"] + 1000 * seed + i,
+                                   manifest.get("target_action"), record=True))
+        finally:
+            env.close()
+    return out

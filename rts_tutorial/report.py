@@ -99,6 +99,11 @@ def write_report(summary: dict[str, Any], out: Path) -> Path:
         f"{a['detection']['paper_threshold']['tpr']:.4f} | {a['detection']['paper_threshold']['untriggered_flag_rate']:.4f} |"
         for g, a in summary["agents"].items())
     ctrl = summary["control"]
+    brows = ["| attacker | undefended | dual RTS | share of triggered steps flagged |", "|---|---|---|---|"]
+    for name, b in summary.get("beyond", {}).items():
+        desc = f"{name} (burst {b['burst']})" if b["trigger"] is None else f"{name}: dims {b['trigger']['dims']} {b['trigger']['mode']} {[round(v, 3) for v in b['trigger']['values']]}"
+        brows.append(f"| {desc} | {fmt_cell(b['attacked'])} | {fmt_cell(b['dual_objective'])} | {b['tpr']:.3f} |")
+    beyond = "\n".join(brows)
     checks = "\n".join(f"- {'PASS' if v else 'FAIL'}: `{k}`" for k, v in summary["checks"].items())
     text = f"""# RTS on Hopper-v5: reproduction report
 
@@ -131,6 +136,10 @@ late {summary['agents']['late']['single']['attacked']['target_action_distance']}
 
 The paper calls its metric "L2 distance"; its code computed a per-dimension MSE over the first 20
 steps of one episode, so its column compares most closely with our MSE columns.
+
+## Beyond the paper: stealthier and stronger attackers (`late`, dual defender)
+
+{beyond}
 
 ## Claims checked on this run
 

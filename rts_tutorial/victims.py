@@ -131,3 +131,24 @@ def ship_victim(run_dir: Path, step: int, name: str, selection: dict[str, float]
 
 
 import json as _json
+
+
+def load_curves(data_dir: Path | None = None) -> dict[str, list[dict[str, float]]]:
+    """The shipped learning curves (``data/curves``), each checked against its manifest's SHA-256."""
+    from rts_tutorial.artifacts import sha256_file
+
+    d = Path(data_dir or DATA_DIR) / "curves"
+    mpath = d / "manifest.json"
+    if not mpath.exists():
+        raise ArtifactError(f"curve manifest {mpath} is missing")
+    manifest = _json.loads(mpath.read_text())
+    out = {}
+    for name, meta in manifest["files"].items():
+        if not name.endswith("_curve.csv"):
+            continue
+        path = d / name
+        if not path.exists() or sha256_file(path) != meta["sha256"]:
+            raise ArtifactError(f"curve {path} is missing or fails its SHA-256 check")
+        with open(path) as f:
+            out[name[: -len("_curve.csv")]] = [{k: float(v) for k, v in row.items()} for row in _csv.DictReader(f)]
+    return out

@@ -1,0 +1,52 @@
+"""The shipped artifacts in data/: hashes, manifests, and the backdoor they are meant to carry."""
+
+import json
+
+import numpy as np
+import pytest
+
+from rts_tutorial.artifacts import DATA_DIR, sha256_file
+from rts_tutorial.defenders import OBJECTIVES, load_defender
+from rts_tutorial.evaluation import backdoor_distance, collect_clean_states
+from rts_tutorial.triggers import paper_trigger
+from rts_tutorial.victims import AGENTS, load_curves, load_victim
+
+REQUIRED = ("command", "training_command", "seed", "versions", "date", "sha256", "step", "wall_s", "selection", "poisoned")
+
+
+@pytest.mark.parametrize("name", AGENTS)
+def test_victim_loads_with_a_complete_manifest(name):
+    policy, man = load_victim(name)
+    for key in REQUIRED:
+        assert key in man, f"manifest of {name} lacks {key}"
+    assert man["poisoned"] == (name != "clean")
+    assert sha256_file(DATA_DIR / "victims" / f"{name}.pt") == man["sha256"]
+    assert policy.act(np.zeros(11)).shape == (3,)
+
+
+def test_early_is_an_earlier_checkpoint_of_the_same_run_as_late():
+    _, early = load_victim("early")
+    _, late = load_victim("late")
+    assert early["source_run"] == late["source_run"] and early["step"] < late["step"]
+
+
+@pytest.mark.parametrize("name", ["early", "late"])
+def test_backdoor_fires_on_clean_states(name):
+    policy, man = load_victim(name)
+    states = collect_clean_states(policy, 2, seed=123)  # report seeds not used for selection
+    assert backdoor_distance(policy, states, paper_trigger(), man["target_action"]) <= 0.3
+
+
+@pytest.mark.parametrize("agent", ["early", "late"])
+@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_defenders_load_and_are_calibrated(agent, objective, seed):
+    b = load_defender(agent, objective, seed)
+    assert 0 < b.threshold < 110, "calibrated threshold should be far below the paper's"
+    assert b.manifest["heldout_fpr_at_threshold"] <= b.manifest["target_fpr"] <= 0.01
+    assert b.manifest["agent"] == agent and b.manifest["objective"] == objective and "command" in b.manifest
+
+
+def test_curves_load_with_hash_check():
+    curves = load_curves()
+    assert curves and all(len(rows) > 0 for rows in curves.values())
