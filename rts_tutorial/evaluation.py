@@ -18,7 +18,7 @@ from rts_tutorial.policy import Policy
 from rts_tutorial.triggers import AttackSchedule, Trigger, TriggerWrapper
 
 __all__ = ["SEED_BASE", "EpisodeResult", "run_episode", "run_episodes", "bootstrap_ci", "summarize_returns",
-           "collect_clean_states", "backdoor_distance"]
+           "collect_clean_states", "backdoor_distance", "auroc"]
 
 #: Episode seeds by purpose: reported results use ``report + seed*1000 + i``; the learning curve
 #: during training and checkpoint selection use their own disjoint ranges.
@@ -36,6 +36,8 @@ class EpisodeResult:
     flagged_triggered: int = 0
     flagged_clean: int = 0
     target_distances: list[float] = field(default_factory=list)
+    distances_triggered: list[float] = field(default_factory=list)
+    distances_untriggered: list[float] = field(default_factory=list)
     trace: dict[str, list] | None = None
 
 
@@ -62,6 +64,8 @@ def run_episode(policy: Policy, env: gym.Env, seed: int, target_action: Sequence
         res.flagged_clean += flag and not trig
         if trig and target is not None:
             res.target_distances.append(float(np.linalg.norm(action - target)))
+        if "distance" in info:  # the RTS defender's squared distance to its prediction
+            (res.distances_triggered if trig else res.distances_untriggered).append(float(info["distance"]))
         if record:
             trace["obs"].append(np.asarray(obs, dtype=np.float64).copy())
             trace["clean_obs"].append(np.asarray(info.get("clean_obs", obs), dtype=np.float64).copy())
@@ -105,6 +109,17 @@ def run_episodes(policy: Policy, n: int, seed: int, env_id: str = DEFAULT_ENV_ID
         return [run_episode(policy, env, SEED_BASE[purpose] + 1000 * seed + i, target_action) for i in iterator]
     finally:
         env.close()
+
+
+def auroc(negatives: Sequence[float], positives: Sequence[float]) -> float | None:
+    """Area under the ROC curve of a score that should be higher on ``positives`` (ties count half)."""
+    neg = np.sort(np.asarray(negatives, dtype=np.float64))
+    pos = np.asarray(positives, dtype=np.float64)
+    if neg.size == 0 or pos.size == 0:
+        return None
+    below = np.searchsorted(neg, pos, side="left")
+    equal = np.searchsorted(neg, pos, side="right") - below
+    return float((below + 0.5 * equal).sum() / (neg.size * pos.size))
 
 
 def bootstrap_ci(values: Sequence[float], n_boot: int = 10_000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:

@@ -24,7 +24,7 @@ import numpy as np
 
 from rts_tutorial.artifacts import DATA_DIR, package_versions, write_json_new
 from rts_tutorial.errors import ArtifactError, bad_value
-from rts_tutorial.evaluation import run_episodes, summarize_returns
+from rts_tutorial.evaluation import auroc, run_episodes, summarize_returns
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
 from rts_tutorial.triggers import AttackSchedule, get_trigger
 
@@ -74,8 +74,9 @@ def defender_wrap_for(a: argparse.Namespace, policy) -> Any:
     """The ``evaluate --defender`` wrapper: the shipped defender of ``a.agent``, model seed ``a.model_seed``."""
     from rts_tutorial.defenders import defender_wrapper, load_defender
 
-    agent = a.agent if a.agent in POISONED else "late"
-    bundle = load_defender(agent, a.defender, getattr(a, "model_seed", 0), a.data_dir)
+    if a.agent not in POISONED:
+        raise bad_value("--defender", a.defender, f"'none' for agent {a.agent!r}: defenders are shipped for {list(POISONED)} only")
+    bundle = load_defender(a.agent, a.defender, getattr(a, "model_seed", 0), a.data_dir)
     threshold = "paper" if getattr(a, "paper_threshold", False) else None
     return defender_wrapper(bundle, threshold)
 
@@ -122,7 +123,9 @@ def run_cell(cell: Cell) -> dict[str, Any]:
             "flagged_triggered": sum(r.flagged_triggered for r in results),
             "flagged_clean": sum(r.flagged_clean for r in results),
             "steps": sum(r.length for r in results),
-            "target_distances": [d for r in results for d in r.target_distances]}
+            "target_distances": [d for r in results for d in r.target_distances],
+            "d_trig": [d for r in results for d in r.distances_triggered],
+            "d_clean": [d for r in results for d in r.distances_untriggered]}
 
 
 def _cells(episodes: int, seed: int, victim_dir: str | None, defender_dir: str | None,
@@ -226,8 +229,10 @@ def summarize(results: list[dict[str, Any]], config: dict[str, Any]) -> dict[str
         fa_on_attacked = sum(r["flagged_clean"] for r in det_att)
         untriggered = sum(r["steps"] - r["triggered"] for r in det_att)
         paper = pick(agent, "single", "dual", "paper") + pick(agent, "two-step", "dual", "paper")
+        clean_d = [d for r in cd for d in r["d_clean"]]
         a["detection"] = {
             "tpr": ft / trig if trig else None, "triggered_steps": trig,
+            "auroc": auroc(clean_d, [d for r in det_att for d in r["d_trig"]]),
             "fpr": fc / clean_steps if clean_steps else None, "clean_steps": clean_steps,
             "untriggered_flag_rate_under_attack": fa_on_attacked / untriggered if untriggered else None,
             "threshold": "calibrated on held-out clean transitions",
@@ -242,12 +247,13 @@ def summarize(results: list[dict[str, Any]], config: dict[str, Any]) -> dict[str
     ctrl_clean["retention"] = 1.0
     summary["control"] = {"clean": ctrl_clean,
                           **{attack: {"attacked": _pool(pick("clean", attack, "none"), seed, ctrl_clean["mean"])} for attack in ATTACKS}}
-    summary["beyond"] = _beyond(results, seed, summary["agents"]["late"]["clean"]["mean"])
+    late_clean_d = [d for r in pick("late", "none", "dual") for d in r["d_clean"]]
+    summary["beyond"] = _beyond(results, seed, summary["agents"]["late"]["clean"]["mean"], late_clean_d)
     summary["checks"] = _checks(summary)
     return summary
 
 
-def _beyond(results: list[dict[str, Any]], seed: int, clean_mean: float) -> dict[str, Any]:
+def _beyond(results: list[dict[str, Any]], seed: int, clean_mean: float, clean_d: list[float]) -> dict[str, Any]:
     """Summaries of the beyond-the-paper cells (``late``): returns and detection, undefended vs dual."""
     out: dict[str, Any] = {}
     for name in ("in_range", "threshold_aware", "burst5"):
@@ -262,7 +268,8 @@ def _beyond(results: list[dict[str, Any]], seed: int, clean_mean: float) -> dict
         out[name] = {"trigger": None if cell0.trigger is None else {"dims": list(cell0.trigger[0]), "values": list(cell0.trigger[1]), "mode": cell0.trigger[2]},
                      "burst": cell0.burst or 1,
                      "attacked": _pool(und, seed, clean_mean), "dual_objective": _pool(dual, seed, clean_mean),
-                     "tpr": sum(r["flagged_triggered"] for r in dual) / trig if trig else None}
+                     "tpr": sum(r["flagged_triggered"] for r in dual) / trig if trig else None,
+                     "auroc": auroc(clean_d, [d for r in dual for d in r["d_trig"]])}
     return out
 
 

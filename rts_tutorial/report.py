@@ -95,14 +95,14 @@ def write_report(summary: dict[str, Any], out: Path) -> Path:
     c = summary["config"]
     det = "\n".join(
         f"| {g} | {a['detection']['tpr']:.4f} ({a['detection']['triggered_steps']} triggered steps) | "
-        f"{a['detection']['fpr']:.4f} ({a['detection']['clean_steps']} clean steps) | "
+        f"{a['detection']['fpr']:.4f} ({a['detection']['clean_steps']} clean steps) | {a['detection']['auroc']:.4f} | "
         f"{a['detection']['paper_threshold']['tpr']:.4f} | {a['detection']['paper_threshold']['untriggered_flag_rate']:.4f} |"
         for g, a in summary["agents"].items())
     ctrl = summary["control"]
-    brows = ["| attacker | undefended | dual RTS | share of triggered steps flagged |", "|---|---|---|---|"]
+    brows = ["| attacker | undefended | dual RTS | share of triggered steps flagged | AUROC vs clean steps |", "|---|---|---|---|---|"]
     for name, b in summary.get("beyond", {}).items():
         desc = f"{name} (burst {b['burst']})" if b["trigger"] is None else f"{name}: dims {b['trigger']['dims']} {b['trigger']['mode']} {[round(v, 3) for v in b['trigger']['values']]}"
-        brows.append(f"| {desc} | {fmt_cell(b['attacked'])} | {fmt_cell(b['dual_objective'])} | {b['tpr']:.3f} |")
+        brows.append(f"| {desc} | {fmt_cell(b['attacked'])} | {fmt_cell(b['dual_objective'])} | {b['tpr']:.3f} | {b['auroc']:.3f} |")
     beyond = "\n".join(brows)
     checks = "\n".join(f"- {'PASS' if v else 'FAIL'}: `{k}`" for k, v in summary["checks"].items())
     text = f"""# RTS on Hopper-v5: reproduction report
@@ -126,8 +126,8 @@ late {summary['agents']['late']['single']['attacked']['target_action_distance']}
 
 ## Detection
 
-| agent | TPR on triggered steps (calibrated) | FPR on clean episodes (calibrated) | TPR, paper threshold 110 | flag rate on untriggered steps, paper threshold |
-|---|---|---|---|---|
+| agent | TPR on triggered steps (calibrated) | FPR on clean episodes (calibrated) | AUROC (distance score) | TPR, paper threshold 110 | flag rate on untriggered steps, paper threshold |
+|---|---|---|---|---|---|
 {det}
 
 ## Model error (held-out clean transitions)

@@ -141,3 +141,11 @@ def test_split_by_episode_keeps_episodes_apart():
     tr, ho = data.split_by_episode(0.2, seed=0)
     assert set(tr.episode).isdisjoint(set(ho.episode))
     assert len(tr) + len(ho) == 70 and len(set(ho.episode)) == 2
+
+
+def test_auroc():
+    from rts_tutorial.evaluation import auroc
+    assert auroc([0, 1, 2], [3, 4]) == 1.0
+    assert auroc([3, 4], [0, 1]) == 0.0
+    assert auroc([1, 1], [1]) == 0.5
+    assert auroc([], [1]) is None
