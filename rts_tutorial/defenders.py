@@ -54,7 +54,7 @@ def defender_stem(agent: str, objective: str, seed: int, data_dir: Path | None =
 
 
 def build_defender(policy: Policy, train: Transitions, held_out: Transitions, config: DynamicsConfig,
-                   fpr: float = 0.01, progress: bool = False) -> tuple[DynamicsModel, dict[str, Any]]:
+                   fpr: float = 0.005, progress: bool = False) -> tuple[DynamicsModel, dict[str, Any]]:
     """Train a model on ``train`` and calibrate it on ``held_out``; return it and its manifest fields."""
     t0 = time.time()
     model, history = train_dynamics(train, config, policy, progress=progress)

@@ -38,7 +38,7 @@ MODEL_SEEDS = (0, 1, 2)
 
 # ----------------------------------------------------------------------------- defenders
 def train_defenders(agents: tuple[str, ...] = POISONED, seeds: tuple[int, ...] = MODEL_SEEDS,
-                    n_transitions: int = 50_000, noise_prob: float = 0.01, fpr: float = 0.01,
+                    n_transitions: int = 50_000, noise_prob: float = 0.01, fpr: float = 0.005,
                     data_seed: int = 0, epochs: int = 20, out_dir: Path | None = None,
                     overwrite: bool = False, progress: bool = True) -> list[Path]:
     """Collect clean data for each victim, train single and dual models per seed, ship them."""
@@ -354,8 +354,10 @@ def _thresholds(defender_dir: str | None, model_seeds) -> dict[str, Any]:
     from rts_tutorial.artifacts import load_manifest
     from rts_tutorial.defenders import defender_stem
     ddir = Path(defender_dir) if defender_dir else None
-    out = {"rule": "squared L2 distance > threshold, calibrated per model for <= 1% false positives on held-out clean transitions",
-           "paper": 110.0}
+    target = load_manifest(defender_stem("late", "dual", model_seeds[0], ddir))["target_fpr"]
+    out = {"rule": f"squared L2 distance > threshold, calibrated per model for a {100 * target:g}% false-positive rate "
+                   "on held-out clean transitions (margin under the 1% bound: a false alarm can cascade)",
+           "target_fpr": target, "paper": 110.0}
     for agent in POISONED:
         out[agent] = {obj: [load_manifest(defender_stem(agent, obj, s, ddir))["threshold"] for s in model_seeds] for obj in ("single", "dual")}
     return out
@@ -376,7 +378,8 @@ def add_commands(sub) -> None:
     d.add_argument("--seeds", default="0,1,2")
     d.add_argument("--transitions", type=int, default=50_000)
     d.add_argument("--noise-prob", type=float, default=0.01)
-    d.add_argument("--fpr", type=float, default=0.01)
+    d.add_argument("--fpr", type=float, default=0.005,
+                   help="target false-positive rate on held-out clean transitions (0.5%%: margin for the 1%% bound)")
     d.add_argument("--data-seed", type=int, default=0)
     d.add_argument("--epochs", type=int, default=20)
     d.add_argument("--out", type=Path, default=None, help="data directory (default: the package's data/)")

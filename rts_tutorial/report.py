@@ -111,8 +111,7 @@ Seed {c['seed']}; {c['episodes_per_cell']} episodes per return cell (paired epis
 conditions); defended cells pool dynamics-model seeds {c['model_seeds']} (equal shares of episodes).
 Cells: `mean [bootstrap 95% CI] (retention = mean / clean mean)` / the paper's number.
 Trigger: dims 0..7 overwritten with 70, every 20 steps from step 20 (two-step: steps 20k and 20k+1).
-Threshold: squared L2 distance between observation and prediction, calibrated per model on held-out
-clean transitions for a false-positive rate <= 1% (the paper: fixed at 110). Run time {c['wall_s']} s.
+Threshold: {c['threshold']['rule']} (the paper: fixed at 110). Run time {c['wall_s']} s.
 
 ## Returns
 
