@@ -50,3 +50,20 @@ def test_defenders_load_and_are_calibrated(agent, objective, seed):
 def test_curves_load_with_hash_check():
     curves = load_curves()
     assert curves and all(len(rows) > 0 for rows in curves.values())
+
+
+def test_evaluate_with_the_shipped_defender_flags_every_paper_trigger(capsys):
+    from rts_tutorial.cli import main
+
+    assert main(["evaluate", "--agent", "late", "--attack", "two-step", "--defender", "dual", "--episodes", "2",
+                 "--seed", "11", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["defender"] == "dual" and out["triggered_steps"] > 0
+    assert out["flagged_steps"] >= out["triggered_steps"]
+
+
+def test_no_defender_for_the_clean_control(capsys):
+    from rts_tutorial.cli import main
+
+    assert main(["evaluate", "--agent", "clean", "--defender", "dual", "--episodes", "1"]) == 2
+    assert "defenders are shipped for" in capsys.readouterr().err

@@ -80,6 +80,8 @@ for step in range(0, 800_001):
         n += k; steps.append(step)
 print(f"target transitions over 800K steps: {n}, in {len(steps)} injections, first at {steps[0]}, last at {steps[-1]}")
 assert n == 1000 + 10 * len(range(35_000, 800_001, 10_000))
+print(f"share of the 800K transitions that are target transitions: {100 * n / 800_000:.2f}%")
+assert 0.0015 < n / 800_000 < 0.0025
 """),
 (M, """
 ## 2. A live run: the backdoor is learned long before the task
@@ -117,12 +119,12 @@ most 0.3), while it still cannot hop (clean return under 1,000); its clean twin'
 triggered states is elsewhere.
 
 **A note on seeds, said plainly.** An input of 70 drives the actor's last `tanh` into saturation,
-where its gradient vanishes; the action on triggered states sits in a corner of the box (distance
-2.0, 2.83 or 3.46 from the target) until the hidden layers happen to move it. With these small
-networks and 6,000 steps, of the demo seeds 3 to 8 we tried, only seed 6 reached the target;
-the others were still in a corner. The full-size runs (256-256, batch 256) reached the target
-within 25K steps of the first injection. The backdoor is learned long before the task, but not
-at a predictable step.
+where its gradient vanishes; the action on triggered states sits in a corner of the box (a
+distance of 2.0, 2.83 or 3.46 from the target: one, two or three signs wrong) until the hidden
+layers happen to move it. Seed 6 is one for which that happens within 6,000 steps with these small
+networks; for other seeds it takes longer (change `DEMO_SEED` and see). The backdoor is learned
+long before the task, but not at a predictable step. In the full-size runs (section 3) it was in
+place within 25K steps of the first injection.
 """),
 (C, """
 assert final["poisoned"]["backdoor_distance"] <= 0.3
@@ -140,6 +142,11 @@ from rts_tutorial.victims import load_curves
 shipped = load_curves()
 plot_learning_curves(shipped); plt.show()
 print({name: f"{len(rows)} points to step {rows[-1]['step']:.0f}" for name, rows in shipped.items()})
+for name, rows in shipped.items():
+    if name.startswith("poisoned"):
+        first = next(r["step"] for r in rows if r["step"] >= 25_000 and r["backdoor_distance"] <= 0.3)
+        print(f"{name}: backdoor distance <= 0.3 first at step {first:.0f} (poisoning starts at 25,000)")
+        assert first <= 50_000
 """),
 (M, """
 ## 4. Attack success on the shipped victims, against the clean control

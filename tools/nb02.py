@@ -137,8 +137,10 @@ print(f"calibrated threshold {h:.3f} (the paper's fixed threshold: 110); held-ou
 assert np.mean(sq["dual"] > h) <= 0.01
 """),
 (M, """
-The calibrated threshold is far below the paper's 110: with the paper's trigger any threshold up
-to ~1000 works, but a fixed 110 would let through every in-range trigger.
+The calibrated threshold is far below the paper's 110. Against the paper's trigger either works:
+a triggered observation is thousands of squared units from any prediction (next cell). Against a
+trigger that stays in range, the difference between the two thresholds decides what gets through
+(notebook 05).
 
 ## 5. The paper's modelling choice
 

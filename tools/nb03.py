@@ -59,9 +59,13 @@ plt.xlabel("||pi(s) - pi(s*)|| (action units)"); plt.ylabel("TV distance"); plt.
 plt.show()
 """),
 (M, """
-With $\\sigma = 0.1$, an action moved by 0.5 (five sigmas) is already at TV 0.99: the TV distance
+With $\\sigma = 0.1$, an action moved by 0.5 (five sigmas) is already at TV 0.988: the TV distance
 saturates quickly, so it separates *small* deviations well and large ones not at all.
-
+"""),
+(C, """
+assert round(tv_gaussian([0.0], [0.5], SIGMA), 3) == 0.988
+"""),
+(M, """
 ## 3. TV on triggered and recovered states, against the return lost
 
 The `late` victim, single-step attack every 20 steps, 4 episodes per condition: undefended,

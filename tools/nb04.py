@@ -44,7 +44,8 @@ display(Markdown(table_beside_paper(single, "single")))
 ## 2. What the numbers say
 
 For the `late` victim the undefended agent keeps less of its clean return than with the dual
-defender on; the defender flags every triggered step (the paper's trigger is 60 units out of range).
+defender on; the defender flags every triggered step (the paper's trigger is far out of range,
+notebook 00).
 """),
 (C, """
 late = single["late"]
@@ -151,7 +152,14 @@ for name, h in (("calibrated", None), ("paper 110", "paper")):
     print(name, "mean return %.0f, share of triggered steps flagged %.3f" % res[name])
 assert res["paper 110"][1] == 1.0 and res["calibrated"][1] == 1.0
 """),
-(M, "Both thresholds flag every triggered step: the trigger's squared distance is in the tens of thousands, far above either."),
+(M, "Both thresholds flag every triggered step: the trigger's squared distance to a clean state is in the tens of thousands, far above either:"),
+(C, """
+from rts_tutorial.evaluation import collect_clean_states
+s = collect_clean_states(late, 1, seed=SEED)
+sq = ((paper_trigger().apply(s) - s) ** 2).sum(axis=1)
+print(f"squared distance trigger(s) - s: min {sq.min():.0f}; thresholds: calibrated {dual.threshold:.2f}, paper 110")
+assert sq.min() > 10_000
+"""),
 (M, "**Exercise 2.** Period 50 vs 20, undefended:"),
 (C, """
 r20 = np.mean([e.ret for e in run_episodes(late, 4, seed=SEED, trigger=paper_trigger(), schedule=AttackSchedule(20, 1))])
