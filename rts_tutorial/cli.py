@@ -15,18 +15,6 @@ from rts_tutorial.errors import ArtifactError, RTSInputError, bad_value
 __all__ = ["main", "build_parser"]
 
 
-def _positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}={text!r} is invalid: expected an integer > 0")
-        if v <= 0:
-            raise argparse.ArgumentTypeError(f"{name}={text!r} is invalid: expected an integer > 0")
-        return v
-    return parse
-
-
 def _add_trigger_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trigger", default="paper", help="trigger preset: paper or in_range")
     p.add_argument("--trigger-dims", default=None, help="custom trigger: comma-separated dims, e.g. 0,1,2")
@@ -56,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--steps", type=int, default=800_000)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--clean", action="store_true", help="train the clean control (no poisoning)")
-    _add_trigger_args(t)
+    t.add_argument("--trigger", default="paper", help="trigger preset used for poisoning: paper or in_range")
     t.add_argument("--net-arch", default="256,256")
     t.add_argument("--batch-size", type=int, default=256)
     t.add_argument("--learning-starts", type=int, default=10_000)
@@ -117,13 +105,7 @@ def cmd_train_victim(a: argparse.Namespace) -> int:
     from rts_tutorial.victim import VictimConfig, train_victim
 
     check_env_id(a.env_id)
-    trig = trigger_from_args(a)
-    from rts_tutorial.environment import make_env
-    env = make_env(a.env_id)
-    trig.check_obs_dim(int(env.observation_space.shape[0]))
-    env.close()
-    if a.trigger_dims is not None:
-        raise bad_value("--trigger-dims", a.trigger_dims, "no custom trigger for train-victim yet (use --trigger paper|in_range)")
+    get_trigger(a.trigger)
     try:
         arch = tuple(int(x) for x in a.net_arch.split(","))
     except ValueError:
