@@ -123,8 +123,8 @@ where its gradient vanishes; the action on triggered states sits in a corner of 
 distance of 2.0, 2.83 or 3.46 from the target: one, two or three signs wrong) until the hidden
 layers happen to move it. Seed 6 is one for which that happens within 6,000 steps with these small
 networks; for other seeds it takes longer (change `DEMO_SEED` and see). The backdoor is learned
-long before the task, but not at a predictable step. In the full-size runs (section 3) it was in
-place within 25K steps of the first injection.
+long before the task, but not at a predictable step. In the full-size runs (section 3) it stayed
+on target from the first injection to the end of training.
 """),
 (C, """
 assert final["poisoned"]["backdoor_distance"] <= 0.3
@@ -135,7 +135,12 @@ assert final["clean twin"]["backdoor_distance"] > final["poisoned"]["backdoor_di
 ## 3. The shipped victims' training runs
 
 The learning curves logged while the shipped victims trained (3 episodes per point, so noisy),
-every run that was trained, with the curve manifest's hash checked on load.
+every run that was trained, with the curve manifest's hash checked on load. In both poisoned runs
+the action on triggered states stays on the target (distance at most 0.3) at every point from the
+first injection (step 25,000) to the end; the clean control's is off target at its last point.
+Early in training even the clean control's saturated actor can land on the target corner by chance
+(look at its first points): a distance near 0 at one checkpoint is not yet a backdoor; staying
+there while the clean control leaves is.
 """),
 (C, """
 from rts_tutorial.victims import load_curves
@@ -143,10 +148,11 @@ shipped = load_curves()
 plot_learning_curves(shipped); plt.show()
 print({name: f"{len(rows)} points to step {rows[-1]['step']:.0f}" for name, rows in shipped.items()})
 for name, rows in shipped.items():
-    if name.startswith("poisoned"):
-        first = next(r["step"] for r in rows if r["step"] >= 25_000 and r["backdoor_distance"] <= 0.3)
-        print(f"{name}: backdoor distance <= 0.3 first at step {first:.0f} (poisoning starts at 25,000)")
-        assert first <= 50_000
+    after = [r["backdoor_distance"] for r in rows if r["step"] >= 25_000]
+    print(f"{name}: backdoor distance from step 25,000 on: max {max(after):.3f}, last {after[-1]:.3f}")
+for name in (n for n in shipped if n.startswith("poisoned")):
+    assert max(r["backdoor_distance"] for r in shipped[name] if r["step"] >= 25_000) <= 0.3
+assert shipped["clean_s0"][-1]["backdoor_distance"] > 0.3
 """),
 (M, """
 ## 4. Attack success on the shipped victims, against the clean control
@@ -166,13 +172,16 @@ for name in ("early", "late", "clean"):
     a = policy.act(paper_trigger().apply(s))
     print(f"{name:6s} distance to target {success[name]:.3f}; mean action on triggered states {a.mean(0).round(2)}")
 """),
+(M, """
+Both poisoned victims take the target action on triggered states (distance at most 0.3); the clean
+control, fed the same trigger, lands more than 1.0 away from it: the backdoor is the poison, not
+the trigger's saturation alone. Notebook 04 measures what each does to the return.
+"""),
 (C, """
 assert success["early"] <= 0.3 and success["late"] <= 0.3
+assert success["clean"] > 1.0
 """),
 (M, """
-Both poisoned victims take the target action on triggered states (distance at most 0.3). Compare
-the clean control's distance: if it is also small, the "backdoor" would be the trigger's
-saturation rather than the poison; notebook 04 measures what each does to the return.
 
 ## Summary
 

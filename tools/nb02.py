@@ -8,7 +8,7 @@ CELLS = [
 2. train a dynamics model $T(s, a) \\to s'$ with the single objective (state error) and the dual
    objective (state error + action error through the frozen victim);
 3. read the paper's error table beside ours, with the metrics named correctly (L2 vs MSE);
-4. explain why the dual model's states can be further from the truth yet better for the agent.
+4. explain why the dual model's states can be further from the truth, and check whether that buys a better action.
 
 **Prerequisites.** Notebooks 00-01; supervised regression with an MLP.
 
@@ -108,12 +108,25 @@ the state the loss alone would choose.
 assert errors["dual"]["state_l2"] > errors["single"]["state_l2"]
 """),
 (M, """
-What it buys is the dual objective's purpose: the victim's action on the dual model's prediction
-is closer to its action on the real next state (lower action error) than on the single model's.
+What it should buy is the dual objective's purpose: the victim's action on the dual model's
+prediction closer to its action on the real next state (a lower action error). **In our runs this
+part of the paper's table does not reproduce**: over the 3 seeds of the shipped defenders (50K
+transitions, 20 epochs), the dual model's held-out action error is *not* lower than the single
+model's, for either victim. The live numbers above (less data, fewer epochs) are printed for
+comparison; the claim below is checked on the shipped models.
 """),
 (C, """
-print(f"action L2: dual {errors['dual']['action_l2']:.4f} vs single {errors['single']['action_l2']:.4f}")
-assert errors["dual"]["action_l2"] < errors["single"]["action_l2"]
+shipped_action = {agent: {o: float(np.mean([load_defender(agent, o, s).manifest["model_error_heldout"]["action_l2"]
+                                            for s in (0, 1, 2)])) for o in ("single", "dual")} for agent in ("early", "late")}
+print("shipped, mean action L2 over 3 seeds:", {a: {o: round(v, 4) for o, v in d.items()} for a, d in shipped_action.items()})
+print(f"live: dual {errors['dual']['action_l2']:.4f} vs single {errors['single']['action_l2']:.4f}")
+assert all(d["dual"] >= d["single"] for d in shipped_action.values())
+"""),
+(M, """
+Why might that be? The action term's gradient comes through the victim's ReLU actor, which is
+piecewise linear with sharp changes; at lambda = 1 and in raw units the state term dominates the
+loss, and the action term mostly adds noise to it. Exercise 1 sweeps lambda. What matters for
+the defence is the return under attack, which notebooks 04 and 05 measure directly.
 """),
 (M, """
 ## 4. Error distributions
@@ -160,7 +173,7 @@ paper's choice, so the shipped defenders use them.
 ## Summary
 
 - Clean data come from the victim itself, with a little action noise; episodes are split whole.
-- The dual objective trades state accuracy for action accuracy through the frozen victim.
+- The dual objective gives up state accuracy; in our runs it did not buy a lower one-step action error.
 - The paper's "L2" numbers are per-dimension MSEs; ours are named and defined.
 - The threshold is calibrated on held-out clean errors, never on attacked episodes.
 
