@@ -67,6 +67,24 @@ for d, eps in traces.items():
 (C, """
 assert all(second > first for first, second in compounding.values())
 """),
+(M, """
+**Lock-in.** Look at the dual-objective trajectory from step 60 on: the recovered state drifts
+away from the real one, and once the gap exceeds the threshold *every* true observation is flagged
+as well; the defender then runs open loop on its own predictions until the episode ends. The
+longest run of consecutive flagged steps in each episode, per defender:
+"""),
+(C, """
+def longest_flag_run(trace):
+    best = cur = 0
+    for f in trace["flagged"]:
+        cur = cur + 1 if f else 0
+        best = max(best, cur)
+    return best
+
+runs = {d: [longest_flag_run(e.trace) for e in eps] for d, eps in traces.items()}
+print(runs, "(a two-step burst alone flags 2 in a row)")
+assert max(runs["dual"]) >= 10
+"""),
 (M, "## 3. The table"),
 (C, """
 from rts_tutorial.experiments import attack_table, table_beside_paper
@@ -99,6 +117,10 @@ plot_returns_per_episode({"clean": t["clean"], "attacked": t["attacked"], "singl
   the burst length (exercise 2), and so does the action error the dual objective tries to contain.
 - **False alarms cost return**: each one replaces a true state by a prediction; `reproduce`
   reports the clean return with the defender on and the false-positive rate.
+- **Lock-in** (section 2): the recovery rule the paper specifies never re-synchronises with reality
+  once its prediction has drifted past the threshold; an attacker who perturbs *just below* the
+  threshold exploits this (`reproduce`'s `threshold_aware` attacker: harmless undefended, ruinous
+  defended).
 
 ## Summary
 
