@@ -104,6 +104,12 @@ def write_report(summary: dict[str, Any], out: Path) -> Path:
         desc = f"{name} (burst {b['burst']})" if b["trigger"] is None else f"{name}: dims {b['trigger']['dims']} {b['trigger']['mode']} {[round(v, 3) for v in b['trigger']['values']]}"
         brows.append(f"| {desc} | {fmt_cell(b['attacked'])} | {fmt_cell(b['dual_objective'])} | {b['tpr']:.3f} | {b['auroc']:.3f} |")
     beyond = "\n".join(brows)
+    n_failed = sum(not v for v in summary["checks"].values())
+    failed = ("" if n_failed == 0 else
+              f"{n_failed} claim(s) marked FAIL do not hold on this run with this recipe: SB3 DDPG victims, "
+              "256-256 dynamics models on 50K clean transitions (20 epochs, lambda = 1, seeds "
+              f"{c['model_seeds']}), thresholds calibrated on held-out clean transitions. Nothing was tuned on "
+              "these evaluation episodes; they are reported as measured.")
     checks = "\n".join(f"- {'PASS' if v else 'FAIL'}: `{k}`" for k, v in summary["checks"].items())
     text = f"""# RTS on Hopper-v5: reproduction report
 
@@ -143,6 +149,8 @@ steps of one episode, so its column compares most closely with our MSE columns.
 ## Claims checked on this run
 
 {checks}
+
+{failed}
 
 ## Figures
 
