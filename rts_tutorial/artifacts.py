@@ -17,13 +17,13 @@ import platform
 import sys
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import torch
 
 from rts_tutorial.errors import ArtifactError
 
-__all__ = ["sha256_file", "package_versions", "save_weights", "load_weights", "load_manifest", "DATA_DIR", "write_json_new"]
+__all__ = ["sha256_file", "package_versions", "save_weights", "load_weights", "load_manifest", "DATA_DIR", "write_json_new", "load_module"]
 
 #: ``data/`` at the project root, where shipped artifacts live (``RTS_TUTORIAL_DATA`` overrides it,
 #: e.g. for tests that must not touch the shipped files).
@@ -118,3 +118,23 @@ def load_weights(stem: Path) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     except Exception as e:  # noqa: BLE001 - any failure to parse is an artifact error
         raise ArtifactError(f"artifact {pt} could not be read safely: {e}") from e
     return state, manifest
+
+
+def load_module(stem: Path, build: Callable[[dict[str, Any]], torch.nn.Module]) -> tuple[torch.nn.Module, dict[str, Any]]:
+    """Load hashed weights into ``build(manifest["architecture"])``, frozen and in eval mode.
+
+    :raises ArtifactError: on a failed hash, a manifest without ``architecture``, or weights that
+        do not fit the architecture.
+    """
+    state, manifest = load_weights(stem)
+    if "architecture" not in manifest:
+        raise ArtifactError(f"manifest of {stem} has no 'architecture'; it does not describe a model")
+    module = build(manifest["architecture"])
+    try:
+        module.load_state_dict(state)
+    except RuntimeError as e:
+        raise ArtifactError(f"weights of {stem} do not match the architecture in its manifest: {e}") from e
+    module.eval()
+    for p in module.parameters():
+        p.requires_grad_(False)
+    return module, manifest

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from rts_tutorial.artifacts import DATA_DIR, load_weights, save_weights
+from rts_tutorial.artifacts import DATA_DIR, load_module, save_weights
 from rts_tutorial.defender import PAPER_THRESHOLD, ObservationBox, RTSDefender, calibrate_threshold, one_step_sq_errors
 from rts_tutorial.dynamics import DynamicsConfig, DynamicsModel, Transitions, collect_transitions, model_errors, train_dynamics
 from rts_tutorial.errors import ArtifactError, bad_value
@@ -76,15 +76,9 @@ def build_defender(policy: Policy, train: Transitions, held_out: Transitions, co
 def load_defender(agent: str, objective: str, seed: int = 0, data_dir: Path | None = None) -> DefenderBundle:
     """Load a shipped defender, verifying its SHA-256."""
     stem = defender_stem(agent, objective, seed, data_dir)
-    state, manifest = load_weights(stem)
+    model, manifest = load_module(stem, DynamicsModel.from_description)
     if manifest.get("kind") != "rts_defender":
         raise ArtifactError(f"{stem}.json is not an RTS defender manifest")
-    model = DynamicsModel.from_description(manifest["architecture"])
-    try:
-        model.load_state_dict(state)
-    except RuntimeError as e:
-        raise ArtifactError(f"weights of {stem} do not match the architecture in its manifest: {e}") from e
-    model.eval()
     return DefenderBundle(model, manifest)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from rts_tutorial.artifacts import DATA_DIR, load_weights
+from rts_tutorial.artifacts import DATA_DIR, load_module
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.policy import Policy
 
@@ -23,18 +23,7 @@ def victim_path(name: str, data_dir: Path | None = None) -> Path:
 
 def load_policy(stem: Path) -> tuple[Policy, dict[str, Any]]:
     """Load a hashed actor checkpoint (``stem.pt`` + ``stem.json``) as a frozen :class:`Policy`."""
-    state, manifest = load_weights(stem)
-    if "architecture" not in manifest:
-        raise ArtifactError(f"manifest of {stem} has no 'architecture'; it is not a policy artifact")
-    pol = Policy.from_description(manifest["architecture"])
-    try:
-        pol.load_state_dict(state)
-    except RuntimeError as e:
-        raise ArtifactError(f"weights of {stem} do not match the architecture in its manifest: {e}") from e
-    pol.eval()
-    for p in pol.parameters():
-        p.requires_grad_(False)
-    return pol, manifest
+    return load_module(stem, Policy.from_description)
 
 
 def load_victim(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[str, Any]]:
