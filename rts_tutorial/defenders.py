@@ -10,15 +10,14 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import torch
 
 from rts_tutorial.artifacts import DATA_DIR, load_module, save_weights
 from rts_tutorial.defender import PAPER_THRESHOLD, ObservationBox, RTSDefender, calibrate_threshold, one_step_sq_errors
-from rts_tutorial.dynamics import DynamicsConfig, DynamicsModel, Transitions, collect_transitions, model_errors, train_dynamics
+from rts_tutorial.dynamics import DynamicsConfig, DynamicsModel, Transitions, model_errors, train_dynamics
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.policy import Policy
 

@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from rts_tutorial.artifacts import DATA_DIR, package_versions, write_json_new
-from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.artifacts import package_versions, write_json_new
+from rts_tutorial.errors import bad_value
 from rts_tutorial.evaluation import auroc, run_episodes, summarize_returns
-from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
+from rts_tutorial.paper import PAPER_RETURNS
 from rts_tutorial.triggers import AttackSchedule, get_trigger
 
 __all__ = ["add_commands", "COMMANDS", "reproduce", "train_defenders", "defender_wrap_for"]

@@ -14,8 +14,8 @@ array([70., 70., 70., 70., 70., 70., 70., 70.,  0.])
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Literal, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import csv as _csv
+import json as _json
 from pathlib import Path
 from typing import Any
+
+import numpy as _np
 
 from rts_tutorial.artifacts import DATA_DIR, load_module
 from rts_tutorial.errors import ArtifactError, bad_value
@@ -32,10 +36,6 @@ def load_victim(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[s
 
 
 # ----------------------------------------------------------------------------- checkpoint selection
-import csv as _csv
-import shutil as _shutil
-
-import numpy as _np
 
 SELECTION_FIELDS = ["step", "clean_mean", "clean_ci_lo", "clean_ci_hi", "attacked_mean", "backdoor_distance", "episodes"]
 
@@ -118,8 +118,6 @@ def ship_victim(run_dir: Path, step: int, name: str, selection: dict[str, float]
     })
     return save_weights(victim_path(name, data_dir), state, manifest, overwrite=overwrite)
 
-
-import json as _json
 
 
 def load_curves(data_dir: Path | None = None) -> dict[str, list[dict[str, float]]]:
