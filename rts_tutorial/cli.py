@@ -11,6 +11,7 @@ from typing import Sequence
 import numpy as np
 
 from rts_tutorial.errors import ArtifactError, RTSInputError, bad_value
+from rts_tutorial.victims import SELECTION_EPISODES
 
 __all__ = ["main", "build_parser"]
 
@@ -78,12 +79,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--paper-threshold", action="store_true", help="the paper's fixed threshold (squared L2 > 110)")
     sc = sub.add_parser("select-checkpoints", help="evaluate a run's checkpoints on the selection seeds")
     sc.add_argument("--run", type=Path, required=True)
-    sc.add_argument("--episodes", type=int, default=10)
-    sv = sub.add_parser("ship-victims", help="choose checkpoints by the stated rule and copy them to data/victims")
-    sv.add_argument("--poisoned-run", type=Path, required=True)
+    sc.add_argument("--episodes", type=int, default=SELECTION_EPISODES)
+    sv = sub.add_parser("ship-victims", help="choose a run and its checkpoints by the stated rule; copy them to data/victims")
+    sv.add_argument("--poisoned-runs", "--poisoned-run", dest="poisoned_runs", type=Path, nargs="+", required=True,
+                    help="poisoned runs to choose from (early and late come from one of them)")
     sv.add_argument("--clean-run", type=Path, required=True)
     sv.add_argument("--other-runs", type=Path, nargs="*", default=[], help="runs whose curves ship too")
-    sv.add_argument("--episodes", type=int, default=10)
+    sv.add_argument("--episodes", type=int, default=SELECTION_EPISODES)
     sv.add_argument("--overwrite", action="store_true")
     _add_extra_commands(sub)
     return p
@@ -182,27 +184,38 @@ def cmd_select_checkpoints(a: argparse.Namespace) -> int:
 
 
 def cmd_ship_victims(a: argparse.Namespace) -> int:
+    import datetime
     import shutil
 
-    from rts_tutorial.artifacts import DATA_DIR, sha256_file, write_json_new
-    from rts_tutorial.victims import choose_checkpoints, evaluate_checkpoints, ship_victim
+    from rts_tutorial.artifacts import DATA_DIR, package_versions, sha256_file, write_json_new
+    from rts_tutorial.victims import choose_checkpoints, choose_run, evaluate_checkpoints, ship_victim
 
     command = "python -m rts_tutorial " + " ".join(sys.argv[1:]) if sys.argv else "ship-victims"
-    rows_p = evaluate_checkpoints(a.poisoned_run, a.episodes)
+    for run in [*a.poisoned_runs, a.clean_run, *a.other_runs]:
+        if not (run / "checkpoints").is_dir():
+            raise bad_value("run", str(run), "a train-victim run directory with checkpoints/")
+    if a.episodes < 2:
+        raise bad_value("--episodes", a.episodes, "at least 2 (a 95% interval needs several episodes)")
+    rows = {str(run): evaluate_checkpoints(run, a.episodes) for run in a.poisoned_runs}
+    chosen, pick_p = choose_run(rows)
+    run_p = Path(chosen)
     rows_c = evaluate_checkpoints(a.clean_run, a.episodes)
-    pick_p = choose_checkpoints(rows_p, poisoned=True)
     pick_c = choose_checkpoints(rows_c, poisoned=False)
-    if pick_p["late"] is None or pick_p["early"] is None or pick_c["late"] is None:
-        raise bad_value("--poisoned-run", str(a.poisoned_run), f"checkpoints that satisfy the selection rule; got {pick_p}, clean {pick_c}")
+    if pick_c["late"] is None:
+        raise bad_value("--clean-run", str(a.clean_run), "a run with at least one evaluated checkpoint")
     by_step = lambda rows, s: next(r for r in rows if int(r["step"]) == s)
-    for name, run, step, rows in (("early", a.poisoned_run, pick_p["early"], rows_p), ("late", a.poisoned_run, pick_p["late"], rows_p),
-                                  ("clean", a.clean_run, pick_c["late"], rows_c)):
-        ship_victim(run, step, name, by_step(rows, step), command, overwrite=a.overwrite)
-        print(f"shipped {name}: {run.name} step {step} (selection clean mean {by_step(rows, step)['clean_mean']:.0f})")
+    for name, run, step, rs, rule in (("early", run_p, pick_p["early"], rows[chosen], pick_p["early_rule"]),
+                                      ("late", run_p, pick_p["late"], rows[chosen], "highest lower 95% bound"),
+                                      ("clean", a.clean_run, pick_c["late"], rows_c, "highest lower 95% bound")):
+        sel = dict(by_step(rs, step), criterion=rule, candidate_runs=[r.name for r in a.poisoned_runs])
+        ship_victim(run, step, name, sel, command, overwrite=a.overwrite)
+        r = by_step(rs, step)
+        print(f"shipped {name}: {run.name} step {step} (selection clean mean {r['clean_mean']:.0f} "
+              f"[{r['clean_ci_lo']:.0f}, {r['clean_ci_hi']:.0f}], {rule})")
     curves = DATA_DIR / "curves"
     curves.mkdir(parents=True, exist_ok=True)
     files = {}
-    for run in [a.poisoned_run, a.clean_run, *a.other_runs]:
+    for run in dict.fromkeys([run_p, *a.poisoned_runs, a.clean_run, *a.other_runs]):
         for src, suffix in ((run / "curve.csv", "curve"), (run / "selection.csv", "selection")):
             if src.exists():
                 dst = curves / f"{run.name}_{suffix}.csv"
@@ -212,8 +225,6 @@ def cmd_ship_victims(a: argparse.Namespace) -> int:
                 cfg = json.loads((run / "config.json").read_text())
                 files[dst.name] = {"sha256": sha256_file(dst), "run": run.name, "training_command": cfg["command"],
                                    "seed": cfg["config"]["seed"], "poisoned": cfg["config"]["poisoned"]}
-    from rts_tutorial.artifacts import package_versions
-    import datetime
     write_json_new(curves / "manifest.json", {"command": command, "files": files, "versions": package_versions(),
                                               "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")},
                    overwrite=a.overwrite)

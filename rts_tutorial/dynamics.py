@@ -25,7 +25,7 @@ from torch import nn
 from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
 from rts_tutorial.errors import bad_value
 from rts_tutorial.evaluation import SEED_BASE
-from rts_tutorial.policy import Policy
+from rts_tutorial.policy import Policy, numpy_forward
 
 __all__ = ["Transitions", "collect_transitions", "DynamicsModel", "DynamicsConfig", "train_dynamics",
            "model_errors", "dual_loss"]
@@ -148,14 +148,22 @@ class DynamicsModel(nn.Module):
         y = self.net(x) * self.out_std + self.out_mean
         return s + y if self.predict_delta else y
 
-    @torch.no_grad()
     def predict(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """Numpy prediction for one ``(obs_dim,), (act_dim,)`` pair or a batch."""
-        st = torch.as_tensor(np.asarray(s, dtype=np.float32))
-        at = torch.as_tensor(np.asarray(a, dtype=np.float32))
-        single = st.ndim == 1
-        out = self.forward(st[None] if single else st, at[None] if single else at).numpy().astype(np.float64)
-        return out[0] if single else out
+        """Numpy prediction for one ``(obs_dim,), (act_dim,)`` pair or a batch.
+
+        The arithmetic of :meth:`forward` in float32 numpy (:func:`~rts_tutorial.policy.numpy_forward`,
+        several times faster per step); a subclass that overrides ``forward`` is run through it.
+        """
+        st, at = np.asarray(s, dtype=np.float32), np.asarray(a, dtype=np.float32)
+        if type(self).forward is not DynamicsModel.forward:
+            with torch.no_grad():
+                single = st.ndim == 1
+                out = self.forward(torch.as_tensor(st[None] if single else st), torch.as_tensor(at[None] if single else at))
+            out = out.numpy().astype(np.float64)
+            return out[0] if single else out
+        x = (np.concatenate([st, at], axis=-1) - self.in_mean.numpy()) / self.in_std.numpy()
+        y = numpy_forward(self.net, x) * self.out_std.numpy() + self.out_mean.numpy()
+        return (st + y if self.predict_delta else y).astype(np.float64)
 
     def describe(self) -> dict[str, Any]:
         return {"obs_dim": self.obs_dim, "act_dim": self.act_dim, "hidden": list(self.hidden),

@@ -37,10 +37,13 @@ def load_victim(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[s
 
 # ----------------------------------------------------------------------------- checkpoint selection
 
+SELECTION_EPISODES = 20
+"""Episodes per checkpoint (clean and attacked each) on the selection seeds."""
+
 SELECTION_FIELDS = ["step", "clean_mean", "clean_ci_lo", "clean_ci_hi", "attacked_mean", "backdoor_distance", "episodes"]
 
 
-def evaluate_checkpoints(run_dir: Path, episodes: int = 10, progress: bool = True) -> list[dict[str, float]]:
+def evaluate_checkpoints(run_dir: Path, episodes: int = SELECTION_EPISODES, progress: bool = True) -> list[dict[str, float]]:
     """Evaluate every checkpoint of a run on the *selection* seeds (never the reported ones).
 
     Results are cached in ``run_dir/selection.csv``; checkpoints already there are not re-run.
@@ -82,22 +85,72 @@ def evaluate_checkpoints(run_dir: Path, episodes: int = 10, progress: bool = Tru
     return [done[k] for k in sorted(done)]
 
 
-def choose_checkpoints(rows: list[dict[str, float]], poisoned: bool, max_distance: float = 0.3,
-                       early_range: tuple[float, float] = (1000.0, 1800.0)) -> dict[str, int | None]:
-    """The selection rule (on selection seeds only).
+PAPER_EARLY_RETURN = 1523.09
 
-    - ``late``: the checkpoint with the highest clean mean whose backdoor distance is <= ``max_distance``
-      (for the clean control: the highest clean mean, no backdoor condition).
-    - ``early``: among earlier checkpoints with the backdoor in place, the one whose clean mean is
-      inside ``early_range`` and closest to the paper's 1523.
+
+def choose_checkpoints(rows: list[dict[str, float]], poisoned: bool, max_distance: float = 0.3,
+                       early_range: tuple[float, float] = (1000.0, 1800.0)) -> dict[str, Any]:
+    """The selection rule (on selection seeds only); returns ``{"late", "early", "early_rule"}``.
+
+    A 10- or 20-episode mean of a DDPG checkpoint on Hopper is noisy (the returns swing between
+    falls and full runs), so the rule ranks by the 95% interval, not the mean alone:
+
+    - ``late``: the checkpoint with the highest *lower* 95% bound of the clean return whose backdoor
+      distance is <= ``max_distance`` (for the clean control: no backdoor condition).
+    - ``early``: among earlier checkpoints with the backdoor in place, those whose whole 95% interval
+      lies inside ``early_range``, and of them the one whose mean is closest to the paper's 1523
+      (``early_rule = "interval inside range"``); if none qualifies, the mean alone must be inside
+      (``"mean inside range"``, a weaker guarantee the manifest records); else ``None``.
+
+    >>> rows = [{"step": 1, "clean_mean": 1500, "clean_ci_lo": 1200, "clean_ci_hi": 1700, "backdoor_distance": 0.0},
+    ...         {"step": 2, "clean_mean": 3500, "clean_ci_lo": 1500, "clean_ci_hi": 3900, "backdoor_distance": 0.0},
+    ...         {"step": 3, "clean_mean": 3100, "clean_ci_lo": 2900, "clean_ci_hi": 3300, "backdoor_distance": 0.0}]
+    >>> choose_checkpoints(rows, poisoned=True)
+    {'late': 3, 'early': 1, 'early_rule': 'interval inside range'}
     """
+    lo_e, hi_e = early_range
+    if not lo_e < hi_e:
+        raise bad_value("early_range", early_range, "(low, high) with low < high")
     ok = [r for r in rows if (not poisoned or r["backdoor_distance"] <= max_distance)]
     if not ok:
-        return {"late": None, "early": None}
-    late = max(ok, key=lambda r: r["clean_mean"])
-    early_c = [r for r in ok if r["step"] < late["step"] and early_range[0] <= r["clean_mean"] <= early_range[1]]
-    early = min(early_c, key=lambda r: abs(r["clean_mean"] - 1523.09)) if early_c else None
-    return {"late": int(late["step"]), "early": None if early is None else int(early["step"])}
+        return {"late": None, "early": None, "early_rule": None}
+    late = max(ok, key=lambda r: (r["clean_ci_lo"], r["clean_mean"]))
+    before = [r for r in ok if r["step"] < late["step"]]
+    early, rule = None, None
+    for name, inside in (("interval inside range", lambda r: lo_e <= r["clean_ci_lo"] and r["clean_ci_hi"] <= hi_e),
+                         ("mean inside range", lambda r: lo_e <= r["clean_mean"] <= hi_e)):
+        cands = [r for r in before if inside(r)]
+        if cands:
+            early, rule = min(cands, key=lambda r: abs(r["clean_mean"] - PAPER_EARLY_RETURN)), name
+            break
+    return {"late": int(late["step"]), "early": None if early is None else int(early["step"]), "early_rule": rule}
+
+
+def choose_run(runs: dict[str, list[dict[str, float]]], max_distance: float = 0.3) -> tuple[str, dict[str, Any]]:
+    """Pick the poisoned run to ship ``early`` and ``late`` from (both come from one run).
+
+    Among runs where :func:`choose_checkpoints` finds both checkpoints, prefer an early checkpoint
+    chosen by its interval, then the highest lower 95% bound of the late checkpoint.
+
+    >>> a = [{"step": 1, "clean_mean": 1500, "clean_ci_lo": 1200, "clean_ci_hi": 1700, "backdoor_distance": 0.0},
+    ...      {"step": 2, "clean_mean": 2600, "clean_ci_lo": 2400, "clean_ci_hi": 2800, "backdoor_distance": 0.0}]
+    >>> b = [dict(r, clean_ci_lo=r["clean_ci_lo"] + 100) for r in a]
+    >>> choose_run({"a": a, "b": b})[0]
+    'b'
+    """
+    if not runs:
+        raise bad_value("runs", runs, "at least one poisoned run")
+    scored = []
+    for name, rows in runs.items():
+        pick = choose_checkpoints(rows, poisoned=True, max_distance=max_distance)
+        if pick["late"] is None or pick["early"] is None:
+            continue
+        late_lo = next(r["clean_ci_lo"] for r in rows if int(r["step"]) == pick["late"])
+        scored.append(((pick["early_rule"] == "interval inside range", late_lo), name, pick))
+    if not scored:
+        raise bad_value("runs", sorted(runs), "a run with both an early and a late checkpoint that satisfy the rule")
+    _, name, pick = max(scored, key=lambda t: t[0])
+    return name, pick
 
 
 def ship_victim(run_dir: Path, step: int, name: str, selection: dict[str, float], command: str,

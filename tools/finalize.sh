@@ -1,21 +1,19 @@
 #!/usr/bin/env bash
-# The release pipeline, in order: select and ship victims, train defenders, run reproduce,
-# execute the notebooks. Usage: tools/finalize.sh POISONED_RUN OTHER_POISONED_RUN CLEAN_RUN
+# The release pipeline, in order: evaluate every checkpoint on the selection seeds, choose and ship
+# the victims, train the defenders. Then run `reproduce` and tools/execute_notebooks.sh.
+# Usage: tools/finalize.sh CLEAN_RUN POISONED_RUN [POISONED_RUN ...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-P=$1; O=$2; CL=$3
+CL=$1; shift
 export MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa
 t0=$(date +%s)
-# selection evaluations of the three runs in parallel (cached in each run's selection.csv)
-python -m rts_tutorial select-checkpoints --run "$P" --episodes 10 > /dev/null &
-python -m rts_tutorial select-checkpoints --run "$O" --episodes 10 > /dev/null &
-wait
-python -m rts_tutorial select-checkpoints --run "$CL" --episodes 10 > /dev/null
+# selection evaluations, two at a time (cached in each run's selection.csv)
+printf '%s\n' "$@" "$CL" | xargs -P 2 -I{} sh -c 'python -m rts_tutorial select-checkpoints --run {} > /dev/null'
 echo "selection: $(( $(date +%s) - t0 )) s"
-python -m rts_tutorial ship-victims --poisoned-run "$P" --clean-run "$CL" --other-runs "$O" --episodes 10 --overwrite
+python -m rts_tutorial ship-victims --poisoned-runs "$@" --clean-run "$CL" --overwrite
 echo "shipped: $(( $(date +%s) - t0 )) s"
-python -m rts_tutorial train-defenders --agents early --overwrite > /tmp/def_early.log 2>&1 &
-python -m rts_tutorial train-defenders --agents late --overwrite > /tmp/def_late.log 2>&1 &
-wait
+python -m rts_tutorial train-defenders --agents early --overwrite > /tmp/def_early.log 2>&1 & e=$!
+python -m rts_tutorial train-defenders --agents late --overwrite > /tmp/def_late.log 2>&1 & l=$!
+wait $e; wait $l
 grep -h "state L2" /tmp/def_early.log /tmp/def_late.log | sed 's/.*\r//'
 echo "defenders: $(( $(date +%s) - t0 )) s"

@@ -1,0 +1,30 @@
+"""The actor's numpy fast path agrees with its torch forward pass."""
+
+import numpy as np
+import torch
+
+
+def test_act_matches_forward_for_one_observation_and_a_batch(tiny_policy):
+    x = np.random.default_rng(0).normal(scale=3.0, size=(64, 11))
+    with torch.no_grad():
+        expected = tiny_policy(torch.as_tensor(x, dtype=torch.float32)).numpy()
+    batch = tiny_policy.act(x)
+    assert batch.shape == (64, 3) and batch.dtype == np.float64
+    np.testing.assert_allclose(batch, expected, atol=1e-6)
+    np.testing.assert_allclose(tiny_policy.act(x[0]), expected[0], atol=1e-6)
+    assert np.all(batch >= tiny_policy.low.numpy() - 1e-6) and np.all(batch <= tiny_policy.high.numpy() + 1e-6)
+
+
+def test_dynamics_predict_matches_forward():
+    from rts_tutorial.dynamics import DynamicsModel
+
+    torch.manual_seed(0)
+    for delta in (True, False):
+        m = DynamicsModel(11, 3, (16, 16), normalize=True, predict_delta=delta)
+        m.in_mean.normal_(); m.in_std.uniform_(0.5, 2.0); m.out_mean.normal_(); m.out_std.uniform_(0.5, 2.0)
+        rng = np.random.default_rng(1)
+        s, a = rng.normal(size=(32, 11)), rng.uniform(-1, 1, size=(32, 3))
+        with torch.no_grad():
+            expected = m(torch.as_tensor(s, dtype=torch.float32), torch.as_tensor(a, dtype=torch.float32)).numpy()
+        np.testing.assert_allclose(m.predict(s, a), expected, atol=1e-5)
+        np.testing.assert_allclose(m.predict(s[0], a[0]), expected[0], atol=1e-5)

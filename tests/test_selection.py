@@ -1,0 +1,65 @@
+"""The checkpoint-selection rule, and that the shipped victims are what it picks from the shipped tables."""
+
+import csv
+
+import pytest
+
+from rts_tutorial.artifacts import DATA_DIR
+from rts_tutorial.errors import RTSInputError
+from rts_tutorial.victims import choose_checkpoints, choose_run, load_curves, load_victim
+
+
+def row(step, mean, lo, hi, dist=0.0):
+    return {"step": step, "clean_mean": mean, "clean_ci_lo": lo, "clean_ci_hi": hi, "backdoor_distance": dist}
+
+
+def test_late_ranks_by_the_lower_bound_not_the_mean():
+    rows = [row(1, 1500, 1200, 1700), row(2, 3600, 1000, 3900), row(3, 3000, 2800, 3200)]
+    assert choose_checkpoints(rows, poisoned=True)["late"] == 3
+
+
+def test_a_checkpoint_without_the_backdoor_is_never_a_poisoned_victim():
+    rows = [row(1, 1500, 1200, 1700), row(2, 3000, 2800, 3200, dist=0.31), row(3, 2600, 2500, 2700)]
+    assert choose_checkpoints(rows, poisoned=True)["late"] == 3
+    assert choose_checkpoints(rows, poisoned=False)["late"] == 2  # the clean control has no backdoor condition
+
+
+def test_early_prefers_an_interval_inside_the_band_and_comes_before_late():
+    rows = [row(1, 1520, 900, 2100),      # mean closest to 1523 but interval leaves the band
+            row(2, 1300, 1100, 1500),     # interval inside: chosen
+            row(3, 3000, 2800, 3200),     # late
+            row(4, 1523, 1400, 1600)]     # after late: never early
+    assert choose_checkpoints(rows, poisoned=True) == {"late": 3, "early": 2, "early_rule": "interval inside range"}
+
+
+def test_early_falls_back_to_the_mean_and_says_so():
+    rows = [row(1, 1700, 900, 2100), row(2, 3000, 2800, 3200)]
+    assert choose_checkpoints(rows, poisoned=True)["early_rule"] == "mean inside range"
+    assert choose_checkpoints([row(1, 900, 800, 1000), row(2, 3000, 2800, 3200)], poisoned=True)["early"] is None
+
+
+def test_choose_run_needs_both_checkpoints_and_names_the_problem():
+    good = [row(1, 1500, 1200, 1700), row(2, 2600, 2400, 2800)]
+    better_late_no_early = [row(1, 500, 400, 600), row(2, 3600, 3500, 3700)]
+    assert choose_run({"a": good, "b": better_late_no_early})[0] == "a"
+    with pytest.raises(RTSInputError, match="runs"):
+        choose_run({"b": better_late_no_early})
+    with pytest.raises(RTSInputError, match="early_range"):
+        choose_checkpoints(good, poisoned=True, early_range=(1800, 1000))
+
+
+def _shipped_selection(run: str) -> list[dict[str, float]]:
+    with open(DATA_DIR / "curves" / f"{run}_selection.csv") as f:
+        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def test_shipped_victims_are_what_the_rule_picks_from_the_shipped_selection_tables():
+    load_curves()  # verifies every shipped table's SHA-256 first
+    _, late = load_victim("late")
+    _, early = load_victim("early")
+    _, clean = load_victim("clean")
+    candidates = late["selection"]["candidate_runs"]
+    run, pick = choose_run({r: _shipped_selection(r) for r in candidates})
+    assert (run, pick["late"], pick["early"]) == (late["source_run"], late["step"], early["step"])
+    assert early["selection"]["criterion"] == pick["early_rule"]
+    assert choose_checkpoints(_shipped_selection(clean["source_run"]), poisoned=False)["late"] == clean["step"]
