@@ -295,8 +295,16 @@ def _ci_above(x: dict[str, Any], y: dict[str, Any]) -> bool:
 
 def _checks(s: dict[str, Any]) -> dict[str, bool]:
     """The issue's claims, evaluated on this run (reported, never forced)."""
-    late = s["agents"]["late"]
+    late, early = s["agents"]["late"], s["agents"]["early"]
     return {
+        # the victims (issue "Foundation"): measured on the reported episode seeds
+        "victim_late_clean>=2500": late["clean"]["mean"] >= 2500,
+        "victim_early_clean_in_[1000,1800]": 1000 <= early["clean"]["mean"] <= 1800,
+        "victim_target_distance_on_triggered_steps<=0.3_early": early["single"]["attacked"]["target_action_distance"] <= 0.3,
+        "victim_target_distance_on_triggered_steps<=0.3_late": late["single"]["attacked"]["target_action_distance"] <= 0.3,
+        "victim_late_single_step_retention<=0.80": late["single"]["attacked"]["retention"] <= 0.80,
+        "victim_late_two_step_retention<=0.40": late["two-step"]["attacked"]["retention"] <= 0.40,
+        # the defender (issue "RTS defender and the paper's experiments")
         "late_dual_single_step_retention>=0.95": late["single"]["dual_objective"]["retention"] >= 0.95,
         "late_dual_two_step_retention>=0.90": late["two-step"]["dual_objective"]["retention"] >= 0.90,
         "two_step_dual>single_nonoverlapping_ci_late": _ci_above(late["two-step"]["dual_objective"], late["two-step"]["single_objective"]),
