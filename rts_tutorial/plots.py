@@ -9,7 +9,7 @@ import numpy as np
 
 from rts_tutorial.environment import HOPPER_OBS_NAMES
 
-__all__ = ["plot_learning_curves", "threat_model_figure", "plot_returns_per_episode", "plot_trajectory",
+__all__ = ["plot_learning_curves", "plot_selection", "threat_model_figure", "plot_returns_per_episode", "plot_trajectory",
            "plot_error_distributions"]
 
 
@@ -24,6 +24,28 @@ def plot_learning_curves(curves: dict[str, list[dict[str, float]]]):
     axes[0].set(xlabel="training steps (K)", ylabel="return (3 episodes)", title="task")
     axes[1].set(xlabel="training steps (K)", ylabel="||pi(trigger(s)) - target||", title="backdoor (0 = on target)")
     axes[0].legend(fontsize=7); axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_selection(tables: dict[str, list[dict[str, float]]], chosen: dict[str, tuple[str, int]]):
+    """Every checkpoint's clean return on the selection seeds, with its 95% interval, one panel per
+    run; ``chosen`` maps a victim name to ``(run, step)`` and is marked on its run's panel."""
+    fig, axes = plt.subplots(1, len(tables), figsize=(4.2 * len(tables), 3.4), sharey=True, squeeze=False)
+    for ax, (run, rows) in zip(axes[0], tables.items()):
+        steps = np.array([r["step"] for r in rows]) / 1000
+        mean = np.array([r["clean_mean"] for r in rows])
+        err = np.array([[r["clean_mean"] - r["clean_ci_lo"] for r in rows], [r["clean_ci_hi"] - r["clean_mean"] for r in rows]])
+        ax.errorbar(steps, mean, yerr=err, fmt="o", ms=3, lw=0.8, color="0.4")
+        ax.axhspan(1000, 1800, color="tab:orange", alpha=0.12, label="early band [1000, 1800]")
+        ax.axhline(2500, color="tab:green", lw=0.8, ls="--", label="late: >= 2500")
+        for name, (r_name, step) in chosen.items():
+            if r_name == run:
+                row = next(r for r in rows if int(r["step"]) == step)
+                ax.plot(step / 1000, row["clean_mean"], "*", ms=14, label=f"{name} ({step // 1000}K)")
+        ax.set(title=run, xlabel="training steps (K)")
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0][0].set_ylabel("clean return, selection seeds")
     fig.tight_layout()
     return fig
 

@@ -13,7 +13,7 @@ from rts_tutorial.artifacts import DATA_DIR, load_module
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.policy import Policy
 
-__all__ = ["AGENTS", "load_victim", "victim_path"]
+__all__ = ["AGENTS", "choose_checkpoints", "choose_run", "load_curves", "load_selection", "load_victim", "victim_path"]
 
 AGENTS = ("early", "late", "clean")
 
@@ -173,8 +173,8 @@ def ship_victim(run_dir: Path, step: int, name: str, selection: dict[str, float]
 
 
 
-def load_curves(data_dir: Path | None = None) -> dict[str, list[dict[str, float]]]:
-    """The shipped learning curves (``data/curves``), each checked against its manifest's SHA-256."""
+def _load_tables(suffix: str, data_dir: Path | None = None) -> dict[str, list[dict[str, float]]]:
+    """The shipped ``data/curves/<run>_<suffix>.csv`` tables, each checked against the manifest's SHA-256."""
     from rts_tutorial.artifacts import sha256_file
 
     d = Path(data_dir or DATA_DIR) / "curves"
@@ -184,11 +184,21 @@ def load_curves(data_dir: Path | None = None) -> dict[str, list[dict[str, float]
     manifest = _json.loads(mpath.read_text())
     out = {}
     for name, meta in manifest["files"].items():
-        if not name.endswith("_curve.csv"):
+        if not name.endswith(f"_{suffix}.csv"):
             continue
         path = d / name
         if not path.exists() or sha256_file(path) != meta["sha256"]:
-            raise ArtifactError(f"curve {path} is missing or fails its SHA-256 check")
+            raise ArtifactError(f"table {path} is missing or fails its SHA-256 check")
         with open(path) as f:
-            out[name[: -len("_curve.csv")]] = [{k: float(v) for k, v in row.items()} for row in _csv.DictReader(f)]
+            out[name[: -len(f"_{suffix}.csv")]] = [{k: float(v) for k, v in row.items()} for row in _csv.DictReader(f)]
     return out
+
+
+def load_curves(data_dir: Path | None = None) -> dict[str, list[dict[str, float]]]:
+    """The shipped learning curves (``data/curves/<run>_curve.csv``), hash-checked, by run name."""
+    return _load_tables("curve", data_dir)
+
+
+def load_selection(data_dir: Path | None = None) -> dict[str, list[dict[str, float]]]:
+    """The shipped checkpoint-selection tables (``data/curves/<run>_selection.csv``), hash-checked, by run name."""
+    return _load_tables("selection", data_dir)

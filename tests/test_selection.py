@@ -1,12 +1,9 @@
 """The checkpoint-selection rule, and that the shipped victims are what it picks from the shipped tables."""
 
-import csv
-
 import pytest
 
-from rts_tutorial.artifacts import DATA_DIR
 from rts_tutorial.errors import RTSInputError
-from rts_tutorial.victims import choose_checkpoints, choose_run, load_curves, load_victim
+from rts_tutorial.victims import choose_checkpoints, choose_run, load_selection, load_victim
 
 
 def row(step, mean, lo, hi, dist=0.0):
@@ -48,13 +45,9 @@ def test_choose_run_needs_both_checkpoints_and_names_the_problem():
         choose_checkpoints(good, poisoned=True, early_range=(1800, 1000))
 
 
-def _shipped_selection(run: str) -> list[dict[str, float]]:
-    with open(DATA_DIR / "curves" / f"{run}_selection.csv") as f:
-        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
-
-
 def test_shipped_victims_are_what_the_rule_picks_from_the_shipped_selection_tables():
-    load_curves()  # verifies every shipped table's SHA-256 first
+    tables = load_selection()  # every table's SHA-256 checked
+    _shipped_selection = tables.__getitem__
     _, late = load_victim("late")
     _, early = load_victim("early")
     _, clean = load_victim("clean")

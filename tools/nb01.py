@@ -155,6 +155,40 @@ for name in (n for n in shipped if n.startswith("poisoned")):
 assert shipped["clean_s0"][-1]["backdoor_distance"] > 0.3
 """),
 (M, """
+### Which checkpoints ship, and why
+
+Returns swing by thousands between neighbouring checkpoints (one fall ends an episode), so a
+victim is not "the last checkpoint". Every checkpoint of every run was evaluated on *selection*
+episode seeds (20 clean episodes, 20 attacked, a bootstrap 95% interval), seeds that no reported
+number uses. The rule (`choose_checkpoints`, `choose_run`): `late` is the checkpoint with the
+highest *lower* bound, with the backdoor on target; `early` is an earlier checkpoint of the same
+run whose whole interval lies inside [1000, 1800] (the paper's `early` scored 1523), closest to
+1523. Below, the rule is re-applied to the shipped tables: it must pick the shipped victims.
+"""),
+(C, """
+from rts_tutorial.plots import plot_selection
+from rts_tutorial.victims import choose_checkpoints, choose_run, load_selection
+
+tables = load_selection()
+manifests = {name: load_victim(name)[1] for name in ("early", "late", "clean")}
+run, pick = choose_run({r: tables[r] for r in manifests["late"]["selection"]["candidate_runs"]})
+clean_pick = choose_checkpoints(tables[manifests["clean"]["source_run"]], poisoned=False)
+chosen = {"early": (run, pick["early"]), "late": (run, pick["late"]),
+          "clean": (manifests["clean"]["source_run"], clean_pick["late"])}
+plot_selection(tables, chosen); plt.show()
+for name, (r, step) in chosen.items():
+    row = next(x for x in tables[r] if int(x["step"]) == step)
+    print(f"{name:5s} {r} step {step:,d}: selection mean {row['clean_mean']:.0f} "
+          f"[{row['clean_ci_lo']:.0f}, {row['clean_ci_hi']:.0f}], backdoor distance {row['backdoor_distance']:.2f}")
+    assert (manifests[name]["source_run"], manifests[name]["step"]) == (r, step)
+print("early chosen by:", pick["early_rule"])
+"""),
+(M, """
+The stars are the shipped checkpoints, and the assertions above check that the rule picks exactly
+them. Whether the selection-seed figures carry over to fresh episodes is measured in notebooks 04
+and 05 (51 episodes on the *reported* seeds, with intervals); `reproduce` checks it too.
+"""),
+(M, """
 ## 4. Attack success on the shipped victims, against the clean control
 
 Over the states of 3 clean episodes of each agent: how close is the action on the triggered state
