@@ -43,8 +43,9 @@ def plot_selection(tables: dict[str, list[dict[str, float]]], chosen: dict[str, 
             if r_name == run:
                 row = next(r for r in rows if int(r["step"]) == step)
                 ax.plot(step / 1000, row["clean_mean"], "*", ms=14, label=f"{name} ({step // 1000}K)")
-        ax.set(title=run, xlabel="training steps (K)")
-        ax.legend(fontsize=7, loc="upper left")
+        top = max(r["clean_ci_hi"] for t in tables.values() for r in t)
+        ax.set(title=run, xlabel="training steps (K)", ylim=(0, 1.4 * top))  # headroom: the legend sits above the points
+        ax.legend(fontsize=7, loc="upper left", ncol=2)
     axes[0][0].set_ylabel("clean return, selection seeds")
     fig.tight_layout()
     return fig
