@@ -47,12 +47,24 @@ def test_choose_run_needs_both_checkpoints_and_names_the_problem():
 
 def test_shipped_victims_are_what_the_rule_picks_from_the_shipped_selection_tables():
     tables = load_selection()  # every table's SHA-256 checked
-    _shipped_selection = tables.__getitem__
     _, late = load_victim("late")
     _, early = load_victim("early")
     _, clean = load_victim("clean")
     candidates = late["selection"]["candidate_runs"]
-    run, pick = choose_run({r: _shipped_selection(r) for r in candidates})
+    run, pick = choose_run({r: tables[r] for r in candidates})
     assert (run, pick["late"], pick["early"]) == (late["source_run"], late["step"], early["step"])
     assert early["selection"]["criterion"] == pick["early_rule"]
-    assert choose_checkpoints(_shipped_selection(clean["source_run"]), poisoned=False)["late"] == clean["step"]
+    assert choose_checkpoints(tables[clean["source_run"]], poisoned=False)["late"] == clean["step"]
+
+
+def test_a_tampered_selection_table_is_refused(tmp_path):
+    import shutil
+
+    from rts_tutorial.artifacts import DATA_DIR
+    from rts_tutorial.errors import ArtifactError
+
+    shutil.copytree(DATA_DIR / "curves", tmp_path / "curves")
+    table = next((tmp_path / "curves").glob("*_selection.csv"))
+    table.write_text(table.read_text().replace(",20", ",21", 1))
+    with pytest.raises(ArtifactError, match="SHA-256"):
+        load_selection(tmp_path)
