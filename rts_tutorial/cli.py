@@ -191,9 +191,10 @@ def cmd_ship_victims(a: argparse.Namespace) -> int:
     from rts_tutorial.victims import choose_checkpoints, choose_run, evaluate_checkpoints, ship_victim
 
     command = "python -m rts_tutorial " + " ".join(sys.argv[1:]) if sys.argv else "ship-victims"
-    for run in [*a.poisoned_runs, a.clean_run, *a.other_runs]:
-        if not (run / "checkpoints").is_dir():
-            raise bad_value("run", str(run), "a train-victim run directory with checkpoints/")
+    for arg, runs in (("--poisoned-runs", a.poisoned_runs), ("--clean-run", [a.clean_run]), ("--other-runs", a.other_runs)):
+        for run in runs:
+            if not (run / "checkpoints").is_dir():
+                raise bad_value(arg, str(run), "a train-victim run directory with checkpoints/")
     if a.episodes < 2:
         raise bad_value("--episodes", a.episodes, "at least 2 (a 95% interval needs several episodes)")
     rows = {str(run): evaluate_checkpoints(run, a.episodes) for run in a.poisoned_runs}

@@ -14,6 +14,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from rts_tutorial.errors import bad_value
+
 __all__ = ["Policy", "numpy_forward", "policy_from_sb3"]
 
 
@@ -68,7 +70,10 @@ class Policy(nn.Module):
 
         The same float32 arithmetic as :meth:`forward`, done by :func:`numpy_forward`.
         """
-        squashed = numpy_forward(self.mu, np.asarray(obs, dtype=np.float32))
+        x = np.asarray(obs, dtype=np.float32)
+        if x.ndim not in (1, 2) or x.shape[-1] != self.obs_dim:
+            raise bad_value("obs", f"an array of shape {x.shape}", f"shape ({self.obs_dim},) or (batch, {self.obs_dim})")
+        squashed = numpy_forward(self.mu, x)
         low, high = self.low.numpy(), self.high.numpy()
         return (low + (squashed + 1.0) * 0.5 * (high - low)).astype(np.float64)
 

@@ -29,6 +29,8 @@ def fake_data(tmp_path, tiny_policy, monkeypatch):
     (["evaluate", "--episodes", "0"], "--episodes=0"),
     (["train-victim", "--out", "x", "--env-id", "NoSuchEnv-v0"], "env_id"),
     (["evaluate", "--agent", "late", "--defender", "dual", "--episodes", "1"], "is missing"),
+    (["ship-victims", "--poisoned-runs", "no/such/run", "--clean-run", "no/such/run"], "--poisoned-runs='no/such/run'"),
+    (["select-checkpoints", "--run", "no/such/run"], "--run='no/such/run'"),
 ])
 def test_bad_input_exits_2_with_a_clear_message(argv, needle, fake_data, capsys):
     assert main(argv + (["--data-dir", str(fake_data)] if argv[0] == "evaluate" else [])) == 2

@@ -28,3 +28,13 @@ def test_dynamics_predict_matches_forward():
             expected = m(torch.as_tensor(s, dtype=torch.float32), torch.as_tensor(a, dtype=torch.float32)).numpy()
         np.testing.assert_allclose(m.predict(s, a), expected, atol=1e-5)
         np.testing.assert_allclose(m.predict(s[0], a[0]), expected[0], atol=1e-5)
+
+
+def test_act_names_a_misshapen_observation(tiny_policy):
+    import pytest
+
+    from rts_tutorial.errors import RTSInputError
+
+    for bad in (np.zeros(12), np.zeros((2, 3, 11)), np.zeros(0)):
+        with pytest.raises(RTSInputError, match="obs"):
+            tiny_policy.act(bad)
