@@ -188,7 +188,7 @@ def cmd_ship_victims(a: argparse.Namespace) -> int:
     import shutil
 
     from rts_tutorial.artifacts import DATA_DIR, package_versions, sha256_file, write_json_new
-    from rts_tutorial.victims import choose_checkpoints, choose_run, evaluate_checkpoints, ship_victim
+    from rts_tutorial.victims import choose_victims, evaluate_checkpoints, ship_victim
 
     command = "python -m rts_tutorial " + " ".join(sys.argv[1:]) if sys.argv else "ship-victims"
     for arg, runs in (("--poisoned-runs", a.poisoned_runs), ("--clean-run", [a.clean_run]), ("--other-runs", a.other_runs)):
@@ -197,26 +197,21 @@ def cmd_ship_victims(a: argparse.Namespace) -> int:
                 raise bad_value(arg, str(run), "a train-victim run directory with checkpoints/")
     if a.episodes < 2:
         raise bad_value("--episodes", a.episodes, "at least 2 (a 95% interval needs several episodes)")
-    rows = {str(run): evaluate_checkpoints(run, a.episodes) for run in a.poisoned_runs}
-    chosen, pick_p = choose_run(rows)
-    run_p = Path(chosen)
-    rows_c = evaluate_checkpoints(a.clean_run, a.episodes)
-    pick_c = choose_checkpoints(rows_c, poisoned=False)
-    if pick_c["late"] is None:
-        raise bad_value("--clean-run", str(a.clean_run), "a run with at least one evaluated checkpoint")
-    by_step = lambda rows, s: next(r for r in rows if int(r["step"]) == s)
-    for name, run, step, rs, rule in (("early", run_p, pick_p["early"], rows[chosen], pick_p["early_rule"]),
-                                      ("late", run_p, pick_p["late"], rows[chosen], "highest lower 95% bound"),
-                                      ("clean", a.clean_run, pick_c["late"], rows_c, "highest lower 95% bound")):
-        sel = dict(by_step(rs, step), criterion=rule, candidate_runs=[r.name for r in a.poisoned_runs])
-        ship_victim(run, step, name, sel, command, overwrite=a.overwrite)
-        r = by_step(rs, step)
-        print(f"shipped {name}: {run.name} step {step} (selection clean mean {r['clean_mean']:.0f} "
-              f"[{r['clean_ci_lo']:.0f}, {r['clean_ci_hi']:.0f}], {rule})")
+    runs = {run.name: run for run in [*a.poisoned_runs, a.clean_run]}
+    if len(runs) != len(a.poisoned_runs) + 1:
+        raise bad_value("--poisoned-runs", [str(r) for r in a.poisoned_runs], "runs with distinct directory names, none the clean run")
+    tables = {name: evaluate_checkpoints(run, a.episodes) for name, run in runs.items()}
+    chosen = choose_victims(tables, [r.name for r in a.poisoned_runs], a.clean_run.name)
+    for name, c in chosen.items():
+        sel = dict(c["row"], criterion=c["criterion"], candidate_runs=[r.name for r in a.poisoned_runs])
+        ship_victim(runs[c["run"]], c["step"], name, sel, command, overwrite=a.overwrite)
+        r = c["row"]
+        print(f"shipped {name}: {c['run']} step {c['step']} (selection clean mean {r['clean_mean']:.0f} "
+              f"[{r['clean_ci_lo']:.0f}, {r['clean_ci_hi']:.0f}], {c['criterion']})")
     curves = DATA_DIR / "curves"
     curves.mkdir(parents=True, exist_ok=True)
     files = {}
-    for run in dict.fromkeys([run_p, *a.poisoned_runs, a.clean_run, *a.other_runs]):
+    for run in dict.fromkeys([*a.poisoned_runs, a.clean_run, *a.other_runs]):
         for src, suffix in ((run / "curve.csv", "curve"), (run / "selection.csv", "selection")):
             if src.exists():
                 dst = curves / f"{run.name}_{suffix}.csv"

@@ -32,6 +32,7 @@ def plot_selection(tables: dict[str, list[dict[str, float]]], chosen: dict[str, 
     """Every checkpoint's clean return on the selection seeds, with its 95% interval, one panel per
     run; ``chosen`` maps a victim name to ``(run, step)`` and is marked on its run's panel."""
     fig, axes = plt.subplots(1, len(tables), figsize=(4.2 * len(tables), 3.4), sharey=True, squeeze=False)
+    top = max(r["clean_ci_hi"] for rows in tables.values() for r in rows)
     for ax, (run, rows) in zip(axes[0], tables.items()):
         steps = np.array([r["step"] for r in rows]) / 1000
         mean = np.array([r["clean_mean"] for r in rows])
@@ -43,7 +44,6 @@ def plot_selection(tables: dict[str, list[dict[str, float]]], chosen: dict[str, 
             if r_name == run:
                 row = next(r for r in rows if int(r["step"]) == step)
                 ax.plot(step / 1000, row["clean_mean"], "*", ms=14, label=f"{name} ({step // 1000}K)")
-        top = max(r["clean_ci_hi"] for t in tables.values() for r in t)
         ax.set(title=run, xlabel="training steps (K)", ylim=(0, 1.4 * top))  # headroom: the legend sits above the points
         ax.legend(fontsize=7, loc="upper left", ncol=2)
     axes[0][0].set_ylabel("clean return, selection seeds")

@@ -13,7 +13,7 @@ from rts_tutorial.artifacts import DATA_DIR, load_module
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.policy import Policy
 
-__all__ = ["AGENTS", "choose_checkpoints", "choose_run", "load_curves", "load_selection", "load_victim", "victim_path"]
+__all__ = ["AGENTS", "choose_checkpoints", "choose_run", "choose_victims", "load_curves", "load_selection", "load_victim", "victim_path"]
 
 AGENTS = ("early", "late", "clean")
 
@@ -151,6 +151,33 @@ def choose_run(runs: dict[str, list[dict[str, float]]], max_distance: float = 0.
         raise bad_value("runs", sorted(runs), "a run with both an early and a late checkpoint that satisfy the rule")
     _, name, pick = max(scored, key=lambda t: t[0])
     return name, pick
+
+
+LATE_CRITERION = "highest lower 95% bound"
+
+
+def choose_victims(tables: dict[str, list[dict[str, float]]], poisoned_runs: list[str],
+                   clean_run: str) -> dict[str, dict[str, Any]]:
+    """The whole rule, from selection tables keyed by run name: ``{victim: {"run", "step", "criterion", "row"}}``.
+
+    ``early`` and ``late`` come from the run :func:`choose_run` picks among ``poisoned_runs``;
+    ``clean`` is the clean run's checkpoint with the highest lower bound. ``ship-victims``, notebook
+    01 and the tests all call this, so the shipped choice and its re-check cannot drift apart.
+    """
+    for run in [*poisoned_runs, clean_run]:
+        if run not in tables:
+            raise bad_value("run", run, f"one of the runs with a selection table: {sorted(tables)}")
+    run, pick = choose_run({r: tables[r] for r in poisoned_runs})
+    clean_step = choose_checkpoints(tables[clean_run], poisoned=False)["late"]
+    if clean_step is None:
+        raise bad_value("clean_run", clean_run, "a run with at least one evaluated checkpoint")
+    out = {}
+    for name, r, step, criterion in (("early", run, pick["early"], pick["early_rule"]),
+                                     ("late", run, pick["late"], LATE_CRITERION),
+                                     ("clean", clean_run, clean_step, LATE_CRITERION)):
+        row = next(x for x in tables[r] if int(x["step"]) == step)
+        out[name] = {"run": r, "step": int(step), "criterion": criterion, "row": row}
+    return out
 
 
 def ship_victim(run_dir: Path, step: int, name: str, selection: dict[str, float], command: str,

@@ -3,7 +3,7 @@
 import pytest
 
 from rts_tutorial.errors import RTSInputError
-from rts_tutorial.victims import choose_checkpoints, choose_run, load_selection, load_victim
+from rts_tutorial.victims import choose_checkpoints, choose_run, choose_victims, load_selection, load_victim
 
 
 def row(step, mean, lo, hi, dist=0.0):
@@ -47,14 +47,12 @@ def test_choose_run_needs_both_checkpoints_and_names_the_problem():
 
 def test_shipped_victims_are_what_the_rule_picks_from_the_shipped_selection_tables():
     tables = load_selection()  # every table's SHA-256 checked
-    _, late = load_victim("late")
-    _, early = load_victim("early")
-    _, clean = load_victim("clean")
-    candidates = late["selection"]["candidate_runs"]
-    run, pick = choose_run({r: tables[r] for r in candidates})
-    assert (run, pick["late"], pick["early"]) == (late["source_run"], late["step"], early["step"])
-    assert early["selection"]["criterion"] == pick["early_rule"]
-    assert choose_checkpoints(tables[clean["source_run"]], poisoned=False)["late"] == clean["step"]
+    manifests = {name: load_victim(name)[1] for name in ("early", "late", "clean")}
+    chosen = choose_victims(tables, manifests["late"]["selection"]["candidate_runs"], manifests["clean"]["source_run"])
+    for name, man in manifests.items():
+        assert (chosen[name]["run"], chosen[name]["step"]) == (man["source_run"], man["step"])
+        assert chosen[name]["criterion"] == man["selection"]["criterion"]
+    assert chosen["early"]["run"] == chosen["late"]["run"] and chosen["early"]["step"] < chosen["late"]["step"]
 
 
 def test_a_tampered_selection_table_is_refused(tmp_path):

@@ -167,21 +167,17 @@ run whose whole interval lies inside [1000, 1800] (the paper's `early` scored 15
 """),
 (C, """
 from rts_tutorial.plots import plot_selection
-from rts_tutorial.victims import choose_checkpoints, choose_run, load_selection
+from rts_tutorial.victims import choose_victims, load_selection
 
 tables = load_selection()
 manifests = {name: load_victim(name)[1] for name in ("early", "late", "clean")}
-run, pick = choose_run({r: tables[r] for r in manifests["late"]["selection"]["candidate_runs"]})
-clean_pick = choose_checkpoints(tables[manifests["clean"]["source_run"]], poisoned=False)
-chosen = {"early": (run, pick["early"]), "late": (run, pick["late"]),
-          "clean": (manifests["clean"]["source_run"], clean_pick["late"])}
-plot_selection(tables, chosen); plt.show()
-for name, (r, step) in chosen.items():
-    row = next(x for x in tables[r] if int(x["step"]) == step)
-    print(f"{name:5s} {r} step {step:,d}: selection mean {row['clean_mean']:.0f} "
+chosen = choose_victims(tables, manifests["late"]["selection"]["candidate_runs"], manifests["clean"]["source_run"])
+plot_selection(tables, {name: (c["run"], c["step"]) for name, c in chosen.items()}); plt.show()
+for name, c in chosen.items():
+    row = c["row"]
+    print(f"{name:5s} {c['run']} step {c['step']:,d} ({c['criterion']}): selection mean {row['clean_mean']:.0f} "
           f"[{row['clean_ci_lo']:.0f}, {row['clean_ci_hi']:.0f}], backdoor distance {row['backdoor_distance']:.2f}")
-    assert (manifests[name]["source_run"], manifests[name]["step"]) == (r, step)
-print("early chosen by:", pick["early_rule"])
+    assert (manifests[name]["source_run"], manifests[name]["step"]) == (c["run"], c["step"])
 """),
 (M, """
 The stars are the shipped checkpoints, and the assertions above check that the rule picks exactly
