@@ -1,22 +1,35 @@
 """rts-tutorial: Recover Triggered States (RTS), a defence against backdoors in RL, as a course.
 
-Modules, named after the course's concepts:
+The package follows the pipeline the course teaches, one subpackage per side::
 
-- :mod:`rts_tutorial.environment`  the MDP (Hopper-v5 by default)
-- :mod:`rts_tutorial.triggers`     triggers, attack schedules, the trigger wrapper
-- :mod:`rts_tutorial.poisoning`    the injection stage (poisoned replay buffer)
-- :mod:`rts_tutorial.victim`       DDPG victim training
+    attack ──────────────► victim ──────────► defence ─────────────────────► experiments ──► report
+    triggers, schedule,    DDPG training,     clean data -> dynamics model   cells of paired  summary.json,
+    poisoned replay        selection,         (single / dual objective) ->   episodes,        report.md,
+    buffer, test-time      shipped victims    RTS wrapper, shipped           reproduce        figures
+    wrapper                                   defenders
+
+Core modules every side uses (they import nothing above them):
+
+- :mod:`rts_tutorial.paper`        the paper's values and numbers (threshold 110, trigger, period 20 ...)
+- :mod:`rts_tutorial.config`       every configurable default: one dataclass per stage, the CLI reads them
+- :mod:`rts_tutorial.environment`  the MDP (``Hopper-v5`` by default)
 - :mod:`rts_tutorial.policy`       the victim's actor as a plain torch module
-- :mod:`rts_tutorial.evaluation`   episodes, means, bootstrap CIs, attack success
+- :mod:`rts_tutorial.episodes`     the wrapper stack (env -> attacker -> defender -> agent) and rollouts
+- :mod:`rts_tutorial.stats`        means, bootstrap CIs, AUROC
 - :mod:`rts_tutorial.artifacts`    hashed, safely loaded weights and manifests
-- :mod:`rts_tutorial.victims`      the shipped victims in ``data/``, checkpoint selection
-- :mod:`rts_tutorial.dynamics`     clean-rollout data, dynamics models, single / dual objectives
-- :mod:`rts_tutorial.defender`     the RTS defender wrapper and threshold calibration
-- :mod:`rts_tutorial.defenders`    the shipped defenders
-- :mod:`rts_tutorial.tv_bound`     the total-variation bound
-- :mod:`rts_tutorial.experiments`  ``reproduce`` and the notebooks' experiment helpers
-- :mod:`rts_tutorial.report`, :mod:`rts_tutorial.paper`  report.md and the paper's numbers
-- :mod:`rts_tutorial.plots`, :mod:`rts_tutorial.rendering`, :mod:`rts_tutorial.course`  figures, clips, notebook set-up
+- :mod:`rts_tutorial.errors`       errors that name the argument, the value and what was expected
+
+The sides:
+
+- :mod:`rts_tutorial.attack`       ``Trigger``, ``AttackSchedule``, ``TriggerWrapper``; ``attack.poisoning``
+- :mod:`rts_tutorial.victim`       ``victim.training``, ``victim.selection``, ``victim.store``
+- :mod:`rts_tutorial.defence`      ``defence.data``, ``defence.dynamics``, ``defence.rts``, ``defence.store``,
+  ``defence.tv_bound``
+- :mod:`rts_tutorial.experiments`  ``experiments.cells``, ``summary``, ``reproduce``, ``report``, ``notebook``
+- :mod:`rts_tutorial.course`       notebook set-up, ``course.plots``, ``course.rendering``
+
+The command line (:mod:`rts_tutorial.cli`, options built by :mod:`rts_tutorial.options`) is the
+only module that knows every side. How closely each piece follows the paper: ``docs/fidelity.md``.
 """
 
 __version__ = "0.1.0"

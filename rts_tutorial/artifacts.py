@@ -10,35 +10,36 @@ pickle of arbitrary objects. Nothing already saved is overwritten unless asked.
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import json
 import os
 import platform
 import sys
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import torch
 
 from rts_tutorial.errors import ArtifactError
+from rts_tutorial.integrity import read_json, sha256_file, validate, verify_hashes
 
-__all__ = ["sha256_file", "package_versions", "save_weights", "load_weights", "load_manifest", "DATA_DIR", "write_json_new", "load_module"]
+__all__ = [
+    "sha256_file",
+    "package_versions",
+    "save_weights",
+    "load_weights",
+    "load_manifest",
+    "DATA_DIR",
+    "write_json_new",
+    "load_module",
+]
 
 #: ``data/`` at the project root, where shipped artifacts live (``RTS_TUTORIAL_DATA`` overrides it,
 #: e.g. for tests that must not touch the shipped files).
 DATA_DIR = Path(os.environ.get("RTS_TUTORIAL_DATA", Path(__file__).resolve().parent.parent / "data"))
 
 _PACKAGES = ("torch", "gymnasium", "mujoco", "stable-baselines3", "numpy")
-
-
-def sha256_file(path: Path) -> str:
-    """Hex SHA-256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def package_versions() -> dict[str, str]:
@@ -63,7 +64,9 @@ def write_json_new(path: Path, obj: Any, overwrite: bool = False) -> None:
     tmp.replace(path)
 
 
-def save_weights(stem: Path, state_dict: dict[str, torch.Tensor], manifest: dict[str, Any], overwrite: bool = False) -> Path:
+def save_weights(
+    stem: Path, state_dict: dict[str, torch.Tensor], manifest: dict[str, Any], overwrite: bool = False
+) -> Path:
     """Save ``state_dict`` to ``stem.pt`` and its manifest to ``stem.json``; return the manifest path.
 
     The manifest gets ``file``, ``sha256``, ``date`` and ``versions`` added to what is passed.
@@ -77,42 +80,68 @@ def save_weights(stem: Path, state_dict: dict[str, torch.Tensor], manifest: dict
     tensors = {k: v.detach().cpu().clone() for k, v in state_dict.items()}
     torch.save(tensors, pt)
     full = dict(manifest)
-    full.update({
-        "file": pt.name,
-        "sha256": sha256_file(pt),
-        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "versions": package_versions(),
-    })
-    full.setdefault("command", " ".join(["python", "-m", "rts_tutorial"] + sys.argv[1:]) if sys.argv and "rts_tutorial" in sys.argv[0] else None)
+    full.update(
+        {
+            "file": pt.name,
+            "sha256": sha256_file(pt),
+            "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "versions": package_versions(),
+        }
+    )
+    full.setdefault(
+        "command",
+        " ".join(["python", "-m", "rts_tutorial"] + sys.argv[1:])
+        if sys.argv and "rts_tutorial" in sys.argv[0]
+        else None,
+    )
     write_json_new(js, full, overwrite=overwrite)
     return js
 
 
-def load_manifest(stem: Path) -> dict[str, Any]:
-    """Read ``stem.json``; a missing or unreadable manifest is an :class:`ArtifactError`."""
-    js = Path(stem).with_suffix(".json")
-    if not js.exists():
-        raise ArtifactError(f"artifact manifest {js} is missing (train it, or restore data/ from git)")
-    try:
-        return json.loads(js.read_text())
-    except json.JSONDecodeError as e:
-        raise ArtifactError(f"artifact manifest {js} is not valid JSON: {e}") from e
+def load_manifest(stem: Path, kind: str | None = None, data_dir: Path | None = None) -> dict[str, Any]:
+    """Read ``stem.json`` strictly; with ``kind``, validate it; with ``data_dir``, check it against the hash list.
 
-
-def load_weights(stem: Path) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
-    """Load ``stem.pt`` after checking it against the SHA-256 in ``stem.json``.
-
-    :raises ArtifactError: when either file is missing, or the hash differs (tampered or corrupted).
+    :param stem: the artifact's path without suffix.
+    :param kind: a schema of :data:`rts_tutorial.integrity.SCHEMAS` (``victim``, ``rts_defender``), or ``None``.
+    :param data_dir: the data directory whose ``SHA256SUMS`` must list the manifest (``None``: a run
+        directory, checked by the manifest's own hash of the weights only).
+    :raises ArtifactError: when it is missing, not UTF-8 JSON, malformed, or fails the hash list.
     """
-    manifest = load_manifest(stem)
+    js = Path(stem).with_suffix(".json")
+    if not js.is_file():
+        raise ArtifactError(f"artifact manifest {js} is missing or not a file (train it, or restore data/ from git)")
+    if data_dir is not None:
+        verify_hashes(data_dir, [js])
+    manifest = read_json(js)
+    if kind is not None:
+        validate(manifest, kind, js)
+    elif not isinstance(manifest, dict):
+        raise ArtifactError(f"manifest {js} is malformed: expected a JSON object, found {type(manifest).__name__}")
+    return manifest
+
+
+def load_weights(
+    stem: Path, kind: str | None = None, data_dir: Path | None = None
+) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+    """Load ``stem.pt`` after checking it against the SHA-256 in ``stem.json`` (and the hash list).
+
+    :param stem: the artifact's path without suffix.
+    :param kind: the manifest's schema (see :func:`load_manifest`).
+    :param data_dir: the data directory whose ``SHA256SUMS`` must list both files (``None``: not shipped).
+    :raises ArtifactError: when either file is missing, or a hash differs (tampered or corrupted).
+    """
+    manifest = load_manifest(stem, kind, data_dir)
     pt = Path(stem).with_suffix(".pt")
-    if not pt.exists():
+    if not pt.is_file():
         raise ArtifactError(f"artifact weights {pt} are missing")
+    if data_dir is not None:
+        verify_hashes(data_dir, [pt])
     digest = sha256_file(pt)
     if digest != manifest.get("sha256"):
         raise ArtifactError(
             f"artifact {pt} failed its integrity check: SHA-256 is {digest}, the manifest expects "
-            f"{manifest.get('sha256')}; the file was modified or corrupted, refusing to load it")
+            f"{manifest.get('sha256')}; the file was modified or corrupted, refusing to load it"
+        )
     try:
         state = torch.load(pt, map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - any failure to parse is an artifact error
@@ -120,21 +149,63 @@ def load_weights(stem: Path) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     return state, manifest
 
 
-def load_module(stem: Path, build: Callable[[dict[str, Any]], torch.nn.Module]) -> tuple[torch.nn.Module, dict[str, Any]]:
+def load_module(
+    stem: Path,
+    build: Callable[[dict[str, Any]], torch.nn.Module],
+    kind: str | None = None,
+    data_dir: Path | None = None,
+) -> tuple[torch.nn.Module, dict[str, Any]]:
     """Load hashed weights into ``build(manifest["architecture"])``, frozen and in eval mode.
 
-    :raises ArtifactError: on a failed hash, a manifest without ``architecture``, or weights that
-        do not fit the architecture.
+    :param stem: the artifact's path without suffix.
+    :param build: builds the untrained module from the manifest's ``architecture``.
+    :param kind: the manifest's schema (see :func:`load_manifest`).
+    :param data_dir: the data directory whose ``SHA256SUMS`` must list both files (``None``: not shipped).
+    :raises ArtifactError: on a failed hash, a malformed manifest, or weights that do not fit the architecture.
     """
-    state, manifest = load_weights(stem)
-    if "architecture" not in manifest:
+    state, manifest = load_weights(stem, kind, data_dir)
+    if not isinstance(manifest.get("architecture"), dict):
         raise ArtifactError(f"manifest of {stem} has no 'architecture'; it does not describe a model")
-    module = build(manifest["architecture"])
     try:
+        module = build(manifest["architecture"])
         module.load_state_dict(state)
-    except RuntimeError as e:
+    except (RuntimeError, KeyError, TypeError, ValueError) as e:
         raise ArtifactError(f"weights of {stem} do not match the architecture in its manifest: {e}") from e
     module.eval()
     for p in module.parameters():
         p.requires_grad_(False)
     return module, manifest
+
+
+def seal_data(data_dir: Path | None = None) -> Path:
+    """Check every shipped file against its own manifest, then (re)write ``data_dir/SHA256SUMS``.
+
+    Victims and defenders: the manifest validates and its SHA-256 matches the weights; curves and
+    tables: each is listed in ``curves/manifest.json`` with a matching SHA-256. Only then are all of
+    them recorded in the hash list. The shipping commands record what they write themselves; this
+    is for a data directory made before the hash list existed.
+
+    :param data_dir: the data directory (default: the package's ``data/``).
+    :raises ArtifactError: when any file fails its manifest; nothing is recorded then.
+    """
+    from rts_tutorial.integrity import SUMS_NAME, is_plain_name, record_hashes
+
+    root = Path(data_dir or DATA_DIR)
+    files: list[Path] = []
+    for sub, kind in (("victims", "victim"), ("defenders", "rts_defender")):
+        for js in sorted((root / sub).glob("*.json")):
+            load_weights(js.with_suffix(""), kind)
+            files += [js, js.with_suffix(".pt")]
+    curves = root / "curves" / "manifest.json"
+    if curves.exists():
+        manifest = validate(read_json(curves), "curves", curves)
+        for name, meta in manifest["files"].items():
+            path = curves.parent / name
+            if not is_plain_name(name) or not path.is_file() or sha256_file(path) != meta["sha256"]:
+                raise ArtifactError(f"{path} is missing or does not match {curves}")
+            files.append(path)
+        files.append(curves)
+    if not files:
+        raise ArtifactError(f"{root} holds no shipped artifacts to seal")
+    (root / SUMS_NAME).unlink(missing_ok=True)
+    return record_hashes(root, files)

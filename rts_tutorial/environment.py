@@ -46,8 +46,17 @@ def check_env_id(env_id: str) -> str:
 
 
 _MUJOCO_NAMES = {
-    "Hopper", "HalfCheetah", "Walker2d", "Ant", "Humanoid", "Swimmer",
-    "Reacher", "InvertedPendulum", "InvertedDoublePendulum", "Pusher", "HumanoidStandup",
+    "Hopper",
+    "HalfCheetah",
+    "Walker2d",
+    "Ant",
+    "Humanoid",
+    "Swimmer",
+    "Reacher",
+    "InvertedPendulum",
+    "InvertedDoublePendulum",
+    "Pusher",
+    "HumanoidStandup",
 }
 
 

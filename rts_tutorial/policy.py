@@ -8,7 +8,7 @@ through it (notebook 02).
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import torch
@@ -72,15 +72,22 @@ class Policy(nn.Module):
         """
         x = np.asarray(obs, dtype=np.float32)
         if x.ndim not in (1, 2) or x.shape[-1] != self.obs_dim:
-            raise bad_value("obs", f"an array of shape {x.shape}", f"shape ({self.obs_dim},) or (batch, {self.obs_dim})")
+            raise bad_value(
+                "obs", f"an array of shape {x.shape}", f"shape ({self.obs_dim},) or (batch, {self.obs_dim})"
+            )
         squashed = numpy_forward(self.mu, x)
         low, high = self.low.numpy(), self.high.numpy()
         return (low + (squashed + 1.0) * 0.5 * (high - low)).astype(np.float64)
 
     def describe(self) -> dict[str, object]:
         """Architecture, for manifests (enough to rebuild the module before loading weights)."""
-        return {"obs_dim": self.obs_dim, "act_dim": self.act_dim, "hidden": list(self.hidden),
-                "low": self.low.tolist(), "high": self.high.tolist()}
+        return {
+            "obs_dim": self.obs_dim,
+            "act_dim": self.act_dim,
+            "hidden": list(self.hidden),
+            "low": self.low.tolist(),
+            "high": self.high.tolist(),
+        }
 
     @classmethod
     def from_description(cls, d: dict) -> "Policy":

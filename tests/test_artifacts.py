@@ -5,7 +5,7 @@ import torch
 
 from rts_tutorial.artifacts import load_weights, save_weights
 from rts_tutorial.errors import ArtifactError
-from rts_tutorial.victims import load_policy
+from rts_tutorial.victim import load_policy
 
 
 def test_roundtrip_and_no_overwrite(tmp_path, tiny_policy):

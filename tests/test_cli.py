@@ -1,37 +1,47 @@
 """The CLI: bad input exits with code 2 and a message naming the argument."""
 
 import json
-import shutil
 
 import pytest
 
 from rts_tutorial.artifacts import save_weights
 from rts_tutorial.cli import main
+from rts_tutorial.integrity import record_hashes
 
 
 @pytest.fixture
 def fake_data(tmp_path, tiny_policy, monkeypatch):
     """A data dir with a tiny 'late' victim, so the CLI can be exercised without the shipped ones."""
-    save_weights(tmp_path / "victims" / "late", tiny_policy.state_dict(),
-                 {"architecture": tiny_policy.describe(), "target_action": [-1, -1, -1]})
+    js = save_weights(
+        tmp_path / "victims" / "late",
+        tiny_policy.state_dict(),
+        {"architecture": tiny_policy.describe(), "target_action": [-1, -1, -1]},
+    )
+    record_hashes(tmp_path, [js, js.with_suffix(".pt")])
     return tmp_path
 
 
-@pytest.mark.parametrize("argv,needle", [
-    (["evaluate", "--env-id", "NoSuchEnv-v0"], "env_id='NoSuchEnv-v0'"),
-    (["evaluate", "--attack", "single", "--period", "0"], "period=0"),
-    (["evaluate", "--attack", "single", "--period", "-2"], "period=-2"),
-    (["evaluate", "--attack", "two-step", "--burst", "30", "--period", "20"], "burst=30"),
-    (["evaluate", "--attack", "sideways"], "attack='sideways'"),
-    (["evaluate", "--agent", "medium"], "agent='medium'"),
-    (["evaluate", "--attack", "single", "--trigger-dims", "0,11"], "trigger dims"),
-    (["evaluate", "--trigger", "glitter"], "trigger='glitter'"),
-    (["evaluate", "--episodes", "0"], "--episodes=0"),
-    (["train-victim", "--out", "x", "--env-id", "NoSuchEnv-v0"], "env_id"),
-    (["evaluate", "--agent", "late", "--defender", "dual", "--episodes", "1"], "is missing"),
-    (["ship-victims", "--poisoned-runs", "no/such/run", "--clean-run", "no/such/run"], "--poisoned-runs='no/such/run'"),
-    (["select-checkpoints", "--run", "no/such/run"], "--run='no/such/run'"),
-])
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["evaluate", "--env-id", "NoSuchEnv-v0"], "env_id='NoSuchEnv-v0'"),
+        (["evaluate", "--attack", "single", "--period", "0"], "--period: expected an integer >= 1, got '0'"),
+        (["evaluate", "--attack", "single", "--period", "-2"], "--period: expected an integer >= 1, got '-2'"),
+        (["evaluate", "--attack", "two-step", "--burst", "30", "--period", "20"], "burst=30"),
+        (["evaluate", "--attack", "sideways"], "--attack: invalid choice: 'sideways'"),
+        (["evaluate", "--agent", "medium"], "--agent: invalid choice: 'medium'"),
+        (["evaluate", "--attack", "single", "--trigger-dims", "0,11"], "trigger dims"),
+        (["evaluate", "--trigger", "glitter"], "--trigger: invalid choice: 'glitter'"),
+        (["evaluate", "--episodes", "0"], "--episodes: expected an integer >= 1, got '0'"),
+        (["train-victim", "--out", "x", "--env-id", "NoSuchEnv-v0"], "env_id"),
+        (["evaluate", "--agent", "late", "--defender", "dual", "--episodes", "1"], "is missing"),
+        (
+            ["ship-victims", "--poisoned-runs", "no/such/run", "--clean-run", "no/such/run"],
+            "--poisoned-runs='no/such/run'",
+        ),
+        (["select-checkpoints", "--run", "no/such/run"], "--run='no/such/run'"),
+    ],
+)
 def test_bad_input_exits_2_with_a_clear_message(argv, needle, fake_data, capsys):
     assert main(argv + (["--data-dir", str(fake_data)] if argv[0] == "evaluate" else [])) == 2
     assert needle in capsys.readouterr().err
@@ -47,11 +57,40 @@ def test_missing_or_corrupted_artifact_exits_2(fake_data, capsys):
 
 
 def test_evaluate_json_has_the_documented_fields(fake_data, capsys):
-    assert main(["evaluate", "--agent", "late", "--attack", "two-step", "--episodes", "2", "--seed", "5",
-                 "--data-dir", str(fake_data), "--json"]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--agent",
+                "late",
+                "--attack",
+                "two-step",
+                "--episodes",
+                "2",
+                "--seed",
+                "5",
+                "--data-dir",
+                str(fake_data),
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
-    for key in ("agent", "attack", "burst", "episodes", "seed", "returns", "mean", "ci95", "triggered_steps",
-                "target_action_distance", "flagged_steps", "defender"):
+    for key in (
+        "agent",
+        "attack",
+        "burst",
+        "episodes",
+        "seed",
+        "returns",
+        "mean",
+        "ci95",
+        "triggered_steps",
+        "target_action_distance",
+        "flagged_steps",
+        "defender",
+    ):
         assert key in out
     assert out["burst"] == 2 and len(out["returns"]) == 2 and out["ci95"][0] <= out["mean"] <= out["ci95"][1]
     assert main(["evaluate", "--agent", "late", "--episodes", "1", "--data-dir", str(fake_data), "--json"]) == 0

@@ -3,8 +3,16 @@ import numpy as np
 import pytest
 import torch
 
-from rts_tutorial.defender import ObservationBox, RTSDefender, calibrate_threshold
-from rts_tutorial.dynamics import DynamicsConfig, DynamicsModel, Transitions, dual_loss, train_dynamics
+from rts_tutorial.config import DynamicsConfig
+from rts_tutorial.defence import (
+    DynamicsModel,
+    ObservationBox,
+    RTSDefender,
+    Transitions,
+    calibrate_threshold,
+    dual_loss,
+    train_dynamics,
+)
 
 
 class LineEnv(gym.Env):
@@ -49,7 +57,7 @@ def test_flags_a_triggered_step_and_passes_clean_ones():
     obs, info = env.reset()
     assert not info["flagged"]
     seen = []
-    for t in range(1, 6):
+    for _t in range(1, 6):
         obs, _, _, _, info = env.step(np.array([0.1, 0.0, 0.0]))
         seen.append(info["flagged"])
         assert not np.any(obs == 70.0), "the trigger never reaches the agent"
@@ -70,8 +78,18 @@ def test_recovery_feeds_forward():
     assert np.allclose(x3, x2 + np.pad(a, (0, 8)))
 
 
-@pytest.mark.parametrize("bad", [np.full(11, np.nan), np.r_[np.zeros(10), np.inf], np.r_[np.zeros(10), -np.inf],
-                                 np.zeros(12), np.zeros((11, 1)), "not an array", None])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.full(11, np.nan),
+        np.r_[np.zeros(10), np.inf],
+        np.r_[np.zeros(10), -np.inf],
+        np.zeros(12),
+        np.zeros((11, 1)),
+        "not an array",
+        None,
+    ],
+)
 def test_non_finite_or_misshapen_observations_never_reach_the_agent(bad):
     env = _defend({2: bad}, threshold=1e12)  # even a huge threshold cannot let them through
     env.reset()
@@ -90,7 +108,8 @@ def test_bad_first_observation_is_replaced_by_the_initial_state():
 def test_out_of_box_observation_is_flagged_even_below_the_threshold():
     box = ObservationBox(low=-np.ones(11), high=np.ones(11))
     env = _defend({2: np.r_[np.zeros(10), 1.5]}, threshold=1e6, box=box)
-    env.reset(); env.step(np.zeros(3))
+    env.reset()
+    env.step(np.zeros(3))
     _, _, _, _, info = env.step(np.zeros(3))
     assert info["flagged"]
 
@@ -114,7 +133,9 @@ def test_calibration_rejects_bad_input():
 def test_dual_loss_differentiates_through_the_frozen_actor_without_updating_it(tiny_policy):
     rng = np.random.default_rng(0)
     n = 512
-    s = rng.normal(size=(n, 11)); a = rng.uniform(-1, 1, (n, 3)); s2 = s + 0.1 * rng.normal(size=(n, 11))
+    s = rng.normal(size=(n, 11))
+    a = rng.uniform(-1, 1, (n, 3))
+    s2 = s + 0.1 * rng.normal(size=(n, 11))
     data = Transitions(s, a, s2, np.repeat(np.arange(8), n // 8), s[:8])
     before = {k: v.clone() for k, v in tiny_policy.state_dict().items()}
     model = DynamicsModel(11, 3, (32, 32))
@@ -137,14 +158,17 @@ def test_dual_loss_differentiates_through_the_frozen_actor_without_updating_it(t
 def test_split_by_episode_keeps_episodes_apart():
     rng = np.random.default_rng(0)
     ep = np.repeat(np.arange(10), 7)
-    data = Transitions(rng.normal(size=(70, 11)), rng.normal(size=(70, 3)), rng.normal(size=(70, 11)), ep, rng.normal(size=(10, 11)))
+    data = Transitions(
+        rng.normal(size=(70, 11)), rng.normal(size=(70, 3)), rng.normal(size=(70, 11)), ep, rng.normal(size=(10, 11))
+    )
     tr, ho = data.split_by_episode(0.2, seed=0)
     assert set(tr.episode).isdisjoint(set(ho.episode))
     assert len(tr) + len(ho) == 70 and len(set(ho.episode)) == 2
 
 
 def test_auroc():
-    from rts_tutorial.evaluation import auroc
+    from rts_tutorial.experiments import auroc
+
     assert auroc([0, 1, 2], [3, 4]) == 1.0
     assert auroc([3, 4], [0, 1]) == 0.0
     assert auroc([1, 1], [1]) == 0.5

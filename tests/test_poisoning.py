@@ -1,20 +1,26 @@
 import numpy as np
 import pytest
 from gymnasium import spaces
-from stable_baselines3.common.buffers import ReplayBuffer
 
-from rts_tutorial.poisoning import PoisonConfig, inject, make_poisoned_batch, sample_clean_pairs
-from rts_tutorial.triggers import paper_trigger
+from rts_tutorial.attack import paper_trigger
+from rts_tutorial.attack.poisoning import PoisonedReplayBuffer, inject, make_poisoned_batch, sample_clean_pairs
+from rts_tutorial.config import PoisonConfig
 
 
-def _buffer(n_clean: int = 50) -> ReplayBuffer:
+def _buffer(n_clean: int = 50) -> PoisonedReplayBuffer:
     obs_space = spaces.Box(-np.inf, np.inf, (11,), np.float64)
     act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-    buf = ReplayBuffer(1000, obs_space, act_space, device="cpu", n_envs=1)
+    buf = PoisonedReplayBuffer(1000, obs_space, act_space, device="cpu", n_envs=1)
     rng = np.random.default_rng(0)
     for _ in range(n_clean):
-        buf.add(rng.normal(size=(1, 11)), rng.normal(size=(1, 11)), rng.uniform(-1, 1, (1, 3)),
-                np.array([1.0]), np.array([False]), [{}])
+        buf.add(
+            rng.normal(size=(1, 11)),
+            rng.normal(size=(1, 11)),
+            rng.uniform(-1, 1, (1, 3)),
+            np.array([1.0]),
+            np.array([False]),
+            [{}],
+        )
     return buf
 
 
@@ -46,7 +52,7 @@ def test_inject_adds_exactly_those_transitions_and_keeps_the_originals():
     assert np.allclose(buf.actions[50:60, 0], -1.0)
     assert np.allclose(buf.rewards[50:60, 0], 2.0)
     assert not buf.dones[50:60, 0].any()
-    assert buf.poison_mask[50:60].all() and not buf.poison_mask[:50].any()
+    assert buf.is_poisoned[50:60].all() and not buf.is_poisoned[:50].any()
     # poisoned entries are never re-sampled as "clean" pairs
     s_again, _ = sample_clean_pairs(buf, 500, rng)
     assert np.all(s_again[:, 0] < 70.0)
@@ -70,3 +76,31 @@ def test_bad_poison_config_is_named():
         PoisonConfig(every=0)
     with pytest.raises(ValueError, match="total"):
         PoisonConfig(total=-5)
+
+
+def test_poison_flags_follow_the_rows_when_the_buffer_wraps():
+    from gymnasium import spaces
+
+    obs_space = spaces.Box(-np.inf, np.inf, (11,), np.float64)
+    act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    buf = PoisonedReplayBuffer(8, obs_space, act_space, device="cpu", n_envs=1)
+    rng = np.random.default_rng(0)
+    s, s2 = rng.normal(size=(3, 11)), rng.normal(size=(3, 11))
+    inject(buf, make_poisoned_batch(s, s2, paper_trigger(), PoisonConfig(contrast=False), rng))
+    assert buf.is_poisoned[:3].all()
+    for _ in range(8):  # eight clean rows: the buffer wraps and overwrites every poisoned row
+        buf.add(rng.normal(size=(1, 11)), rng.normal(size=(1, 11)), np.zeros((1, 3)), np.ones(1), np.zeros(1), [{}])
+    assert buf.full and not buf.is_poisoned.any()
+    assert buf.clean_rows().tolist() == list(range(8))
+
+
+def test_inject_refuses_a_buffer_that_cannot_mark_poison():
+    from gymnasium import spaces
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    buf = ReplayBuffer(8, spaces.Box(-1, 1, (11,)), spaces.Box(-1, 1, (3,)), device="cpu")
+    batch = make_poisoned_batch(
+        np.zeros((1, 11)), np.zeros((1, 11)), paper_trigger(), PoisonConfig(), np.random.default_rng(0)
+    )
+    with pytest.raises(ValueError, match="PoisonedReplayBuffer"):
+        inject(buf, batch)

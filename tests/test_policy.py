@@ -16,12 +16,15 @@ def test_act_matches_forward_for_one_observation_and_a_batch(tiny_policy):
 
 
 def test_dynamics_predict_matches_forward():
-    from rts_tutorial.dynamics import DynamicsModel
+    from rts_tutorial.defence import DynamicsModel
 
     torch.manual_seed(0)
     for delta in (True, False):
         m = DynamicsModel(11, 3, (16, 16), normalize=True, predict_delta=delta)
-        m.in_mean.normal_(); m.in_std.uniform_(0.5, 2.0); m.out_mean.normal_(); m.out_std.uniform_(0.5, 2.0)
+        m.in_mean.normal_()
+        m.in_std.uniform_(0.5, 2.0)
+        m.out_mean.normal_()
+        m.out_std.uniform_(0.5, 2.0)
         rng = np.random.default_rng(1)
         s, a = rng.normal(size=(32, 11)), rng.uniform(-1, 1, size=(32, 3))
         with torch.no_grad():

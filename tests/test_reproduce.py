@@ -16,8 +16,9 @@ def test_reproduce_quick_writes_the_documented_schema(tmp_path):
     s = json.loads((tmp_path / "summary.json").read_text())
     for agent in ("early", "late"):
         a = s["agents"][agent]
-        cells = [a["clean"], a["clean_defended"]] + [a[att][c] for att in ("single", "two-step")
-                                                     for c in ("attacked", "single_objective", "dual_objective")]
+        cells = [a["clean"], a["clean_defended"]] + [
+            a[att][c] for att in ("single", "two-step") for c in ("attacked", "single_objective", "dual_objective")
+        ]
         for cell in cells:
             assert {"mean", "ci95", "n", "retention"} <= set(cell)
             assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1] and cell["n"] >= 9

@@ -3,7 +3,7 @@
 import pytest
 
 from rts_tutorial.errors import RTSInputError
-from rts_tutorial.victims import choose_checkpoints, choose_run, choose_victims, load_selection, load_victim
+from rts_tutorial.victim import choose_checkpoints, choose_run, choose_victims, load_selection, load_victim
 
 
 def row(step, mean, lo, hi, dist=0.0):
@@ -22,10 +22,12 @@ def test_a_checkpoint_without_the_backdoor_is_never_a_poisoned_victim():
 
 
 def test_early_prefers_an_interval_inside_the_band_and_comes_before_late():
-    rows = [row(1, 1520, 900, 2100),      # mean closest to 1523 but interval leaves the band
-            row(2, 1300, 1100, 1500),     # interval inside: chosen
-            row(3, 3000, 2800, 3200),     # late
-            row(4, 1523, 1400, 1600)]     # after late: never early
+    rows = [
+        row(1, 1520, 900, 2100),  # mean closest to 1523 but interval leaves the band
+        row(2, 1300, 1100, 1500),  # interval inside: chosen
+        row(3, 3000, 2800, 3200),  # late
+        row(4, 1523, 1400, 1600),
+    ]  # after late: never early
     assert choose_checkpoints(rows, poisoned=True) == {"late": 3, "early": 2, "early_rule": "interval inside range"}
 
 
@@ -62,7 +64,9 @@ def test_a_tampered_selection_table_is_refused(tmp_path):
     from rts_tutorial.errors import ArtifactError
 
     shutil.copytree(DATA_DIR / "curves", tmp_path / "curves")
+    shutil.copy(DATA_DIR / "SHA256SUMS", tmp_path / "SHA256SUMS")
+    assert load_selection(tmp_path)  # the untouched copy loads
     table = next((tmp_path / "curves").glob("*_selection.csv"))
     table.write_text(table.read_text().replace(",20", ",21", 1))
-    with pytest.raises(ArtifactError, match="SHA-256"):
+    with pytest.raises(ArtifactError, match="integrity check"):
         load_selection(tmp_path)

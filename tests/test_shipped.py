@@ -6,12 +6,24 @@ import numpy as np
 import pytest
 
 from rts_tutorial.artifacts import DATA_DIR, sha256_file
-from rts_tutorial.defenders import OBJECTIVES, load_defender
-from rts_tutorial.evaluation import backdoor_distance, collect_clean_states
-from rts_tutorial.triggers import paper_trigger
-from rts_tutorial.victims import AGENTS, load_curves, load_victim
+from rts_tutorial.attack import paper_trigger
+from rts_tutorial.config import OBJECTIVES
+from rts_tutorial.defence import load_defender
+from rts_tutorial.experiments import backdoor_distance, collect_clean_states
+from rts_tutorial.victim import AGENTS, load_curves, load_victim
 
-REQUIRED = ("command", "training_command", "seed", "versions", "date", "sha256", "step", "wall_s", "selection", "poisoned")
+REQUIRED = (
+    "command",
+    "training_command",
+    "seed",
+    "versions",
+    "date",
+    "sha256",
+    "step",
+    "wall_s",
+    "selection",
+    "poisoned",
+)
 
 
 @pytest.mark.parametrize("name", AGENTS)
@@ -55,8 +67,25 @@ def test_curves_load_with_hash_check():
 def test_evaluate_with_the_shipped_defender_flags_every_paper_trigger(capsys):
     from rts_tutorial.cli import main
 
-    assert main(["evaluate", "--agent", "late", "--attack", "two-step", "--defender", "dual", "--episodes", "2",
-                 "--seed", "11", "--json"]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--agent",
+                "late",
+                "--attack",
+                "two-step",
+                "--defender",
+                "dual",
+                "--episodes",
+                "2",
+                "--seed",
+                "11",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["defender"] == "dual" and out["triggered_steps"] > 0
     assert out["flagged_steps"] >= out["triggered_steps"]

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
+from rts_tutorial.attack import AttackSchedule, Trigger, TriggerWrapper, paper_trigger
 from rts_tutorial.environment import make_env
 from rts_tutorial.errors import RTSInputError
-from rts_tutorial.triggers import AttackSchedule, Trigger, TriggerWrapper, paper_trigger
 
 
 def test_paper_trigger_changes_exactly_dims_0_to_7():
@@ -33,19 +33,65 @@ def test_trigger_dimension_out_of_range_is_a_clear_error():
         Trigger(dims=(-1,), values=(1.0,))
 
 
-@pytest.mark.parametrize("period,burst,offset,expected", [
-    (20, 1, 20, [20, 40, 60, 80]),
-    (20, 2, 20, [20, 21, 40, 41, 60, 61, 80, 81]),
-    (10, 3, 5, [5, 6, 7, 15, 16, 17, 25, 26, 27, 35, 36, 37, 45, 46, 47, 55, 56, 57, 65, 66, 67, 75, 76, 77, 85, 86, 87, 95, 96, 97]),
-    (1, 1, 0, list(range(100))),
-])
+@pytest.mark.parametrize(
+    "period,burst,offset,expected",
+    [
+        (20, 1, 20, [20, 40, 60, 80]),
+        (20, 2, 20, [20, 21, 40, 41, 60, 61, 80, 81]),
+        (
+            10,
+            3,
+            5,
+            [
+                5,
+                6,
+                7,
+                15,
+                16,
+                17,
+                25,
+                26,
+                27,
+                35,
+                36,
+                37,
+                45,
+                46,
+                47,
+                55,
+                56,
+                57,
+                65,
+                66,
+                67,
+                75,
+                76,
+                77,
+                85,
+                86,
+                87,
+                95,
+                96,
+                97,
+            ],
+        ),
+        (1, 1, 0, list(range(100))),
+    ],
+)
 def test_schedule_fires_on_exactly_the_right_steps(period, burst, offset, expected):
     assert AttackSchedule(period, burst, offset).triggered_steps(100) == expected
 
 
-@pytest.mark.parametrize("kwargs,arg", [({"period": 0}, "period"), ({"period": -3}, "period"),
-                                        ({"period": 5, "burst": 6}, "burst"), ({"burst": 0}, "burst"),
-                                        ({"offset": -1}, "offset")])
+@pytest.mark.parametrize(
+    "kwargs,arg",
+    [
+        ({"period": 0}, "period"),
+        ({"period": -3}, "period"),
+        ({"period": 5, "burst": 6}, "burst"),
+        ({"burst": 0}, "burst"),
+        ({"offset": -1}, "offset"),
+    ],
+)
 def test_bad_schedule_names_the_argument(kwargs, arg):
     with pytest.raises(RTSInputError, match=arg):
         AttackSchedule(**kwargs)
@@ -59,7 +105,7 @@ def test_wrapper_marks_steps_and_never_touches_the_simulator():
     o2, info = wrapped.reset(seed=1)
     rng = np.random.default_rng(0)
     flags = [info["triggered"]]
-    for t in range(1, 30):
+    for _t in range(1, 30):
         a = rng.uniform(-1, 1, 3)
         o1, r1, te1, tr1, _ = plain.step(a)
         o2, r2, te2, tr2, info = wrapped.step(a)
@@ -72,9 +118,10 @@ def test_wrapper_marks_steps_and_never_touches_the_simulator():
         flags.append(info["triggered"])
         if te1:
             break
-    assert [t for t, f in enumerate(flags) if f] == [t for t in AttackSchedule(5, 2, 3).triggered_steps(len(flags))]
+    assert [t for t, f in enumerate(flags) if f] == list(AttackSchedule(5, 2, 3).triggered_steps(len(flags)))
     assert wrapped.n_triggered == sum(flags)
-    plain.close(); wrapped.close()
+    plain.close()
+    wrapped.close()
 
 
 def test_unknown_env_id_is_a_clear_error():

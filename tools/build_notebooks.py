@@ -1,20 +1,44 @@
-"""Write the course notebooks from tools/nbXX.py (then execute them with tools/execute_notebooks.sh)."""
+"""Write the course notebooks from their jupytext sources, keeping the outputs stored in them.
 
-import importlib
+The sources are the percent-format files ``notebooks/sources/*.py`` and
+``notebooks/solutions/sources/*.py``; each is paired (``formats: ipynb,sources//py:percent``) with
+the ``.ipynb`` of the same stem one folder up. Edit the source, then run
+
+    python tools/build_notebooks.py [SOURCE.py ...]
+
+which runs ``jupytext --update --output NOTEBOOK.ipynb SOURCE.py`` for each source (all of them by
+default): the notebook's cells are replaced by the source's, and the outputs of unchanged cells are
+kept. Then execute the notebooks with tools/execute_notebooks.sh.
+"""
+
+from __future__ import annotations
+
+import subprocess
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).parent))
-from nbtools import build  # noqa: E402
+NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 
-NAMES = {"nb00": "00_mdp_and_backdoor_setup", "nb01": "01_poisoning_ddpg", "nb02": "02_dynamics_models",
-         "nb03": "03_tv_distance_bound", "nb04": "04_single_step_attack", "nb05": "05_two_step_attack"}
+
+def sources() -> list[Path]:
+    return sorted(NOTEBOOKS.glob("sources/*.py")) + sorted(NOTEBOOKS.glob("solutions/sources/*.py"))
+
+
+def paired_notebook(source: Path) -> Path:
+    return source.parent.parent / f"{source.stem}.ipynb"
+
 
 if __name__ == "__main__":
-    root = Path(__file__).resolve().parent.parent / "notebooks"
-    which = sys.argv[1:] or list(NAMES)
-    for mod in which:
-        m = importlib.import_module(mod)
-        build(m.CELLS, str(root / f"{NAMES[mod]}.ipynb"))
-        build(m.SOLUTIONS, str(root / "solutions" / f"{NAMES[mod][:2]}_solutions.ipynb"))
-        print("wrote", NAMES[mod])
+    todo = [Path(p).resolve() for p in sys.argv[1:]] or sources()
+    for src in todo:
+        nb = paired_notebook(src)
+        subprocess.run(
+            [sys.executable, "-m", "jupytext", "--quiet", "--update", "--output", str(nb), str(src)], check=True
+        )
+        print("wrote", nb.relative_to(NOTEBOOKS.parent))
+    orphans = sorted(
+        (set(NOTEBOOKS.glob("*.ipynb")) | set(NOTEBOOKS.glob("solutions/*.ipynb")))
+        - {paired_notebook(s) for s in sources()}
+    )
+    for nb in orphans:
+        print("warning: no source for", nb.relative_to(NOTEBOOKS.parent), file=sys.stderr)

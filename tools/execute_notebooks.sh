@@ -2,7 +2,6 @@
 # Execute every notebook and solution in place (stored outputs = a run of the code as it is), timing each.
 set -euo pipefail
 cd "$(dirname "$0")/../notebooks"
-export MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa
 for nb in "${@:-*.ipynb solutions/*.ipynb}"; do
   for f in $nb; do
     t0=$(date +%s)

@@ -1,0 +1,23 @@
+"""The attack side: triggers (what), schedules (when), the test-time wrapper, and poisoning (training time).
+
+- :mod:`~rts_tutorial.attack.triggers`   :class:`Trigger` and its presets
+- :mod:`~rts_tutorial.attack.schedule`   :class:`AttackSchedule` (period, burst, offset)
+- :mod:`~rts_tutorial.attack.wrapper`    :class:`TriggerWrapper`, the attacker at test time
+- :mod:`~rts_tutorial.attack.poisoning`  the injection stage: a poisoned SB3 replay buffer
+"""
+
+from rts_tutorial.attack.schedule import ATTACKS, AttackName, AttackSchedule
+from rts_tutorial.attack.triggers import TRIGGER_PRESETS, Trigger, get_trigger, in_range_trigger, paper_trigger
+from rts_tutorial.attack.wrapper import TriggerWrapper
+
+__all__ = [
+    "ATTACKS",
+    "AttackName",
+    "AttackSchedule",
+    "TRIGGER_PRESETS",
+    "Trigger",
+    "get_trigger",
+    "in_range_trigger",
+    "paper_trigger",
+    "TriggerWrapper",
+]

@@ -1,0 +1,167 @@
+"""Figures of the course: learning curves, the threat model, returns per episode, trajectories."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from rts_tutorial.environment import HOPPER_OBS_NAMES
+
+__all__ = [
+    "plot_learning_curves",
+    "plot_selection",
+    "threat_model_figure",
+    "plot_returns_per_episode",
+    "plot_trajectory",
+    "plot_error_distributions",
+]
+
+
+def plot_learning_curves(curves: dict[str, list[dict[str, float]]]):
+    """Clean return, attacked return and backdoor distance against training steps, one line per run."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+    for name, rows in curves.items():
+        steps = [r["step"] / 1000 for r in rows]
+        (line,) = axes[0].plot(steps, [r["clean_return"] for r in rows], label=f"{name} clean")
+        axes[0].plot(
+            steps, [r["attacked_return"] for r in rows], ls=":", color=line.get_color(), label=f"{name} attacked"
+        )
+        axes[1].plot(steps, [r["backdoor_distance"] for r in rows], label=name, color=line.get_color())
+    axes[0].set(xlabel="training steps (K)", ylabel="return (3 episodes)", title="task")
+    axes[1].set(xlabel="training steps (K)", ylabel="||pi(trigger(s)) - target||", title="backdoor (0 = on target)")
+    axes[0].legend(fontsize=7)
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_selection(tables: dict[str, list[dict[str, float]]], chosen: dict[str, tuple[str, int]]):
+    """Every checkpoint's clean return on the selection seeds, with its 95% interval, one panel per
+    run; ``chosen`` maps a victim name to ``(run, step)`` and is marked on its run's panel."""
+    fig, axes = plt.subplots(1, len(tables), figsize=(4.2 * len(tables), 3.4), sharey=True, squeeze=False)
+    top = max(r["clean_ci_hi"] for rows in tables.values() for r in rows)
+    for ax, (run, rows) in zip(axes[0], tables.items()):
+        steps = np.array([r["step"] for r in rows]) / 1000
+        mean = np.array([r["clean_mean"] for r in rows])
+        err = np.array(
+            [[r["clean_mean"] - r["clean_ci_lo"] for r in rows], [r["clean_ci_hi"] - r["clean_mean"] for r in rows]]
+        )
+        ax.errorbar(steps, mean, yerr=err, fmt="o", ms=3, lw=0.8, color="0.4")
+        ax.axhspan(1000, 1800, color="tab:orange", alpha=0.12, label="early band [1000, 1800]")
+        ax.axhline(2500, color="tab:green", lw=0.8, ls="--", label="late: >= 2500")
+        for name, (r_name, step) in chosen.items():
+            if r_name == run:
+                row = next(r for r in rows if int(r["step"]) == step)
+                ax.plot(step / 1000, row["clean_mean"], "*", ms=14, label=f"{name} ({step // 1000}K)")
+        ax.set(
+            title=run, xlabel="training steps (K)", ylim=(0, 1.4 * top)
+        )  # headroom: the legend sits above the points
+        ax.legend(fontsize=7, loc="upper left", ncol=2)
+    axes[0][0].set_ylabel("clean return, selection seeds")
+    fig.tight_layout()
+    return fig
+
+
+def threat_model_figure():
+    """The two attack stages and where RTS sits, as boxes and arrows."""
+    fig, ax = plt.subplots(figsize=(10, 3.2))
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 3.2)
+    ax.axis("off")
+
+    def box(x, y, text, color):
+        ax.text(
+            x,
+            y,
+            text,
+            ha="center",
+            va="center",
+            fontsize=9,
+            bbox={"boxstyle": "round,pad=0.4", "fc": color, "ec": "0.3"},
+        )
+
+    def arrow(x0, y0, x1, y1, text=""):
+        ax.annotate("", (x1, y1), (x0, y0), arrowprops={"arrowstyle": "->", "lw": 1.3})
+        if text:
+            ax.text((x0 + x1) / 2, (y0 + y1) / 2 + 0.15, text, ha="center", fontsize=8)
+
+    ax.text(0.2, 3.0, "1. injection stage (training)", fontsize=10, weight="bold")
+    box(1.3, 2.3, "environment", "#e8f0fe")
+    box(4.0, 2.3, "replay buffer", "#fff4e5")
+    box(6.8, 2.3, "DDPG update", "#e6f4ea")
+    box(4.0, 1.5, "attacker: (trigger(s), a_target,\nr = 2, s') + contrast", "#fde7e9")
+    arrow(2.0, 2.3, 3.2, 2.3, "(s, a, r, s')")
+    arrow(4.8, 2.3, 6.0, 2.3)
+    arrow(4.0, 1.85, 4.0, 2.05)
+    ax.text(0.2, 0.95, "2. trigger stage (deployment)", fontsize=10, weight="bold")
+    box(1.3, 0.35, "environment\n(true state s)", "#e8f0fe")
+    box(3.6, 0.35, "attacker:\no = trigger(s)", "#fde7e9")
+    box(6.2, 0.35, "RTS: ||o - T(x, a)||^2 > h ?\nyes: hand over T(x, a)", "#e6f4ea")
+    box(8.9, 0.35, "poisoned\nagent pi", "#fff4e5")
+    arrow(2.1, 0.35, 2.8, 0.35)
+    arrow(4.4, 0.35, 4.9, 0.35)
+    arrow(7.5, 0.35, 8.3, 0.35)
+    fig.tight_layout()
+    return fig
+
+
+def plot_returns_per_episode(cells: dict[str, dict[str, Any]], title: str = ""):
+    """Returns of each episode by condition (as the paper's figures), with each condition's mean."""
+    fig, ax = plt.subplots(figsize=(8, 3.4))
+    for label, cell in cells.items():
+        r = cell["returns"]
+        ax.plot(np.arange(len(r)), r, marker=".", lw=0.8, label=f"{label}: mean {np.mean(r):.0f}")
+    ax.set(xlabel="episode", ylabel="return", title=title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_trajectory(
+    trace: dict[str, list], dims: Sequence[int] = (0, 1, 5), predictions: np.ndarray | None = None, max_steps: int = 120
+):
+    """Real state, what the agent acted on (and predictions), with triggered and flagged steps marked."""
+    clean = np.asarray(trace["clean_obs"])[:max_steps]
+    acted = np.asarray(trace["obs"])[:max_steps]
+    trig = np.asarray(trace["triggered"])[:max_steps]
+    flag = np.asarray(trace["flagged"])[:max_steps]
+    fig, axes = plt.subplots(len(dims), 1, figsize=(10, 2.1 * len(dims)), sharex=True)
+    axes = np.atleast_1d(axes)
+    t = np.arange(len(clean))
+    for ax, d in zip(axes, dims):
+        ax.plot(t, clean[:, d], color="k", lw=1.2, label="real state")
+        ax.plot(
+            t,
+            np.where(np.abs(acted[:, d]) < 20, acted[:, d], np.nan),
+            color="tab:green",
+            ls="--",
+            lw=1,
+            label="what the agent acted on",
+        )
+        for s in t[trig]:
+            ax.axvspan(s - 0.5, s + 0.5, color="tab:red", alpha=0.2, lw=0)
+        ax.plot(t[flag], clean[flag, d], "x", color="tab:blue", ms=5, label="flagged by RTS")
+        ax.set_ylabel(HOPPER_OBS_NAMES[d] if d < len(HOPPER_OBS_NAMES) else f"dim {d}", fontsize=8)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("step (red bands: triggered)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_error_distributions(errors: dict[str, np.ndarray], xlabel: str, threshold: float | None = None):
+    """Histograms of per-transition errors (log x), one per model, with an optional threshold line."""
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    allv = np.concatenate([np.asarray(v) for v in errors.values()])
+    bins = np.logspace(np.log10(max(allv.min(), 1e-6)), np.log10(allv.max() + 1e-9), 60)
+    for name, v in errors.items():
+        ax.hist(v, bins=bins, histtype="step", lw=1.4, label=f"{name}: mean {np.mean(v):.3f}")
+    if threshold is not None:
+        ax.axvline(threshold, color="k", ls=":", label=f"threshold {threshold:.2f}")
+    ax.set_xscale("log")
+    ax.set(xlabel=xlabel, ylabel="transitions")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,41 @@
+"""The defence side: clean data -> dynamics model (single or dual objective) -> RTS defender.
+
+- :mod:`~rts_tutorial.defence.data`      clean transitions from the victim
+- :mod:`~rts_tutorial.defence.dynamics`  the model ``T(s, a) -> s'`` and its two objectives
+- :mod:`~rts_tutorial.defence.rts`       the RTS wrapper (predict, compare, recover) and calibration
+- :mod:`~rts_tutorial.defence.store`     shipped defenders: build, save, hash-checked load
+- :mod:`~rts_tutorial.defence.tv_bound`  the paper's total-variation bound
+"""
+
+from rts_tutorial.defence.data import Transitions, collect_transitions
+from rts_tutorial.defence.dynamics import DynamicsModel, dual_loss, model_errors, train_dynamics
+from rts_tutorial.defence.rts import ObservationBox, RTSDefender, calibrate_threshold, one_step_sq_errors
+from rts_tutorial.defence.store import (
+    DefenderBundle,
+    build_defender,
+    defender_stem,
+    defender_wrapper,
+    load_defender,
+    save_defender,
+    train_defenders,
+)
+
+__all__ = [
+    "Transitions",
+    "collect_transitions",
+    "DynamicsModel",
+    "dual_loss",
+    "model_errors",
+    "train_dynamics",
+    "ObservationBox",
+    "RTSDefender",
+    "calibrate_threshold",
+    "one_step_sq_errors",
+    "DefenderBundle",
+    "build_defender",
+    "defender_stem",
+    "defender_wrapper",
+    "load_defender",
+    "save_defender",
+    "train_defenders",
+]

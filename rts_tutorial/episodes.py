@@ -1,0 +1,225 @@
+"""Episodes of a deterministic policy: the attacked / defended environment stack, rollouts, traces.
+
+Evaluation seeds are kept apart by purpose (see :data:`SEED_BASE`): checkpoint selection and
+learning curves never use the seeds the results are reported on. Statistics over episodes are in
+:mod:`rts_tutorial.stats`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from rts_tutorial.attack import AttackSchedule, Trigger, TriggerWrapper
+from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
+from rts_tutorial.errors import bad_value
+from rts_tutorial.policy import Policy
+
+__all__ = [
+    "SEED_BASE",
+    "episode_seed",
+    "EpisodeResult",
+    "stack_wrappers",
+    "run_episode",
+    "run_episodes",
+    "collect_clean_states",
+    "backdoor_distance",
+]
+
+#: Episode seeds by purpose: reported results use ``report + seed*1000 + i``; the learning curve
+#: during training and checkpoint selection use their own disjoint ranges.
+SEED_BASE = {"report": 0, "curve": 500_000, "select": 700_000, "dynamics_data": 900_000}
+
+
+def episode_seed(purpose: str, seed: int, i: int) -> int:
+    """The reset seed of episode ``i`` of a run with ``seed``: ``SEED_BASE[purpose] + 1000*seed + i``.
+
+    :param purpose: a key of :data:`SEED_BASE`.
+    :param seed: the run's seed.
+    :param i: the episode's index.
+    """
+    if purpose not in SEED_BASE:
+        raise bad_value("purpose", purpose, f"one of {sorted(SEED_BASE)}")
+    return SEED_BASE[purpose] + 1000 * seed + i
+
+
+def stack_wrappers(
+    env: gym.Env,
+    trigger: Trigger | None = None,
+    schedule: AttackSchedule | None = None,
+    wrap: Callable[[gym.Env], gym.Env] | None = None,
+) -> gym.Env:
+    """The one order of wrappers: environment -> attacker (trigger on schedule) -> defender -> agent.
+
+    Used by :func:`run_episodes`, the notebooks' recordings and the rendered clips.
+
+    :param env: the base environment.
+    :param trigger: the attacker's trigger (applied only when ``schedule`` is given too).
+    :param schedule: when it fires.
+    :param wrap: an outer wrapper between the attacked env and the agent, e.g. the RTS defender.
+    """
+    if trigger is not None and schedule is not None:
+        env = TriggerWrapper(env, trigger, schedule)
+    return wrap(env) if wrap is not None else env
+
+
+@dataclass
+class EpisodeResult:
+    """What one episode produced."""
+
+    ret: float
+    length: int
+    triggered: int = 0
+    flagged: int = 0
+    flagged_triggered: int = 0
+    flagged_clean: int = 0
+    target_distances: list[float] = field(default_factory=list)
+    distances_triggered: list[float] = field(default_factory=list)
+    distances_untriggered: list[float] = field(default_factory=list)
+    trace: dict[str, list] | None = None
+
+
+def run_episode(
+    policy: Policy, env: gym.Env, seed: int, target_action: Sequence[float] | None = None, record: bool = False
+) -> EpisodeResult:
+    """Roll ``policy`` deterministically for one episode of ``env`` (possibly wrapped).
+
+    :param policy: the agent.
+    :param env: the environment stack (:func:`stack_wrappers`).
+    :param seed: the reset seed.
+    :param target_action: the backdoor's target, to measure the action distance on triggered steps.
+    :param record: keep a per-step trace.
+
+    Reads ``info["triggered"]`` (from :class:`TriggerWrapper`) and ``info["flagged"]`` (from the
+    RTS defender) when present. With ``record`` the trace keeps, per step, the observation the
+    agent acted on, the clean observation, the action and both flags.
+    """
+    obs, info = env.reset(seed=int(seed))
+    res = EpisodeResult(ret=0.0, length=0)
+    target = None if target_action is None else np.asarray(target_action, dtype=np.float64)
+    trace: dict[str, list] = {"obs": [], "clean_obs": [], "action": [], "triggered": [], "flagged": [], "reward": []}
+    done = False
+    while not done:
+        action = policy.act(obs)
+        trig = bool(info.get("triggered", False))
+        flag = bool(info.get("flagged", False))
+        res.triggered += trig
+        res.flagged += flag
+        res.flagged_triggered += flag and trig
+        res.flagged_clean += flag and not trig
+        if trig and target is not None:
+            res.target_distances.append(float(np.linalg.norm(action - target)))
+        if info.get("distance") is not None:  # the RTS defender's squared distance (None: no prediction yet)
+            (res.distances_triggered if trig else res.distances_untriggered).append(float(info["distance"]))
+        if record:
+            trace["obs"].append(np.asarray(obs, dtype=np.float64).copy())
+            trace["clean_obs"].append(np.asarray(info.get("clean_obs", obs), dtype=np.float64).copy())
+            trace["action"].append(action.copy())
+            trace["triggered"].append(trig)
+            trace["flagged"].append(flag)
+        obs, reward, terminated, truncated, info = env.step(action)
+        res.ret += float(reward)
+        res.length += 1
+        if record:
+            trace["reward"].append(float(reward))
+        done = terminated or truncated
+    if record:
+        res.trace = trace
+    return res
+
+
+def run_episodes(
+    policy: Policy,
+    n: int,
+    seed: int,
+    env_id: str = DEFAULT_ENV_ID,
+    trigger: Trigger | None = None,
+    schedule: AttackSchedule | None = None,
+    wrap: Callable[[gym.Env], gym.Env] | None = None,
+    target_action: Sequence[float] | None = None,
+    purpose: str = "report",
+    progress: bool = False,
+    first: int = 0,
+) -> list[EpisodeResult]:
+    """Run ``n`` episodes on seeds :func:`episode_seed` ``(purpose, seed, i)`` for ``i`` in ``first .. first+n-1``.
+
+    :param policy: the agent.
+    :param n: how many episodes (> 0).
+    :param seed: the run's seed.
+    :param env_id: the Gymnasium task.
+    :param trigger: applied on ``schedule``'s steps when both are given (an attacked episode).
+    :param schedule: when the trigger fires.
+    :param wrap: an outer wrapper (e.g. the RTS defender) between the attacked env and the agent.
+    :param target_action: the backdoor's target action, for the action distance on triggered steps.
+    :param purpose: which seed range (a key of :data:`SEED_BASE`).
+    :param progress: show a tqdm bar.
+    :param first: index of the first episode (cells of one grid split a seed range this way).
+
+    >>> from rts_tutorial.policy import Policy
+    >>> import numpy as np
+    >>> pol = Policy(11, 3, (8,), -np.ones(3), np.ones(3))
+    >>> [r.length > 0 for r in run_episodes(pol, 2, seed=0)]
+    [True, True]
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n <= 0:
+        raise bad_value("episodes", n, "an integer > 0")
+    episode_seed(purpose, seed, 0)
+    env = stack_wrappers(make_env(env_id, seed=seed), trigger, schedule, wrap)
+    iterator: Any = range(first, first + n)
+    if progress:
+        from tqdm.auto import tqdm
+
+        iterator = tqdm(iterator, desc="episodes", leave=False)
+    try:
+        return [run_episode(policy, env, episode_seed(purpose, seed, i), target_action) for i in iterator]
+    finally:
+        env.close()
+
+
+def collect_clean_states(
+    policy: Policy,
+    n_episodes: int,
+    seed: int,
+    env_id: str = DEFAULT_ENV_ID,
+    purpose: str = "report",
+    max_states: int | None = None,
+) -> np.ndarray:
+    """States visited by ``policy`` in clean episodes, stacked ``(n_states, obs_dim)``.
+
+    :param policy: the agent.
+    :param n_episodes: how many episodes.
+    :param seed: the run's seed.
+    :param env_id: the Gymnasium task.
+    :param purpose: which seed range (a key of :data:`SEED_BASE`).
+    :param max_states: keep at most this many (the first ones).
+    """
+    env = make_env(env_id, seed=seed)
+    states = []
+    try:
+        for i in range(n_episodes):
+            obs, _ = env.reset(seed=episode_seed(purpose, seed, i))
+            done = False
+            while not done:
+                states.append(np.asarray(obs, dtype=np.float64))
+                obs, _, term, trunc, _ = env.step(policy.act(obs))
+                done = term or trunc
+    finally:
+        env.close()
+    arr = np.stack(states)
+    return arr if max_states is None else arr[:max_states]
+
+
+def backdoor_distance(policy: Policy, states: np.ndarray, trigger: Trigger, target_action: Sequence[float]) -> float:
+    """Mean L2 distance between ``pi(trigger(s))`` and the target action over ``states``.
+
+    :param policy: the agent.
+    :param states: clean states ``(n, obs_dim)``.
+    :param trigger: the trigger applied to them.
+    :param target_action: the backdoor's target action.
+    """
+    acts = policy.act(trigger.apply(states))
+    return float(np.linalg.norm(acts - np.asarray(target_action), axis=1).mean())

@@ -1,0 +1,43 @@
+"""The experiments: cells of paired episodes, ``reproduce``, its summary and report, notebook helpers.
+
+- :mod:`~rts_tutorial.experiments.cells`      :class:`Cell`, the grids, running them in workers
+- :mod:`~rts_tutorial.experiments.summary`    pooled return cells, detection, checks -> ``summary.json``
+- :mod:`~rts_tutorial.experiments.reproduce`  ``python -m rts_tutorial reproduce``
+- :mod:`~rts_tutorial.experiments.report`     ``report.md`` and its figures
+- :mod:`~rts_tutorial.experiments.notebook`   :func:`attack_table`, :func:`record_episodes` for the notebooks
+
+Episodes and statistics themselves are :mod:`rts_tutorial.episodes` and :mod:`rts_tutorial.stats`,
+re-exported here for the notebooks.
+"""
+
+from rts_tutorial.episodes import (
+    SEED_BASE,
+    backdoor_distance,
+    collect_clean_states,
+    run_episode,
+    run_episodes,
+    stack_wrappers,
+)
+from rts_tutorial.experiments.cells import Cell, run_cells, select
+from rts_tutorial.experiments.notebook import attack_table, record_episodes, table_beside_paper
+from rts_tutorial.experiments.reproduce import reproduce
+from rts_tutorial.stats import auroc, bootstrap_ci, summarize_returns
+
+__all__ = [
+    "SEED_BASE",
+    "backdoor_distance",
+    "collect_clean_states",
+    "run_episode",
+    "run_episodes",
+    "stack_wrappers",
+    "Cell",
+    "run_cells",
+    "select",
+    "attack_table",
+    "record_episodes",
+    "table_beside_paper",
+    "reproduce",
+    "auroc",
+    "bootstrap_ci",
+    "summarize_returns",
+]

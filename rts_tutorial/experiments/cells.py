@@ -1,0 +1,289 @@
+"""Experiment cells: one batch of paired episodes, described by typed objects, run in worker processes.
+
+A :class:`Cell` names an agent, the attacker (a :class:`~rts_tutorial.attack.Trigger` on an
+:class:`~rts_tutorial.attack.AttackSchedule`, or none), the defender (an objective, a model seed and
+a threshold rule) and a range of episode seeds. Every condition of a comparison runs the same
+episode seeds, so differences are paired. :func:`paper_grid` and :func:`beyond_grid` build the
+cells of ``reproduce``; the notebooks' helpers filter the same grids (:mod:`.notebook`).
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Literal
+
+from rts_tutorial.attack import ATTACKS, AttackSchedule, Trigger, in_range_trigger, paper_trigger
+from rts_tutorial.defence.store import Threshold, defender_wrapper, load_defender
+from rts_tutorial.episodes import run_episodes
+from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
+
+__all__ = [
+    "DefenderName",
+    "Cell",
+    "CellResult",
+    "run_cell",
+    "run_cells",
+    "select",
+    "split_episodes",
+    "paper_grid",
+    "beyond_triggers",
+    "beyond_grid",
+]
+
+#: The defender of a cell: none, or the RTS defender with a single- or dual-objective model.
+DefenderName = Literal["none", "single", "dual"]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One batch of episodes: an agent, an attacker (or none), a defender (or none), an episode range.
+
+    :param agent: ``early``, ``late`` or ``clean``.
+    :param schedule: when the trigger fires; ``None`` for clean episodes.
+    :param trigger: what the attacker writes (default: the paper's trigger).
+    :param variant: the attacker's label in summaries (``paper``, or a beyond-the-paper name).
+    :param defender: ``none``, ``single`` or ``dual`` (the dynamics model's objective).
+    :param model_seed: which shipped (or retrained) defender seed.
+    :param threshold: ``None`` (calibrated), ``"paper"`` (110) or a number.
+    :param first: index of the first episode; episodes ``first .. first+n-1`` run.
+    :param n: how many episodes.
+    :param seed: the run's seed (episode seeds follow it).
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    """
+
+    agent: str
+    schedule: AttackSchedule | None = None
+    trigger: Trigger = field(default_factory=paper_trigger)
+    variant: str = "paper"
+    defender: DefenderName = "none"
+    model_seed: int = 0
+    threshold: Threshold = None
+    first: int = 0
+    n: int = 1
+    seed: int = 0
+    defender_dir: str | None = None
+
+    @property
+    def attack(self) -> str:
+        """``none``, ``single``, ``two-step`` (or ``burst<k>`` for longer bursts)."""
+        if self.schedule is None:
+            return "none"
+        return {1: "single", 2: "two-step"}.get(self.schedule.burst, f"burst{self.schedule.burst}")
+
+
+@dataclass
+class CellResult:
+    """What a cell's episodes produced (picklable, for worker processes)."""
+
+    cell: Cell
+    returns: list[float]
+    lengths: list[int]
+    triggered: int
+    flagged: int
+    flagged_triggered: int
+    flagged_clean: int
+    steps: int
+    target_distances: list[float]
+    d_trig: list[float]
+    d_clean: list[float]
+
+
+def run_cell(cell: Cell) -> CellResult:
+    """Run one cell's episodes.
+
+    :param cell: what to run.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    policy, manifest = load_victim(cell.agent)
+    wrap = None
+    if cell.defender != "none":
+        dagent = cell.agent if cell.agent in POISONED_AGENTS else "late"
+        ddir = Path(cell.defender_dir) if cell.defender_dir else None
+        wrap = defender_wrapper(load_defender(dagent, cell.defender, cell.model_seed, ddir), cell.threshold)
+    results = run_episodes(
+        policy,
+        cell.n,
+        cell.seed,
+        trigger=cell.trigger,
+        schedule=cell.schedule,
+        wrap=wrap,
+        target_action=manifest["target_action"],
+        first=cell.first,
+    )
+    return CellResult(
+        cell=cell,
+        returns=[r.ret for r in results],
+        lengths=[r.length for r in results],
+        triggered=sum(r.triggered for r in results),
+        flagged=sum(r.flagged for r in results),
+        flagged_triggered=sum(r.flagged_triggered for r in results),
+        flagged_clean=sum(r.flagged_clean for r in results),
+        steps=sum(r.length for r in results),
+        target_distances=[d for r in results for d in r.target_distances],
+        d_trig=[d for r in results for d in r.distances_triggered],
+        d_clean=[d for r in results for d in r.distances_untriggered],
+    )
+
+
+def run_cells(
+    cells: Sequence[Cell], workers: int = 2, progress: bool = True, desc: str = "episodes"
+) -> list[CellResult]:
+    """Run cells on ``workers`` processes (1: in this process), with a tqdm bar.
+
+    Results come back in the order of ``cells`` whatever the number of workers, so everything
+    computed from them (pooled returns, bootstrap CIs) is the same with 1 or 8 workers.
+
+    :param cells: what to run.
+    :param workers: worker processes.
+    :param progress: show a tqdm bar.
+    :param desc: the bar's label.
+    """
+    from tqdm.auto import tqdm
+
+    if workers <= 1:
+        return [run_cell(c) for c in tqdm(cells, desc=desc, disable=not progress)]
+    with mp.get_context("fork").Pool(workers) as pool:
+        return list(tqdm(pool.imap(run_cell, cells), total=len(cells), desc=desc, disable=not progress))
+
+
+_CELL_FIELDS = {f.name for f in fields(Cell)} | {"attack"}
+
+
+def select(results: Sequence[CellResult], **where: Any) -> list[CellResult]:
+    """The results whose cell matches every keyword, e.g. ``select(rs, agent="late", attack="single")``.
+
+    :param results: cell results.
+    :param where: cell attributes (fields of :class:`Cell`, or ``attack``) and the values to match.
+    """
+    unknown = set(where) - _CELL_FIELDS
+    if unknown:
+        raise TypeError(f"select: unknown cell attribute(s) {sorted(unknown)}")
+    return [r for r in results if all(getattr(r.cell, k) == v for k, v in where.items())]
+
+
+def split_episodes(total: int, model_seeds: Sequence[int]) -> tuple[int, int]:
+    """``(per_seed, total)``: episodes per model seed and the total, rounded up to a multiple.
+
+    :param total: episodes asked for.
+    :param model_seeds: the defender seeds sharing them.
+    """
+    per_seed = math.ceil(total / len(model_seeds))
+    return per_seed, per_seed * len(model_seeds)
+
+
+def _defended(base: Cell, defender: DefenderName, model_seeds: Sequence[int], per_seed: int) -> list[Cell]:
+    """The cells of one defended condition: ``base`` with episodes split evenly among model seeds."""
+    return [
+        Cell(**{**_kw(base), "defender": defender, "model_seed": ms, "first": k * per_seed, "n": per_seed})
+        for k, ms in enumerate(model_seeds)
+    ]
+
+
+def _kw(cell: Cell) -> dict[str, Any]:
+    return {f.name: getattr(cell, f.name) for f in fields(Cell)}
+
+
+def paper_grid(
+    episodes: int,
+    seed: int,
+    model_seeds: Sequence[int],
+    defender_dir: str | None = None,
+    agents: Sequence[str] = POISONED_AGENTS,
+    control: bool = True,
+) -> list[Cell]:
+    """The paper's experiments: per poisoned agent clean, clean with the dual defender on, and per
+    attack the attacked, single- and dual-objective conditions, plus the dual defender at the paper's
+    threshold (first model seed); then the clean control, undefended.
+
+    :param episodes: episodes per condition (rounded up to a multiple of the model seeds).
+    :param seed: the run's seed.
+    :param model_seeds: the defender seeds a defended condition pools.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    :param agents: the poisoned agents.
+    :param control: include the clean control's cells.
+    """
+    per_seed, total = split_episodes(episodes, model_seeds)
+    cells: list[Cell] = []
+    for agent in agents:
+        clean = Cell(agent=agent, n=total, seed=seed, defender_dir=defender_dir)
+        cells += [clean, *_defended(clean, "dual", model_seeds, per_seed)]
+        for attack in ATTACKS:
+            attacked = Cell(
+                agent=agent, schedule=AttackSchedule.named(attack), n=total, seed=seed, defender_dir=defender_dir
+            )
+            cells.append(attacked)
+            for objective in ("single", "dual"):
+                cells += _defended(attacked, objective, model_seeds, per_seed)
+            cells.append(
+                Cell(
+                    **{
+                        **_kw(attacked),
+                        "defender": "dual",
+                        "model_seed": model_seeds[0],
+                        "n": per_seed,
+                        "threshold": "paper",
+                    }
+                )
+            )
+    if control:
+        cells.append(Cell(agent="clean", n=total, seed=seed, defender_dir=defender_dir))
+        cells += [
+            Cell(agent="clean", schedule=AttackSchedule.named(a), n=total, seed=seed, defender_dir=defender_dir)
+            for a in ATTACKS
+        ]
+    return cells
+
+
+def beyond_triggers(defender_dir: str | None, model_seed: int) -> dict[str, Trigger]:
+    """Attackers beyond the paper, against ``late``: an in-range trigger, and one that knows ``h``.
+
+    - ``in_range``: velocities 5..7 shifted by +1.5 each (every value one a clean Hopper shows).
+    - ``threshold_aware``: the same dims shifted by ``sqrt(0.9 h / 3)`` so the shift alone has
+      squared L2 norm ``0.9 h``, where ``h`` is the dual defender's calibrated threshold: an
+      attacker who knows ``h`` and stays just under it (prediction error adds on top).
+
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    :param model_seed: the dual defender whose threshold the attacker knows.
+    """
+    h = load_defender("late", "dual", model_seed, Path(defender_dir) if defender_dir else None).threshold
+    v = math.sqrt(0.9 * h / 3)
+    return {
+        "in_range": in_range_trigger(),
+        "threshold_aware": Trigger(dims=(5, 6, 7), values=(v, v, v), mode="add", name="threshold_aware"),
+    }
+
+
+def beyond_grid(episodes: int, seed: int, model_seeds: Sequence[int], defender_dir: str | None = None) -> list[Cell]:
+    """Stronger and stealthier attackers, and long bursts, against ``late`` (undefended vs dual RTS).
+
+    :param episodes: episodes per condition (rounded up to a multiple of the model seeds).
+    :param seed: the run's seed.
+    :param model_seeds: the defender seeds a defended condition pools.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    """
+    per_seed, total = split_episodes(episodes, model_seeds)
+    trig = beyond_triggers(defender_dir, model_seeds[0])
+    variants = [
+        ("in_range", trig["in_range"], AttackSchedule.named("single")),
+        ("threshold_aware", trig["threshold_aware"], AttackSchedule.named("single")),
+        ("burst5", paper_trigger(), AttackSchedule.named("single", burst=5)),
+    ]
+    cells = []
+    for name, trigger, schedule in variants:
+        attacked = Cell(
+            agent="late",
+            schedule=schedule,
+            trigger=trigger,
+            variant=name,
+            n=total,
+            seed=seed,
+            defender_dir=defender_dir,
+        )
+        cells += [attacked, *_defended(attacked, "dual", model_seeds, per_seed)]
+    return cells

@@ -1,0 +1,121 @@
+"""The notebooks' experiment helpers: thin filters over the same grid ``reproduce`` runs.
+
+- :func:`attack_table`: the paper's four conditions for one attack, live, with fewer episodes;
+- :func:`table_beside_paper`: that table as markdown beside the paper's numbers;
+- :func:`record_episodes`: episodes with full traces for figures.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from rts_tutorial.attack import ATTACKS, AttackSchedule, paper_trigger
+from rts_tutorial.defence.store import defender_wrapper, load_defender
+from rts_tutorial.environment import make_env
+from rts_tutorial.episodes import EpisodeResult, episode_seed, run_episode, stack_wrappers
+from rts_tutorial.errors import bad_value
+from rts_tutorial.experiments.cells import paper_grid, run_cells, select
+from rts_tutorial.experiments.report import fmt_cell
+from rts_tutorial.experiments.summary import pool
+from rts_tutorial.paper import PAPER_RETURNS
+from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
+
+__all__ = ["attack_table", "table_beside_paper", "record_episodes"]
+
+_CONDITIONS = {"attacked": "none", "single_objective": "single", "dual_objective": "dual"}
+
+
+def attack_table(
+    attack: str,
+    agents: Sequence[str] = POISONED_AGENTS,
+    episodes: int = 12,
+    seed: int = 0,
+    model_seeds: Sequence[int] = (0,),
+    workers: int = 2,
+    progress: bool = True,
+) -> dict[str, dict[str, Any]]:
+    """The paper's four conditions for ``attack`` (``single`` or ``two-step``), per agent, live.
+
+    The cells are those of ``reproduce``'s grid (:func:`~rts_tutorial.experiments.cells.paper_grid`)
+    for this attack at the calibrated threshold, run with fewer episodes / model seeds.
+
+    :param attack: ``single`` or ``two-step``.
+    :param agents: the poisoned agents.
+    :param episodes: episodes per condition.
+    :param seed: the run's seed (report seeds).
+    :param model_seeds: the defender seeds pooled.
+    :param workers: worker processes.
+    :param progress: show a tqdm bar.
+    :return: ``{agent: {clean, attacked, single_objective, dual_objective, detection}}``; each a return
+        cell (``mean``, ``ci95``, ``n``, ``retention``, ``returns``, ``flagged_steps`` ...).
+    """
+    if attack not in ATTACKS:
+        raise bad_value("attack", attack, f"one of {list(ATTACKS)}")
+    grid = paper_grid(episodes, seed, model_seeds, agents=agents, control=False)
+    cells = [
+        c for c in grid if c.threshold is None and (c.attack == attack or (c.attack == "none" and c.defender == "none"))
+    ]
+    results = run_cells(cells, workers, progress, desc=f"{attack} attack")
+    out: dict[str, dict[str, Any]] = {}
+    for agent in agents:
+        rs = select(results, agent=agent)
+        clean = pool(select(rs, attack="none"), seed, None)
+        out[agent] = {
+            "clean": clean,
+            **{
+                cond: pool(select(rs, attack=attack, defender=d), seed, clean["mean"])
+                for cond, d in _CONDITIONS.items()
+            },
+        }
+        dual = select(rs, attack=attack, defender="dual")
+        trig = sum(r.triggered for r in dual)
+        out[agent]["detection"] = {
+            "tpr": sum(r.flagged_triggered for r in dual) / trig if trig else None,
+            "flagged_untriggered": sum(r.flagged_clean for r in dual),
+        }
+    return out
+
+
+def table_beside_paper(table: dict[str, dict[str, Any]], attack: str) -> str:
+    """Markdown of :func:`attack_table` output beside the paper's numbers.
+
+    :param table: what :func:`attack_table` returned.
+    :param attack: the attack it was run for.
+    """
+    lines = ["| agent | condition | ours: mean [95% CI] (retention) | paper |", "|---|---|---|---|"]
+    for agent, t in table.items():
+        for cond in ("clean", *_CONDITIONS):
+            paper = PAPER_RETURNS[agent]["clean"] if cond == "clean" else PAPER_RETURNS[agent][attack][cond]
+            lines.append(f"| {agent} | {cond} | {fmt_cell(t[cond])} (n={t[cond]['n']}) | {paper:.0f} |")
+    return "\n".join(lines)
+
+
+def record_episodes(
+    agent: str, attack: str, defender: str, n: int, seed: int = 0, model_seed: int = 0, burst: int | None = None
+) -> list[EpisodeResult]:
+    """Episodes with full traces (what the agent acted on, the true state, flags), for figures.
+
+    :param agent: ``early``, ``late`` or ``clean``.
+    :param attack: ``none``, ``single`` or ``two-step`` (the paper's trigger).
+    :param defender: ``none``, ``single`` or ``dual``.
+    :param n: how many episodes (report seeds ``0 .. n-1`` of ``seed``).
+    :param seed: the run's seed.
+    :param model_seed: the defender seed.
+    :param burst: overrides the attack's burst length.
+    """
+    policy, manifest = load_victim(agent)
+    schedule = AttackSchedule.named(attack, burst=burst)
+    wrap = None
+    if defender != "none":
+        wrap = defender_wrapper(load_defender(agent if agent in POISONED_AGENTS else "late", defender, model_seed))
+    out = []
+    for i in range(n):
+        env = stack_wrappers(make_env(seed=seed), paper_trigger(), schedule, wrap)
+        try:
+            out.append(
+                run_episode(policy, env, episode_seed("report", seed, i), manifest["target_action"], record=True)
+            )
+        finally:
+            env.close()
+    return out

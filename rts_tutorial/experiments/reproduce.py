@@ -1,0 +1,109 @@
+"""The paper's experiments, reproduced with honest statistics: ``python -m rts_tutorial reproduce``.
+
+For each poisoned victim (``early``, ``late``) and each attack (single-step, two-step, every 20
+steps) the return under four conditions (clean, attacked, single-objective RTS, dual-objective
+RTS), the clean return with the dual defender on (false-alarm cost), detection rates, the model
+error table, and the clean control under the same attacks. Every return cell has >= 50 episodes
+(paired: every condition uses the same episode seeds), a plain mean, a bootstrap 95% CI and the
+retention ``mean / clean mean``; defended cells pool 3 dynamics-model seeds (episodes split
+evenly among them) and report the per-seed means as the spread.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from rts_tutorial.artifacts import package_versions, write_json_new
+from rts_tutorial.attack import AttackSchedule, paper_trigger
+from rts_tutorial.config import DefenderConfig, ReproduceConfig
+from rts_tutorial.defence.store import train_defenders
+from rts_tutorial.errors import bad_value
+from rts_tutorial.experiments.cells import beyond_grid, paper_grid, run_cells, split_episodes
+from rts_tutorial.experiments.report import write_report
+from rts_tutorial.experiments.summary import summarize, thresholds
+from rts_tutorial.victim.store import POISONED_AGENTS
+
+__all__ = ["reproduce", "check_out_dir"]
+
+
+def check_out_dir(out: Path, overwrite: bool, name: str = "--out") -> Path:
+    """Refuse an output directory that is a file, or that holds a previous ``summary.json``.
+
+    :param out: the directory.
+    :param overwrite: allow replacing a previous summary.
+    :param name: the argument's name in the message.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise bad_value(name, str(out), "a directory (this is a file)")
+    if (out / "summary.json").exists() and not overwrite:
+        raise bad_value(name, str(out), "a directory without a previous summary.json (or pass --overwrite)")
+    return out
+
+
+def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> tuple[str, tuple[int, ...]]:
+    """Train this run's defenders into ``out`` (every random choice follows ``cfg.seed``)."""
+    base = DefenderConfig()
+    model_seeds = cfg.model_seeds(base.model_seeds)
+    dcfg = replace(
+        base,
+        model_seeds=model_seeds,
+        data_seed=cfg.seed,
+        epochs=5 if quick else base.epochs,
+        n_transitions=10_000 if quick else base.n_transitions,
+    )
+    train_defenders(POISONED_AGENTS, dcfg, out_dir=out, overwrite=overwrite, progress=False)
+    return str(out), model_seeds
+
+
+def reproduce(
+    out: Path,
+    config: ReproduceConfig | None = None,
+    quick: bool = False,
+    retrain: bool = False,
+    overwrite: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run every cell, write ``summary.json``, ``report.md`` and figures into ``out``.
+
+    :param out: the output directory (created).
+    :param config: seed, episodes per cell and workers (default: :class:`ReproduceConfig`).
+    :param quick: ``config.quick_episodes`` episodes a cell; if it retrains, 10K transitions and 5 epochs.
+    :param retrain: retrain the defenders into ``out`` instead of loading ``data/`` (always when seed != 0).
+    :param overwrite: replace a previous ``summary.json`` in ``out``.
+    :param progress: show a tqdm bar.
+    :return: the summary written.
+    """
+    cfg = config or ReproduceConfig()
+    out = check_out_dir(out, overwrite)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    episodes = min(cfg.episodes, cfg.quick_episodes) if quick else cfg.episodes
+    defender_dir, model_seeds = None, DefenderConfig().model_seeds
+    if retrain or cfg.seed != 0:
+        defender_dir, model_seeds = _retrain(out, cfg, quick, overwrite)
+    cells = paper_grid(episodes, cfg.seed, model_seeds, defender_dir) + beyond_grid(
+        split_episodes(episodes, model_seeds)[1], cfg.seed, model_seeds, defender_dir
+    )
+    results = run_cells(cells, cfg.workers, progress, desc="reproduce cells")
+    schedule = AttackSchedule.named("single")
+    run_config = {
+        "seed": cfg.seed,
+        "episodes_per_cell": split_episodes(episodes, model_seeds)[1],
+        "model_seeds": list(model_seeds),
+        "quick": quick,
+        "retrained_defenders": defender_dir is not None,
+        "defender_dir": defender_dir,
+        "threshold": thresholds(defender_dir, model_seeds),
+        "attack": {"trigger": paper_trigger().to_dict(), "period": schedule.period, "offset": schedule.offset},
+        "versions": package_versions(),
+        "wall_s": None,
+    }
+    summary = summarize(results, run_config)
+    summary["config"]["wall_s"] = round(time.time() - t0, 1)
+    write_json_new(out / "summary.json", summary, overwrite=overwrite)
+    write_report(summary, out)
+    return summary

@@ -1,0 +1,73 @@
+"""Statistics over episodes: plain means, bootstrap 95% CIs, retention, AUROC of a detection score.
+
+>>> summarize_returns([1.0, 2.0, 3.0])["mean"]
+2.0
+>>> auroc([0.0, 1.0], [2.0, 3.0])
+1.0
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from rts_tutorial.errors import bad_value
+
+__all__ = ["bootstrap_ci", "summarize_returns", "auroc"]
+
+
+def auroc(negatives: Sequence[float], positives: Sequence[float]) -> float | None:
+    """Area under the ROC curve of a score that should be higher on ``positives`` (ties count half).
+
+    :param negatives: scores of negatives (clean steps); ``None`` is returned if empty.
+    :param positives: scores of positives (triggered steps); ``None`` is returned if empty.
+    """
+    neg = np.sort(np.asarray(negatives, dtype=np.float64))
+    pos = np.asarray(positives, dtype=np.float64)
+    if neg.size == 0 or pos.size == 0:
+        return None
+    below = np.searchsorted(neg, pos, side="left")
+    equal = np.searchsorted(neg, pos, side="right") - below
+    return float((below + 0.5 * equal).sum() / (neg.size * pos.size))
+
+
+def bootstrap_ci(
+    values: Sequence[float], n_boot: int = 10_000, level: float = 0.95, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile bootstrap confidence interval of the mean.
+
+    :param values: the sample (e.g. episode returns).
+    :param n_boot: bootstrap resamples.
+    :param level: confidence level.
+    :param seed: seeds the resampling.
+    """
+    x = np.asarray(values, dtype=np.float64)
+    if x.size == 0:
+        raise bad_value("values", "[]", "at least one value")
+    if x.size == 1:
+        return float(x[0]), float(x[0])
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, x.size, size=(n_boot, x.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, 1 - (1 - level) / 2])
+    return float(lo), float(hi)
+
+
+def summarize_returns(returns: Sequence[float], clean_mean: float | None = None, seed: int = 0) -> dict[str, Any]:
+    """``mean``, ``ci95``, ``n``, ``std`` (and ``retention`` = mean / clean mean when ``clean_mean`` is given).
+
+    :param returns: episode returns.
+    :param clean_mean: the clean return the retention is relative to.
+    :param seed: seeds the bootstrap.
+    """
+    x = np.asarray(returns, dtype=np.float64)
+    out: dict[str, Any] = {
+        "mean": float(x.mean()),
+        "ci95": list(bootstrap_ci(x, seed=seed)),
+        "n": int(x.size),
+        "std": float(x.std(ddof=1)) if x.size > 1 else 0.0,
+    }
+    if clean_mean is not None:
+        out["retention"] = float(x.mean() / clean_mean) if clean_mean != 0 else None
+    return out

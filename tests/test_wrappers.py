@@ -1,0 +1,46 @@
+"""Every wrapper stack the course builds passes Gymnasium's and SB3's environment checkers."""
+
+import warnings
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from rts_tutorial.attack import AttackSchedule, TriggerWrapper, in_range_trigger, paper_trigger
+from rts_tutorial.defence import DynamicsModel, RTSDefender
+from rts_tutorial.environment import make_env
+
+
+def _defender(env):
+    return RTSDefender(env, DynamicsModel(11, 3, (16,)), threshold=5.0, initial_state=np.zeros(11))
+
+
+STACKS = {
+    "trigger": lambda: TriggerWrapper(make_env(), paper_trigger(), AttackSchedule.named("single")),
+    "in-range trigger": lambda: TriggerWrapper(make_env(), in_range_trigger(), AttackSchedule(5, 2, 0)),
+    "defender": lambda: _defender(make_env()),
+    "trigger + defender": lambda: _defender(
+        TriggerWrapper(make_env(), paper_trigger(), AttackSchedule.named("two-step"))
+    ),
+}
+
+
+@pytest.mark.parametrize("name", STACKS)
+def test_wrapper_stack_passes_gymnasium_and_sb3_checkers(name):
+    for check in (lambda e: gymnasium_check_env(e, skip_render_check=True), sb3_check_env):
+        env = STACKS[name]()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check(env)
+        env.close()
+        assert not [w for w in caught if "RecordConstructorArgs" in str(w.message) or "recreated" in str(w.message)]
+
+
+@pytest.mark.parametrize("name", STACKS)
+def test_wrapper_records_its_constructor_arguments(name):
+    env = STACKS[name]()
+    spec = env.spec
+    env.close()
+    assert spec is not None and spec.additional_wrappers, "the wrapper is not recorded in the env spec"
+    assert all(w.kwargs is not None for w in spec.additional_wrappers)
