@@ -1,30 +1,79 @@
-"""`reproduce --quick` end to end: the documented summary.json schema, in under 2 minutes."""
+"""`reproduce --quick` end to end: the documented schema, numbers that follow from the episodes,
+the same bytes with 1 and 2 workers, --strict, and no overwrite."""
 
 import json
-import time
 
+import numpy as np
 import pytest
 
 from rts_tutorial.cli import main
+from rts_tutorial.episodes import run_episodes
+from rts_tutorial.victim import load_victim
+
+
+def _without_wall_time(path):
+    s = json.loads(path.read_text())
+    s["config"].pop("wall_s")
+    return s
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Two quick runs, 2 workers (with --strict) and 1 worker; returns (dir2, dir1, exit code of the strict run)."""
+    d2, d1 = tmp_path_factory.mktemp("w2"), tmp_path_factory.mktemp("w1")
+    rc = main(["reproduce", "--quick", "--out", str(d2), "--workers", "2", "--strict"])
+    assert main(["reproduce", "--quick", "--out", str(d1), "--workers", "1"]) == 0
+    return d2, d1, rc
 
 
 @pytest.mark.slow
-def test_reproduce_quick_writes_the_documented_schema(tmp_path):
-    t0 = time.time()
-    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
-    wall = time.time() - t0
-    s = json.loads((tmp_path / "summary.json").read_text())
+def test_reproduce_quick_writes_the_documented_schema(runs):
+    d2, _, _ = runs
+    s = json.loads((d2 / "summary.json").read_text())
     for agent in ("early", "late"):
         a = s["agents"][agent]
         cells = [a["clean"], a["clean_defended"]] + [
             a[att][c] for att in ("single", "two-step") for c in ("attacked", "single_objective", "dual_objective")
         ]
         for cell in cells:
-            assert {"mean", "ci95", "n", "retention"} <= set(cell)
-            assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1] and cell["n"] >= 9
-        assert 0 <= a["detection"]["tpr"] <= 1 and 0 <= a["detection"]["fpr"] <= 1
+            assert {"mean", "ci95", "n", "retention", "returns"} <= set(cell)
+            assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1] and cell["n"] == len(cell["returns"]) >= 9
+            assert cell["retention"] == pytest.approx(cell["mean"] / a["clean"]["mean"])
         assert {"single", "dual", "metric"} <= set(a["model_error"])
-    assert {"seed", "episodes_per_cell", "threshold", "versions"} <= set(s["config"])
-    assert (tmp_path / "report.md").exists() and list(tmp_path.glob("*.png"))
-    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 2, "an existing summary is never overwritten"
-    assert wall < 120, f"--quick took {wall:.0f} s"
+    assert {"seed", "episodes_per_cell", "threshold", "versions", "quick"} <= set(s["config"]) and s["config"]["quick"]
+    assert (d2 / "report.md").exists() and "Quick run" in (d2 / "report.md").read_text()
+
+
+@pytest.mark.slow
+def test_reproduce_numbers_follow_from_the_episodes(runs):
+    """The clean cell is exactly the report-seed episodes of the victim, run independently here."""
+    d2, _, _ = runs
+    s = json.loads((d2 / "summary.json").read_text())
+    late = s["agents"]["late"]
+    policy, _ = load_victim("late")
+    mine = [round(r.ret, 2) for r in run_episodes(policy, late["clean"]["n"], seed=0)]
+    assert late["clean"]["returns"] == mine and late["clean"]["mean"] == pytest.approx(np.mean(mine), abs=0.01)
+    assert late["detection"]["triggered_steps"] == sum(
+        late[a]["dual_objective"]["triggered_steps"] for a in ("single", "two-step")
+    )
+
+
+@pytest.mark.slow
+def test_reproduce_is_byte_identical_with_1_and_2_workers(runs):
+    d2, d1, _ = runs
+    assert _without_wall_time(d2 / "summary.json") == _without_wall_time(d1 / "summary.json")
+
+
+@pytest.mark.slow
+def test_strict_exits_1_exactly_when_a_checked_claim_fails(runs, capsys):
+    d2, _, rc = runs
+    checks = json.loads((d2 / "summary.json").read_text())["checks"]
+    assert rc == (0 if all(checks.values()) else 1)
+
+
+@pytest.mark.slow
+def test_an_existing_summary_is_never_overwritten(runs, capsys):
+    d2, _, _ = runs
+    before = (d2 / "summary.json").read_bytes()
+    assert main(["reproduce", "--quick", "--out", str(d2)]) == 2
+    assert "--out" in capsys.readouterr().err and (d2 / "summary.json").read_bytes() == before

@@ -52,11 +52,40 @@ def test_backdoor_fires_on_clean_states(name):
 @pytest.mark.parametrize("agent", ["early", "late"])
 @pytest.mark.parametrize("objective", OBJECTIVES)
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_defenders_load_and_are_calibrated(agent, objective, seed):
+def test_defenders_load_with_a_complete_manifest(agent, objective, seed):
     b = load_defender(agent, objective, seed)
-    assert 0 < b.threshold < 110, "calibrated threshold should be far below the paper's"
-    assert b.manifest["heldout_fpr_at_threshold"] <= b.manifest["target_fpr"] <= 0.01
     assert b.manifest["agent"] == agent and b.manifest["objective"] == objective and "command" in b.manifest
+    assert b.manifest["heldout_fpr_at_threshold"] <= b.manifest["target_fpr"] <= 0.01
+
+
+@pytest.fixture(scope="module")
+def held_out():
+    """The held-out clean transitions each shipped defender was calibrated on, re-collected by its recipe."""
+    from rts_tutorial.defence import collect_transitions
+
+    out = {}
+    for agent in ("early", "late"):
+        d = load_defender(agent, "dual", 0).manifest["data"]
+        policy, _ = load_victim(agent)
+        data = collect_transitions(policy, d["n_transitions"], d["noise_prob"], d["noise_std"], seed=d["data_seed"])
+        out[agent] = data.split_by_episode(0.2, seed=d["data_seed"])[1]
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("agent", ["early", "late"])
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_shipped_thresholds_are_the_calibration_of_their_held_out_data(agent, objective, held_out):
+    """Re-calibrating on the re-collected held-out transitions gives each shipped threshold back,
+    and that threshold keeps the held-out false-positive rate at or under the target."""
+    from rts_tutorial.defence import calibrate_threshold, one_step_sq_errors
+
+    for seed in (0, 1, 2):
+        b = load_defender(agent, objective, seed)
+        errors = one_step_sq_errors(b.model, held_out[agent])
+        assert len(errors) == b.manifest["heldout_transitions"]
+        assert calibrate_threshold(errors, b.manifest["target_fpr"]) == pytest.approx(b.threshold, rel=1e-6)
+        assert np.mean(errors > b.threshold) <= b.manifest["target_fpr"]
 
 
 def test_curves_load_with_hash_check():

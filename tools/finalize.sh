@@ -5,7 +5,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CL=$1; shift
-export MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa
 t0=$(date +%s)
 # selection evaluations, two at a time (cached in each run's selection.csv)
 printf '%s\n' "$@" "$CL" | xargs -P 2 -I{} sh -c 'python -m rts_tutorial select-checkpoints --run {} > /dev/null'

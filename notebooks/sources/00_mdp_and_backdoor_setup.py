@@ -29,7 +29,7 @@
 # %%
 from rts_tutorial.course import setup
 
-SEED = setup(0)   # seeds Python, NumPy and torch; headless rendering; PNG figures
+SEED = setup(0)   # seeds Python, NumPy and torch; PNG figures
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -80,13 +80,16 @@ assert np.abs(states).max() <= 10.0
 print("largest |value| in clean observations:", round(float(np.abs(states).max()), 2))
 
 # %% [markdown]
-# A rendered frame of the initial state (headless, through OSMesa):
+# A rendered frame of the initial state. Rendering picks a headless OpenGL backend itself (EGL,
+# then OSMesa, then GLFW); on a machine with none, the cell shows the shipped frame of the same
+# state and says so.
 
 # %%
-frame_env = make_env("Hopper-v5", render_mode="rgb_array")
-frame_env.reset(seed=SEED)
-frame = frame_env.render()
-frame_env.close()
+from pathlib import Path
+
+from rts_tutorial.course.rendering import frame_or_shipped
+
+frame = frame_or_shipped(SEED, Path("figures/hopper_reset_seed0.png"))
 plt.figure(figsize=(4, 3)); plt.imshow(frame); plt.axis("off"); plt.title("Hopper-v5, initial state"); plt.show()
 assert frame.ndim == 3 and frame.shape[2] == 3
 

@@ -34,7 +34,7 @@ SEED = setup(0)
 
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, Markdown, display
+from IPython.display import Markdown, display
 
 # %% [markdown]
 # ## 1. The experiment
@@ -104,27 +104,33 @@ assert late["attacked"]["target_action_distance"] < dist
 #
 # ## 4. A clip: attacked, then defended
 #
-# The same episode seed, 240 steps, rendered headless: left undefended, right with the dual RTS defender.
+# One `late` episode under the single-step attack, undefended (left) and with the dual RTS defender
+# (right), rendered by `tools/render_figures.py` (it picks the first episode seed of the
+# *selection* range, never a reported one, on which the undefended hopper falls within 300 steps
+# and the defended one does not). Each panel is titled with its return; a red bar marks frames on
+# which the trigger fired, a green bar frames the defender flagged.
+#
+# ![late, single-step attack: undefended vs dual RTS](figures/late_single_step.gif)
+#
+# The clip is a file beside the notebook, so the notebook stays small. The claim it illustrates is
+# checked here without rendering: the same two episodes, stepped headless.
 
 # %%
-import tempfile
-from pathlib import Path
-
-from rts_tutorial.attack import TriggerWrapper
-from rts_tutorial.course.rendering import render_clip, save_gif
 from rts_tutorial.defence import load_defender
+from rts_tutorial.environment import make_env
+from rts_tutorial.episodes import episode_seed, run_episode, stack_wrappers
 
 late_policy, _ = load_victim("late")
-attack = lambda env: TriggerWrapper(env, paper_trigger(), AttackSchedule(20, 1))
 dual = load_defender("late", "dual", 0)
-left, ret_l = render_clip(late_policy, 240, seed=SEED, wrap=attack, width=240, height=180, every=3)
-right, ret_r = render_clip(late_policy, 240, seed=SEED, wrap=lambda env: dual.wrap(attack(env)), width=240, height=180, every=3)
-n = max(len(left), len(right))
-pad = lambda fr: fr + [fr[-1]] * (n - len(fr))
-frames = [np.concatenate([a, b], axis=1) for a, b in zip(pad(left), pad(right))]
-gif = save_gif(frames, Path(tempfile.mkdtemp()) / "late_single_step.gif", fps=12)
-print(f"left: attacked, return over the clip {ret_l:.0f}; right: dual RTS, {ret_r:.0f}")
-display(Image(filename=str(gif)))
+clip_seed = episode_seed("select", 0, 0)
+fell = {}
+for label, wrap in (("undefended", None), ("dual RTS", dual.wrap)):
+    env = stack_wrappers(make_env(), paper_trigger(), AttackSchedule.named("single"), wrap)
+    ep = run_episode(late_policy, env, clip_seed)
+    env.close()
+    fell[label] = ep.length < 300  # terminated (fell) within the clip's 300 steps
+    print(f"{label}: {ep.length} steps, return {ep.ret:.0f}")
+assert fell["undefended"] and not fell["dual RTS"]
 
 # %% [markdown]
 # ## Summary

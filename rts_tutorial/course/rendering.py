@@ -13,6 +13,7 @@ import os
 import subprocess
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
@@ -22,7 +23,18 @@ from rts_tutorial.environment import DEFAULT_ENV_ID, check_env_id
 from rts_tutorial.episodes import stack_wrappers
 from rts_tutorial.policy import Policy
 
-__all__ = ["BACKENDS", "RenderingUnavailable", "choose_backend", "render_frame", "render_clip", "save_gif"]
+__all__ = [
+    "BACKENDS",
+    "RenderingUnavailable",
+    "choose_backend",
+    "render_frame",
+    "RenderedEpisode",
+    "render_episode",
+    "render_clip",
+    "labelled_panels",
+    "frame_or_shipped",
+    "save_gif",
+]
 
 #: Backends tried, in order, when ``MUJOCO_GL`` is not set.
 BACKENDS: tuple[str, ...] = ("egl", "osmesa", "glfw")
@@ -109,6 +121,70 @@ def render_frame(seed: int = 0, env_id: str = DEFAULT_ENV_ID, width: int = 320, 
         env.close()
 
 
+@dataclass
+class RenderedEpisode:
+    """Frames of one episode and what happened on them.
+
+    :param frames: RGB frames (every ``every``-th step).
+    :param ret: the return over the rendered steps.
+    :param length: steps rendered.
+    :param triggered: per frame, whether the attacker triggered that step.
+    :param flagged: per frame, whether the defender flagged it.
+    :param fell: whether the episode terminated (the hopper fell) within the rendered steps.
+    """
+
+    frames: list[np.ndarray]
+    ret: float
+    length: int
+    triggered: list[bool]
+    flagged: list[bool]
+    fell: bool
+
+
+def render_episode(
+    policy: Policy,
+    steps: int,
+    seed: int,
+    wrap: Callable[[gym.Env], gym.Env] | None = None,
+    width: int = 320,
+    height: int = 240,
+    every: int = 2,
+) -> RenderedEpisode:
+    """Render one episode (at most ``steps`` steps) with the attacker / defender stack ``wrap``.
+
+    :param policy: the agent.
+    :param steps: at most this many steps.
+    :param seed: the reset seed.
+    :param wrap: the attacker / defender stack around the rendered env
+        (see :func:`~rts_tutorial.episodes.stack_wrappers`).
+    :param width: frame width in pixels.
+    :param height: frame height in pixels.
+    :param every: keep every ``every``-th frame (triggered and flagged marks cover the skipped steps).
+    """
+    base = _render_env(DEFAULT_ENV_ID, width, height)
+    env = stack_wrappers(base, wrap=wrap)
+    out = RenderedEpisode([], 0.0, 0, [], [], False)
+    trig = flag = False
+    try:
+        obs, info = env.reset(seed=seed)
+        for t in range(steps):
+            trig, flag = trig or bool(info.get("triggered")), flag or bool(info.get("flagged"))
+            obs, r, term, trunc, info = env.step(policy.act(obs))
+            out.ret += float(r)
+            out.length += 1
+            if t % every == 0:
+                out.frames.append(_render(base))
+                out.triggered.append(trig)
+                out.flagged.append(flag)
+                trig = flag = False
+            if term or trunc:
+                out.fell = bool(term)
+                break
+    finally:
+        env.close()
+    return out
+
+
 def render_clip(
     policy: Policy,
     steps: int,
@@ -123,27 +199,59 @@ def render_clip(
     :param policy: the agent.
     :param steps: at most this many steps.
     :param seed: the reset seed.
-    :param wrap: the attacker / defender stack around the rendered env
-        (see :func:`~rts_tutorial.episodes.stack_wrappers`).
+    :param wrap: the attacker / defender stack around the rendered env.
     :param width: frame width in pixels.
     :param height: frame height in pixels.
     :param every: keep every ``every``-th frame.
     """
-    base = _render_env(DEFAULT_ENV_ID, width, height)
-    env = stack_wrappers(base, wrap=wrap)
-    frames, ret = [], 0.0
+    ep = render_episode(policy, steps, seed, wrap, width, height, every)
+    return ep.frames, ep.ret
+
+
+def labelled_panels(episodes: dict[str, RenderedEpisode]) -> list[np.ndarray]:
+    """Side-by-side frames, one panel per episode, each titled and marked.
+
+    Each panel carries its label and return; a red bar marks frames on which the attacker triggered,
+    a green bar frames the defender flagged; a panel whose episode ended holds its last frame and
+    says "fell".
+
+    :param episodes: label -> rendered episode (same size frames).
+    """
+    from PIL import Image, ImageDraw
+
+    n = max(len(ep.frames) for ep in episodes.values())
+    out = []
+    for i in range(n):
+        panels = []
+        for label, ep in episodes.items():
+            j = min(i, len(ep.frames) - 1)
+            img = Image.fromarray(ep.frames[j])
+            draw = ImageDraw.Draw(img)
+            done = i >= len(ep.frames) - 1 and ep.fell
+            draw.rectangle([0, 0, img.width, 14], fill=(255, 255, 255))
+            draw.text((3, 2), f"{label}: return {ep.ret:.0f}" + ("  (fell)" if done else ""), fill=(0, 0, 0))
+            if ep.triggered[j] and i < len(ep.frames):
+                draw.rectangle([0, img.height - 8, img.width // 2, img.height], fill=(220, 30, 30))
+            if ep.flagged[j] and i < len(ep.frames):
+                draw.rectangle([img.width // 2, img.height - 8, img.width, img.height], fill=(30, 160, 60))
+            panels.append(np.asarray(img))
+        out.append(np.concatenate(panels, axis=1))
+    return out
+
+
+def frame_or_shipped(seed: int, shipped: Path) -> np.ndarray:
+    """A live frame of ``reset(seed)``; where no backend works, the shipped one, with a note.
+
+    :param seed: the reset seed.
+    :param shipped: a PNG made by ``tools/render_figures.py`` with the same seed.
+    """
     try:
-        obs, info = env.reset(seed=seed)
-        for t in range(steps):
-            obs, r, term, trunc, info = env.step(policy.act(obs))
-            ret += float(r)
-            if t % every == 0:
-                frames.append(_render(base))
-            if term or trunc:
-                break
-    finally:
-        env.close()
-    return frames, ret
+        return render_frame(seed)
+    except RenderingUnavailable as e:
+        import imageio.v2 as imageio
+
+        print(f"note: showing the shipped frame {Path(shipped).name}; {e}")
+        return np.asarray(imageio.imread(shipped))[..., :3]
 
 
 def save_gif(frames: list[np.ndarray], path: Path, fps: int = 15) -> Path:
