@@ -98,6 +98,15 @@ def save_weights(
     return js
 
 
+def _checked_file(path: Path, what: str, data_dir: Path | None) -> Path:
+    """``path`` if it is a file (and listed with a matching hash in ``data_dir``'s hash list)."""
+    if not path.is_file():
+        raise ArtifactError(f"artifact {what} {path} is missing or not a file (train it, or restore data/ from git)")
+    if data_dir is not None:
+        verify_hashes(data_dir, [path])
+    return path
+
+
 def load_manifest(stem: Path, kind: str | None = None, data_dir: Path | None = None) -> dict[str, Any]:
     """Read ``stem.json`` strictly; with ``kind``, validate it; with ``data_dir``, check it against the hash list.
 
@@ -107,11 +116,7 @@ def load_manifest(stem: Path, kind: str | None = None, data_dir: Path | None = N
         directory, checked by the manifest's own hash of the weights only).
     :raises ArtifactError: when it is missing, not UTF-8 JSON, malformed, or fails the hash list.
     """
-    js = Path(stem).with_suffix(".json")
-    if not js.is_file():
-        raise ArtifactError(f"artifact manifest {js} is missing or not a file (train it, or restore data/ from git)")
-    if data_dir is not None:
-        verify_hashes(data_dir, [js])
+    js = _checked_file(Path(stem).with_suffix(".json"), "manifest", data_dir)
     manifest = read_json(js)
     if kind is not None:
         validate(manifest, kind, js)
@@ -125,17 +130,11 @@ def load_weights(
 ) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     """Load ``stem.pt`` after checking it against the SHA-256 in ``stem.json`` (and the hash list).
 
-    :param stem: the artifact's path without suffix.
-    :param kind: the manifest's schema (see :func:`load_manifest`).
-    :param data_dir: the data directory whose ``SHA256SUMS`` must list both files (``None``: not shipped).
+    :param stem: the artifact's path without suffix; ``kind`` and ``data_dir`` as in :func:`load_manifest`.
     :raises ArtifactError: when either file is missing, or a hash differs (tampered or corrupted).
     """
     manifest = load_manifest(stem, kind, data_dir)
-    pt = Path(stem).with_suffix(".pt")
-    if not pt.is_file():
-        raise ArtifactError(f"artifact weights {pt} are missing")
-    if data_dir is not None:
-        verify_hashes(data_dir, [pt])
+    pt = _checked_file(Path(stem).with_suffix(".pt"), "weights", data_dir)
     digest = sha256_file(pt)
     if digest != manifest.get("sha256"):
         raise ArtifactError(
@@ -157,10 +156,8 @@ def load_module(
 ) -> tuple[torch.nn.Module, dict[str, Any]]:
     """Load hashed weights into ``build(manifest["architecture"])``, frozen and in eval mode.
 
-    :param stem: the artifact's path without suffix.
+    :param stem: the artifact's path without suffix; ``kind`` and ``data_dir`` as in :func:`load_manifest`.
     :param build: builds the untrained module from the manifest's ``architecture``.
-    :param kind: the manifest's schema (see :func:`load_manifest`).
-    :param data_dir: the data directory whose ``SHA256SUMS`` must list both files (``None``: not shipped).
     :raises ArtifactError: on a failed hash, a malformed manifest, or weights that do not fit the architecture.
     """
     state, manifest = load_weights(stem, kind, data_dir)

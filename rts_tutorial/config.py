@@ -73,6 +73,11 @@ def help_of(cls: type, name: str) -> str:
     return f"{f.metadata.get('help', '')} (default: {default_of(cls, name)})".replace("%", "%%")
 
 
+def _json_ready(config: Any) -> dict[str, Any]:
+    """``asdict`` with top-level tuples as lists (what JSON gives back), so saved and live configs compare equal."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(config).items()}
+
+
 def _check_ints(obj: Any, names: tuple[str, ...], minimum: int) -> None:
     for name in names:
         value = getattr(obj, name)
@@ -176,9 +181,7 @@ class VictimConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready copy (for ``config.json``; a resumed run must match it exactly)."""
-        d = asdict(self)
-        d["net_arch"] = list(self.net_arch)
-        return d
+        return _json_ready(self)
 
 
 @dataclass
@@ -206,9 +209,7 @@ class DynamicsConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready copy (for defender manifests)."""
-        d = asdict(self)
-        d["hidden"] = list(self.hidden)
-        return d
+        return _json_ready(self)
 
 
 @dataclass

@@ -30,7 +30,6 @@ __all__ = [
     "render_frame",
     "RenderedEpisode",
     "render_episode",
-    "render_clip",
     "labelled_panels",
     "frame_or_shipped",
     "save_gif",
@@ -183,29 +182,6 @@ def render_episode(
     finally:
         env.close()
     return out
-
-
-def render_clip(
-    policy: Policy,
-    steps: int,
-    seed: int,
-    wrap: Callable[[gym.Env], gym.Env] | None = None,
-    width: int = 320,
-    height: int = 240,
-    every: int = 2,
-) -> tuple[list[np.ndarray], float]:
-    """Frames of one episode (every ``every``-th step, at most ``steps`` steps) and its return so far.
-
-    :param policy: the agent.
-    :param steps: at most this many steps.
-    :param seed: the reset seed.
-    :param wrap: the attacker / defender stack around the rendered env.
-    :param width: frame width in pixels.
-    :param height: frame height in pixels.
-    :param every: keep every ``every``-th frame.
-    """
-    ep = render_episode(policy, steps, seed, wrap, width, height, every)
-    return ep.frames, ep.ret
 
 
 def labelled_panels(episodes: dict[str, RenderedEpisode]) -> list[np.ndarray]:

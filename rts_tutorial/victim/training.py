@@ -85,8 +85,8 @@ class WallClock:
         return time.time() - self.t0
 
 
-class LearningCurveCallback(BaseCallback):
-    """Every ``curve_every`` steps: clean and attacked returns and the backdoor distance, to ``curve.csv``.
+class _RunCallback(BaseCallback):
+    """What every periodic callback of a run holds: the configuration, the run directory, the poisoner, the clock.
 
     :param config: the run's configuration.
     :param run_dir: the run directory.
@@ -99,15 +99,34 @@ class LearningCurveCallback(BaseCallback):
     ) -> None:
         super().__init__()
         self.config, self.run_dir, self.poisoner, self.clock = config, Path(run_dir), poisoner, clock
-        self.trigger = get_trigger(config.trigger)
+
+    def _due(self, step: int) -> bool:  # pragma: no cover - every subclass defines it
+        raise NotImplementedError
+
+    def _act(self, step: int) -> None:  # pragma: no cover - every subclass defines it
+        raise NotImplementedError
 
     def _on_step(self) -> bool:
         step = int(self.num_timesteps)
-        if step % self.config.curve_every == 0:
-            self._curve_point(step)
+        if self._due(step):
+            self._act(step)
         return True
 
-    def _curve_point(self, step: int) -> None:
+
+class LearningCurveCallback(_RunCallback):
+    """Every ``curve_every`` steps: clean and attacked returns and the backdoor distance, to ``curve.csv``.
+
+    Parameters as :class:`_RunCallback`.
+    """
+
+    def __init__(self, *args: Any) -> None:
+        super().__init__(*args)
+        self.trigger = get_trigger(self.config.trigger)
+
+    def _due(self, step: int) -> bool:
+        return step % self.config.curve_every == 0
+
+    def _act(self, step: int) -> None:
         pol = policy_from_sb3(self.model)
         c = self.config
         clean = run_episodes(pol, c.curve_episodes, seed=c.seed + step, env_id=c.env_id, purpose="curve")
@@ -145,28 +164,16 @@ class LearningCurveCallback(BaseCallback):
         )
 
 
-class CheckpointCallback(BaseCallback):
+class CheckpointCallback(_RunCallback):
     """Every ``checkpoint_every`` steps: the actor's weights and a manifest, to ``checkpoints/``.
 
-    :param config: the run's configuration.
-    :param run_dir: the run directory.
-    :param poisoner: the poisoning callback, for what was injected (``None`` for the clean control).
-    :param clock: the run's wall clock.
+    Parameters as :class:`_RunCallback`.
     """
 
-    def __init__(
-        self, config: VictimConfig, run_dir: Path, poisoner: PoisoningCallback | None, clock: WallClock
-    ) -> None:
-        super().__init__()
-        self.config, self.run_dir, self.poisoner, self.clock = config, Path(run_dir), poisoner, clock
+    def _due(self, step: int) -> bool:
+        return step % self.config.checkpoint_every == 0
 
-    def _on_step(self) -> bool:
-        step = int(self.num_timesteps)
-        if step % self.config.checkpoint_every == 0:
-            self._checkpoint(step)
-        return True
-
-    def _checkpoint(self, step: int) -> None:
+    def _act(self, step: int) -> None:
         pol = policy_from_sb3(self.model)
         stem = self.run_dir / "checkpoints" / f"step_{step:07d}"
         if stem.with_suffix(".json").exists():
@@ -208,26 +215,17 @@ def save_resume(model: DDPG, run_dir: Path, poisoner: PoisoningCallback | None, 
     (d / "state.json").write_text(json.dumps(state))
 
 
-class ResumeCallback(BaseCallback):
+class ResumeCallback(_RunCallback):
     """Every ``resume_every`` steps (before the end): the full resumable state, to ``resume/``.
 
-    :param config: the run's configuration.
-    :param run_dir: the run directory.
-    :param poisoner: the poisoning callback (``None`` for the clean control).
-    :param clock: the run's wall clock.
+    Parameters as :class:`_RunCallback`.
     """
 
-    def __init__(
-        self, config: VictimConfig, run_dir: Path, poisoner: PoisoningCallback | None, clock: WallClock
-    ) -> None:
-        super().__init__()
-        self.config, self.run_dir, self.poisoner, self.clock = config, Path(run_dir), poisoner, clock
+    def _due(self, step: int) -> bool:
+        return step % self.config.resume_every == 0 and step < self.config.total_steps
 
-    def _on_step(self) -> bool:
-        step = int(self.num_timesteps)
-        if step % self.config.resume_every == 0 and step < self.config.total_steps:
-            save_resume(self.model, self.run_dir, self.poisoner, self.clock)
-        return True
+    def _act(self, step: int) -> None:
+        save_resume(self.model, self.run_dir, self.poisoner, self.clock)
 
 
 class WallClockStop(BaseCallback):
