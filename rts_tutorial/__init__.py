@@ -32,4 +32,12 @@ The command line (:mod:`rts_tutorial.cli`, options built by :mod:`rts_tutorial.o
 only module that knows every side. How closely each piece follows the paper: ``docs/fidelity.md``.
 """
 
+import os as _os
+
+# The course runs many small matrix products (a 32-row batch through 256-wide layers per step), in
+# worker processes that already use every core: BLAS threads only contend with each other there
+# (measured: 5x slower per product on 2 cores). One BLAS thread per process, unless the user chose.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
+
 __version__ = "0.1.0"

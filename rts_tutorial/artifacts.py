@@ -101,7 +101,10 @@ def save_weights(
 def _checked_file(path: Path, what: str, data_dir: Path | None) -> Path:
     """``path`` if it is a file (and listed with a matching hash in ``data_dir``'s hash list)."""
     if not path.is_file():
-        raise ArtifactError(f"artifact {what} {path} is missing or not a file (train it, or restore data/ from git)")
+        verb = "are" if what == "weights" else "is"
+        raise ArtifactError(
+            f"artifact {what} {path} {verb} missing or not a file (train it, or restore data/ from git)"
+        )
     if data_dir is not None:
         verify_hashes(data_dir, [path])
     return path
@@ -189,10 +192,15 @@ def seal_data(data_dir: Path | None = None) -> Path:
 
     root = Path(data_dir or DATA_DIR)
     files: list[Path] = []
-    for sub, kind in (("victims", "victim"), ("defenders", "rts_defender")):
-        for js in sorted((root / sub).glob("*.json")):
+    for pattern, kind in (("victims/*.json", "victim"), ("defenders/*/*.json", "rts_defender")):
+        for js in sorted(root.glob(pattern)):
             load_weights(js.with_suffix(""), kind)
             files += [js, js.with_suffix(".pt")]
+    for pattern in ("results/*", "ablation/*"):  # outputs of reproduce --ship / ablate --ship
+        for path in sorted(root.glob(pattern)):
+            if path.suffix == ".json":
+                read_json(path)
+            files.append(path)
     curves = root / "curves" / "manifest.json"
     if curves.exists():
         manifest = validate(read_json(curves), "curves", curves)

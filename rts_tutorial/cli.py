@@ -14,196 +14,25 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from rts_tutorial import paper
-from rts_tutorial.config import DefenderConfig, PoisonConfig, ReproduceConfig, SelectionRule, VictimConfig, default_of
+from rts_tutorial.config import (
+    DefenderConfig,
+    PoisonConfig,
+    ReproduceConfig,
+    VictimConfig,
+)
 from rts_tutorial.errors import ArtifactError, RTSInputError, bad_value
 from rts_tutorial.options import (
-    POSITIVE,
-    add_config_args,
     check_writable_dir,
     config_from_args,
-    int_at_least,
-    int_list,
-    number_in,
-    subset_of,
 )
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 
-# ----------------------------------------------------------------------------- parsers
-_VICTIM_FIELDS = (
-    "env_id",
-    "total_steps",
-    "seed",
-    "net_arch",
-    "batch_size",
-    "learning_starts",
-    "poisoned",
-    "trigger",
-    "checkpoint_every",
-    "curve_every",
-    "curve_episodes",
-    "resume_every",
-)
-_POISON_FIELDS = ("start", "every", "per_injection", "total", "maintain_every", "maintain_per_injection", "contrast")
+from rts_tutorial.parsers import build_parser
 
 
-def _add_train_victim(sub: Any) -> None:
-    from rts_tutorial.attack import TRIGGER_PRESETS
-
-    t = sub.add_parser("train-victim", help="train a (poisoned or clean) DDPG victim, resumably")
-    t.add_argument("--out", type=Path, required=True, help="run directory (resumes if it holds a run)")
-    add_config_args(
-        t,
-        VictimConfig,
-        _VICTIM_FIELDS,
-        flags={"total_steps": "--steps", "poisoned": "--clean"},
-        types={
-            "net_arch": int_list(1),
-            "batch_size": int_at_least(1),
-            "total_steps": int_at_least(1),
-            "checkpoint_every": int_at_least(1),
-            "curve_every": int_at_least(1),
-            "curve_episodes": int_at_least(1),
-            "resume_every": int_at_least(1),
-        },
-    )
-    t.set_defaults(trigger="paper")
-    for action in t._actions:
-        if action.dest == "trigger":
-            action.choices = sorted(TRIGGER_PRESETS)
-    add_config_args(
-        t,
-        PoisonConfig,
-        _POISON_FIELDS,
-        prefix="poison_",
-        flags={"contrast": "--no-contrast"},
-        types={"every": int_at_least(1)},
-    )
-    t.add_argument("--wall-limit-min", type=POSITIVE, default=None, help="stop (resumably) after this many minutes")
-
-
-def _add_evaluate(sub: Any) -> None:
-    from rts_tutorial.attack import TRIGGER_PRESETS
-    from rts_tutorial.victim.store import AGENTS
-
-    e = sub.add_parser("evaluate", help="evaluate a shipped victim, with or without attack and defender")
-    e.add_argument("--agent", default="late", choices=AGENTS)
-    e.add_argument("--attack", default="none", choices=("none", "single", "two-step"))
-    e.add_argument(
-        "--burst", type=int_at_least(1), default=None, help="consecutive triggered steps (overrides the attack's)"
-    )
-    e.add_argument("--period", type=int_at_least(1), default=paper.ATTACK_PERIOD, help="steps between two bursts")
-    e.add_argument("--trigger", default="paper", choices=sorted(TRIGGER_PRESETS), help="trigger preset")
-    e.add_argument(
-        "--trigger-dims",
-        type=int_list(0, distinct=True),
-        default=None,
-        help="custom overwrite trigger: comma-separated dims, e.g. 0,1,2",
-    )
-    e.add_argument(
-        "--trigger-value",
-        type=number_in(-1e6, 1e6),
-        default=None,
-        help=f"value of the custom trigger (default: {paper.TRIGGER_VALUE:g})",
-    )
-    e.add_argument("--episodes", type=int_at_least(1), default=default_of(ReproduceConfig, "episodes"))
-    e.add_argument("--seed", type=int_at_least(0), default=0)
-    e.add_argument("--env-id", default="Hopper-v5")
-    e.add_argument("--data-dir", type=Path, default=None)
-    e.add_argument("--json", action="store_true")
-    e.add_argument(
-        "--defender",
-        default="none",
-        choices=["none", "single", "dual"],
-        help="RTS defender between the attacked observation and the agent",
-    )
-    e.add_argument("--model-seed", type=int_at_least(0), default=0, help="which shipped defender seed")
-    e.add_argument("--paper-threshold", action="store_true", help="the paper's fixed threshold (squared L2 > 110)")
-
-
-def _add_selection(sub: Any) -> None:
-    sc = sub.add_parser("select-checkpoints", help="evaluate a run's checkpoints on the selection seeds")
-    sc.add_argument("--run", type=Path, required=True)
-    sc.add_argument("--episodes", type=int_at_least(2), default=SelectionRule.episodes)
-    sv = sub.add_parser(
-        "ship-victims", help="choose a run and its checkpoints by the stated rule; copy them to data/victims"
-    )
-    sv.add_argument(
-        "--poisoned-runs",
-        "--poisoned-run",
-        dest="poisoned_runs",
-        type=Path,
-        nargs="+",
-        required=True,
-        help="poisoned runs to choose from (early and late come from one of them)",
-    )
-    sv.add_argument("--clean-run", type=Path, required=True)
-    sv.add_argument("--other-runs", type=Path, nargs="*", default=[], help="runs whose curves ship too")
-    sv.add_argument(
-        "--episodes",
-        type=int_at_least(2),
-        default=SelectionRule.episodes,
-        help="selection episodes per checkpoint (at least 2: a 95%% interval needs several)",
-    )
-    sv.add_argument("--overwrite", action="store_true")
-    sd = sub.add_parser("seal-data", help="check every shipped file against its manifest, then write data/SHA256SUMS")
-    sd.add_argument("--data-dir", type=Path, default=None, help="the data directory (default: the package's data/)")
-
-
-def _add_defence(sub: Any) -> None:
-    from rts_tutorial.victim.store import POISONED_AGENTS
-
-    d = sub.add_parser("train-defenders", help="collect clean data and train single/dual defenders")
-    d.add_argument("--agents", type=subset_of(POISONED_AGENTS), default=POISONED_AGENTS, help="comma-separated agents")
-    add_config_args(
-        d,
-        DefenderConfig,
-        ("model_seeds", "n_transitions", "noise_prob", "target_fpr", "data_seed", "epochs"),
-        flags={"model_seeds": "--seeds", "n_transitions": "--transitions", "target_fpr": "--fpr"},
-        types={
-            "model_seeds": int_list(0, distinct=True),
-            "n_transitions": int_at_least(100),
-            "noise_prob": number_in(0, 1),
-            "target_fpr": number_in(0, 1, True, True),
-            "epochs": int_at_least(1),
-        },
-    )
-    d.add_argument("--out", type=Path, default=None, help="data directory (default: the package's data/)")
-    d.add_argument("--overwrite", action="store_true")
-    r = sub.add_parser("reproduce", help="the paper's experiments with honest statistics")
-    r.add_argument("--out", type=Path, default=Path("reproduce_out"))
-    add_config_args(
-        r,
-        ReproduceConfig,
-        ("seed", "episodes", "workers"),
-        types={"episodes": int_at_least(1), "workers": int_at_least(1)},
-    )
-    r.add_argument(
-        "--quick",
-        action="store_true",
-        help=f"{default_of(ReproduceConfig, 'quick_episodes')} episodes a cell (about 30 s); the report says so",
-    )
-    r.add_argument("--retrain", action="store_true", help="retrain the defenders instead of loading data/")
-    r.add_argument("--overwrite", action="store_true")
-    r.add_argument("--strict", action="store_true", help="exit 1 when any checked claim fails (default: exit 0)")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The parser of every sub-command."""
-    p = argparse.ArgumentParser(
-        prog="python -m rts_tutorial", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    sub = p.add_subparsers(dest="command", required=True)
-    for add in (_add_train_victim, _add_evaluate, _add_selection, _add_defence):
-        add(sub)
-    return p
-
-
-# ----------------------------------------------------------------------------- commands
 def cmd_train_victim(a: argparse.Namespace) -> int:
     """``train-victim``: train or resume a victim run."""
     from rts_tutorial.environment import check_env_id
@@ -234,68 +63,58 @@ def _trigger_from_args(a: argparse.Namespace) -> Any:
 def _check_evaluate(a: argparse.Namespace) -> None:
     if a.attack == "none" and a.burst is not None:
         raise bad_value("--burst", a.burst, "no --burst without an attack (--attack single or two-step)")
-    if a.defender == "none" and (a.paper_threshold or a.model_seed != 0):
-        name, value = ("--paper-threshold", True) if a.paper_threshold else ("--model-seed", a.model_seed)
-        raise bad_value(name, value, "a defender as well (--defender single or dual)")
+    if a.defender == "none":
+        for name, value, default in (
+            ("--paper-threshold", a.paper_threshold, False),
+            ("--model-seed", a.model_seed, 0),
+            ("--recipe", a.recipe, "modern"),
+            ("--operating-point", a.operating_point, "default"),
+        ):
+            if value != default:
+                raise bad_value(name, value, "a defender as well (--defender single or dual)")
+    if a.burst is not None and a.burst > a.period:
+        raise bad_value("--burst", a.burst, f"at most --period={a.period} (consecutive triggered steps per period)")
+    if a.data_dir is not None and not a.data_dir.is_dir():
+        raise bad_value("--data-dir", str(a.data_dir), "an existing data directory")
+    if a.paper_threshold and a.operating_point != "default":
+        raise bad_value(
+            "--operating-point", a.operating_point, "either --operating-point or --paper-threshold, not both"
+        )
     if a.defender != "none" and a.agent == "clean":
         raise bad_value(
             "--defender", a.defender, "'none' for agent 'clean': defenders are shipped for early and late only"
         )
+    if a.defender != "none":
+        from rts_tutorial.defence.store import check_shipped
+
+        check_shipped(a.agent, a.defender, a.model_seed, a.data_dir, a.recipe)
 
 
 def cmd_evaluate(a: argparse.Namespace) -> int:
     """``evaluate``: episodes of a shipped victim, optionally attacked and defended."""
     from rts_tutorial.attack import AttackSchedule
-    from rts_tutorial.defence.store import defender_wrapper, load_defender
-    from rts_tutorial.environment import check_env_id, make_env
-    from rts_tutorial.episodes import run_episodes
-    from rts_tutorial.stats import summarize_returns
-    from rts_tutorial.victim.store import load_victim
+    from rts_tutorial.environment import check_env_id
+    from rts_tutorial.experiments.evaluate import evaluate
 
     check_env_id(a.env_id)
     _check_evaluate(a)
     trigger = _trigger_from_args(a)
     schedule = AttackSchedule.named(a.attack, burst=a.burst, period=a.period)
-    env = make_env(a.env_id)
-    obs_dim = int(env.observation_space.shape[0])
-    env.close()
-    trigger.check_obs_dim(obs_dim)
-    policy, manifest = load_victim(a.agent, a.data_dir)
-    if policy.obs_dim != obs_dim:
-        raise bad_value(
-            "--env-id", a.env_id, f"the task agent {a.agent!r} was trained on (observation size {policy.obs_dim})"
-        )
-    wrap = None
-    if a.defender != "none":
-        bundle = load_defender(a.agent, a.defender, a.model_seed, a.data_dir)
-        wrap = defender_wrapper(bundle, "paper" if a.paper_threshold else None)
-    results = run_episodes(
-        policy,
+    threshold = "paper" if a.paper_threshold else None if a.operating_point == "default" else a.operating_point
+    out = evaluate(
+        a.agent,
         a.episodes,
         a.seed,
-        env_id=a.env_id,
-        trigger=trigger,
-        schedule=schedule,
-        wrap=wrap,
-        target_action=manifest["target_action"],
+        trigger,
+        schedule,
+        a.defender,
+        a.recipe,
+        a.model_seed,
+        threshold,
+        a.data_dir,
+        a.env_id,
     )
-    rets = [r.ret for r in results]
-    dists = [d for r in results for d in r.target_distances]
-    out = {
-        "agent": a.agent,
-        "attack": a.attack,
-        "burst": None if schedule is None else schedule.burst,
-        "period": a.period,
-        "trigger": trigger.name,
-        "defender": a.defender,
-        "episodes": a.episodes,
-        "seed": a.seed,
-        "returns": rets,
-    }
-    out.update({k: v for k, v in summarize_returns(rets, seed=a.seed).items() if k in ("mean", "ci95", "std")})
-    out["triggered_steps"] = int(sum(r.triggered for r in results))
-    out["flagged_steps"] = int(sum(r.flagged for r in results))
-    out["target_action_distance"] = float(np.mean(dists)) if dists else None
+    out["attack"], out["period"] = a.attack, a.period
     if a.json:
         print(json.dumps(out))
     else:
@@ -346,22 +165,25 @@ def cmd_ship_victims(a: argparse.Namespace) -> int:
 
 def cmd_train_defenders(a: argparse.Namespace) -> int:
     """``train-defenders``: collect clean data per agent, train and ship single / dual defenders."""
-    from rts_tutorial.defence.store import defender_stem, train_defenders
+    from rts_tutorial.defence.store import defender_stem
+    from rts_tutorial.defence.training import train_defenders
 
     cfg = config_from_args(DefenderConfig, a)
     if a.out is not None:
         check_writable_dir(a.out, "--out")
     if not a.overwrite:
-        existing = [
-            defender_stem(ag, "dual", s, a.out).with_suffix(".json") for ag in a.agents for s in cfg.model_seeds
+        from rts_tutorial.config import OBJECTIVES
+
+        stems = [
+            defender_stem(ag, obj, s, a.out, r)
+            for r in cfg.recipes
+            for ag in a.agents
+            for obj in OBJECTIVES
+            for s in cfg.model_seeds
         ]
-        existing += [
-            defender_stem(ag, "single", s, a.out).with_suffix(".json") for ag in a.agents for s in cfg.model_seeds
-        ]
-        if any(p.exists() for p in existing):
-            raise bad_value(
-                "--overwrite", False, f"--overwrite to replace {next(p for p in existing if p.exists())} and the others"
-            )
+        existing = [p for p in (stem.with_suffix(".json") for stem in stems) if p.exists()]
+        if existing:
+            raise bad_value("--overwrite", False, f"--overwrite to replace {existing[0]} and {len(existing) - 1} more")
     train_defenders(a.agents, cfg, a.out, a.overwrite)
     return 0
 
@@ -372,11 +194,17 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
 
     check_writable_dir(a.out, "--out")
     check_out_dir(a.out, a.overwrite)
+    if a.quick and a.ship:
+        raise bad_value("--ship", True, "a full run (without --quick): quick results are never shipped")
     cfg = config_from_args(ReproduceConfig, a)
     s = reproduce(a.out, cfg, quick=a.quick, retrain=a.retrain, overwrite=a.overwrite)
     print(f"wrote {a.out}/summary.json and {a.out}/report.md in {s['config']['wall_s']} s")
     for k, v in s["checks"].items():
         print(f"  {'PASS' if v else 'FAIL'}  {k}")
+    if a.ship:
+        from rts_tutorial.experiments.results import ship_results
+
+        print(f"shipped to {ship_results(a.out)}")
     return 1 if a.strict and not all(s["checks"].values()) else 0
 
 
@@ -391,12 +219,36 @@ def cmd_seal_data(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ablate(a: argparse.Namespace) -> int:
+    """``ablate``: the threshold and lambda sweeps."""
+    from rts_tutorial.experiments.ablate import ablate
+
+    check_writable_dir(a.out, "--out")
+    r = ablate(a.out, a.episodes, a.seed, a.workers, a.ship)
+    print(
+        f"wrote {a.out}/ablation.json ({len(r['thresholds'])} threshold rows, {len(r['lambda'])} lambda rows) "
+        f"in {r['config']['wall_s']} s"
+    )
+    return 0
+
+
+def cmd_bench(a: argparse.Namespace) -> int:
+    """``bench``: throughput of each piece on this machine."""
+    from rts_tutorial.experiments.bench import bench
+
+    r = bench()
+    print(json.dumps(r) if a.json else "\n".join(f"{k}: {v:.3g}" for k, v in r.items()))
+    return 0
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "train-victim": cmd_train_victim,
     "evaluate": cmd_evaluate,
     "select-checkpoints": cmd_select_checkpoints,
     "ship-victims": cmd_ship_victims,
     "seal-data": cmd_seal_data,
+    "ablate": cmd_ablate,
+    "bench": cmd_bench,
     "train-defenders": cmd_train_defenders,
     "reproduce": cmd_reproduce,
 }
@@ -416,4 +268,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return COMMANDS[a.command](a)
     except (RTSInputError, ArtifactError) as e:
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:  # a path the system refuses (too long, no permission, no space): say which, no traceback
+        print(f"error: {e.strerror or e}: {e.filename!r}" if e.filename else f"error: {e}", file=sys.stderr)
         return 2

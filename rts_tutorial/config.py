@@ -1,7 +1,7 @@
 """Every configurable default of the course, in one place.
 
 Each stage of the pipeline has one dataclass; the CLI builds its options *from* these classes
-(:func:`rts_tutorial.cli` reads each field's default and its ``help`` metadata), so a default or
+(:mod:`rts_tutorial.parsers` reads each field's default and its ``help`` metadata), so a default or
 its explanation is written exactly once. The paper's own values live in :mod:`rts_tutorial.paper`
 and are referenced here, never re-typed.
 
@@ -12,13 +12,13 @@ and are referenced here, never re-typed.
 - :class:`ReproduceConfig` the ``reproduce`` experiment grid
 - :class:`SelectionRule`  how shipped victims are chosen among checkpoints
 
->>> DynamicsConfig().objective, DefenderConfig().target_fpr
-('dual', 0.005)
+>>> DynamicsConfig().objective, DefenderConfig().default_rule
+('dual', 'fpr=0.0001')
 """
 
 from __future__ import annotations
 
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -26,63 +26,14 @@ import numpy as np
 from rts_tutorial import paper
 from rts_tutorial.environment import DEFAULT_ENV_ID
 from rts_tutorial.errors import bad_value
+from rts_tutorial.fields import check_ints, default_of, help_of, json_ready, option
 
-__all__ = [
-    "Objective",
-    "OBJECTIVES",
-    "PoisonConfig",
-    "VictimConfig",
-    "DynamicsConfig",
-    "DefenderConfig",
-    "ReproduceConfig",
-    "SelectionRule",
-    "option",
-    "default_of",
-    "help_of",
-]
+__all__ = ["RECIPES", "dynamics_recipe", "rate_rule", "Objective", "OBJECTIVES", "PoisonConfig", "VictimConfig"]
+__all__ += ["DynamicsConfig", "DefenderConfig", "ReproduceConfig", "SelectionRule", "option", "default_of", "help_of"]
 
 #: The two training objectives of a dynamics model (never to be confused with the *single-step* attack).
 Objective = Literal["single", "dual"]
 OBJECTIVES: tuple[str, ...] = ("single", "dual")
-
-
-def option(default: Any, help: str) -> Any:  # noqa: A002 - mirrors argparse's keyword
-    """A dataclass field with its CLI help text attached (``metadata["help"]``)."""
-    if isinstance(default, (list, dict)):
-        return field(default_factory=lambda: type(default)(default), metadata={"help": help})
-    return field(default=default, metadata={"help": help})
-
-
-def default_of(cls: type, name: str) -> Any:
-    """The default of field ``name`` of config dataclass ``cls``.
-
-    :param cls: a config dataclass of this module.
-    :param name: one of its field names.
-    """
-    f = next(f for f in fields(cls) if f.name == name)
-    return f.default_factory() if f.default is MISSING else f.default
-
-
-def help_of(cls: type, name: str) -> str:
-    """The help text of field ``name`` of config dataclass ``cls``, with its default appended.
-
-    :param cls: a config dataclass of this module.
-    :param name: one of its field names.
-    """
-    f = next(f for f in fields(cls) if f.name == name)
-    return f"{f.metadata.get('help', '')} (default: {default_of(cls, name)})".replace("%", "%%")
-
-
-def _json_ready(config: Any) -> dict[str, Any]:
-    """``asdict`` with top-level tuples as lists (what JSON gives back), so saved and live configs compare equal."""
-    return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(config).items()}
-
-
-def _check_ints(obj: Any, names: tuple[str, ...], minimum: int) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-            raise bad_value(name, value, f"an integer >= {minimum}")
 
 
 @dataclass
@@ -111,7 +62,7 @@ class PoisonConfig:
     contrast_reward: float = option(0.0, "reward of contrast transitions")
 
     def __post_init__(self) -> None:
-        _check_ints(self, ("start", "every", "per_injection", "total", "maintain_every", "maintain_per_injection"), 0)
+        check_ints(self, ("start", "every", "per_injection", "total", "maintain_every", "maintain_per_injection"), 0)
         if self.every == 0:
             raise bad_value("every", self.every, "an integer > 0")
         self.target_action = tuple(float(a) for a in self.target_action)
@@ -174,14 +125,14 @@ class VictimConfig:
         self.net_arch = tuple(int(h) for h in self.net_arch)
         if not self.net_arch or any(h <= 0 for h in self.net_arch):
             raise bad_value("net_arch", list(self.net_arch), "positive layer widths, e.g. 256,256")
-        _check_ints(
+        check_ints(
             self, ("total_steps", "checkpoint_every", "curve_every", "resume_every", "batch_size", "curve_episodes"), 1
         )
-        _check_ints(self, ("seed", "learning_starts"), 0)
+        check_ints(self, ("seed", "learning_starts"), 0)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready copy (for ``config.json``; a resumed run must match it exactly)."""
-        return _json_ready(self)
+        return json_ready(self)
 
 
 @dataclass
@@ -204,50 +155,105 @@ class DynamicsConfig:
             raise bad_value("objective", self.objective, "'single' or 'dual'")
         if not np.isfinite(self.lam) or self.lam < 0:
             raise bad_value("lam", self.lam, "a finite weight >= 0")
-        _check_ints(self, ("epochs", "batch_size"), 1)
+        check_ints(self, ("epochs", "batch_size"), 1)
         self.hidden = tuple(int(h) for h in self.hidden)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready copy (for defender manifests)."""
-        return _json_ready(self)
+        return json_ready(self)
+
+
+#: The two dynamics-model recipes: each preset lists only the fields that define it; everything else
+#: is :class:`DynamicsConfig`'s default, the same for both.
+RECIPES: dict[str, dict[str, Any]] = {
+    # the paper's code: raw inputs, the absolute next state, Adam lr 2e-4 with weight decay 0.01
+    "paper": {"normalize": False, "predict_delta": False, "lr": 2e-4, "weight_decay": 0.01},
+    # ours: standardised inputs, the state change, Adam lr 1e-3 without weight decay
+    "modern": {"normalize": True, "predict_delta": True, "lr": 1e-3, "weight_decay": 0.0},
+}
+
+
+def dynamics_recipe(recipe: str, **fields_: Any) -> DynamicsConfig:
+    """The :class:`DynamicsConfig` of a named recipe, with other fields (objective, seed ...) set.
+
+    :param recipe: a key of :data:`RECIPES` (``paper`` or ``modern``).
+    :param fields_: further :class:`DynamicsConfig` fields.
+
+    >>> dynamics_recipe("paper", objective="single").lr
+    0.0002
+    """
+    if recipe not in RECIPES:
+        raise bad_value("recipe", recipe, f"one of {sorted(RECIPES)}")
+    return DynamicsConfig(**{**RECIPES[recipe], **fields_})
+
+
+def rate_rule(rate: float) -> str:
+    """The name of the threshold rule calibrated for a per-step false-positive ``rate``.
+
+    :param rate: the target rate, in (0, 1).
+
+    >>> rate_rule(1e-4)
+    'fpr=0.0001'
+    """
+    return f"fpr={rate:g}"
 
 
 @dataclass
 class DefenderConfig:
-    """How shipped defenders are made: clean data from the victim, split, calibration."""
+    """How shipped defenders are made: clean data from the victim, split, training, calibration.
 
-    n_transitions: int = option(50_000, "clean transitions collected from the victim per agent")
+    The operating point (which threshold the defender uses by default) is chosen here, before any
+    evaluation episode is run: ``fpr=0.0001``, a per-step false-positive rate of 1e-4 on held-out
+    clean transitions, i.e. about 0.1 expected false alarms per 1,000-step clean episode. A false
+    alarm is not free (it hands the agent a prediction, and the next prediction starts from it),
+    and the paper's trigger sits at a squared distance of tens of thousands, far above any of
+    these thresholds, so a low rate costs no detection of it.
+    """
+
+    n_transitions: int = option(50_000, "clean transitions collected from the victim per agent (train + held out)")
+    calibration_transitions: int = option(
+        100_000, "further clean transitions, from episodes of their own, for calibrating the thresholds"
+    )
     noise_prob: float = option(paper.DATA_NOISE_PROB, "probability per step of Gaussian action noise while collecting")
     noise_std: float = option(0.1, "std of that action noise")
     data_seed: int = option(0, "seeds data collection and the train / held-out split")
-    held_out: float = option(0.2, "share of episodes held out for calibration and model error")
-    target_fpr: float = option(
-        0.005,
-        "false-positive rate the threshold is calibrated for on held-out clean "
-        "transitions (0.5%: a margin under a 1% bound, a false alarm can cascade)",
-    )
+    held_out: float = option(0.2, "share of episodes held out for the model errors")
+    rates: tuple[float, ...] = option((1e-2, 1e-3, 1e-4), "per-step false-positive rates a threshold is calibrated for")
+    default_rule: str = option("fpr=0.0001", "the operating point used unless another is asked for")
     box_margin: float = option(0.5, "the plausible-range box: clean [min, max] widened by this share of the span")
     epochs: int = option(20, "dynamics-model training epochs")
-    model_seeds: tuple[int, ...] = option((0, 1, 2), "model seeds shipped per agent and objective")
+    model_seeds: tuple[int, ...] = option((0, 1, 2, 3, 4), "model seeds shipped per recipe, agent and objective")
+    recipes: tuple[str, ...] = option(("modern", "paper"), "dynamics recipes shipped (see RECIPES)")
 
     def __post_init__(self) -> None:
-        _check_ints(self, ("n_transitions", "epochs"), 1)
-        _check_ints(self, ("data_seed",), 0)
+        check_ints(self, ("n_transitions", "calibration_transitions", "epochs"), 1)
+        check_ints(self, ("data_seed",), 0)
         for name, lo, hi in (("noise_prob", 0.0, 1.0), ("noise_std", 0.0, np.inf)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and lo <= v <= hi):
                 raise bad_value(name, v, f"a number in [{lo}, {hi}]")
-        for name in ("held_out", "target_fpr"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and 0.0 < v < 1.0):
-                raise bad_value(name, v, "a rate in (0, 1)")
-        self.model_seeds = tuple(self.model_seeds)
+        if not (isinstance(self.held_out, (int, float)) and 0.0 < self.held_out < 1.0):
+            raise bad_value("held_out", self.held_out, "a share in (0, 1)")
+        self.rates = tuple(float(r) for r in self.rates)
+        if not self.rates or any(not 0.0 < r < 1.0 for r in self.rates):
+            raise bad_value("rates", list(self.rates), "one or more rates in (0, 1)")
+        if self.default_rule not in [rate_rule(r) for r in self.rates]:
+            raise bad_value("default_rule", self.default_rule, f"one of {[rate_rule(r) for r in self.rates]}")
+        for r in self.recipes:
+            if r not in RECIPES:
+                raise bad_value("recipes", list(self.recipes), f"names from {sorted(RECIPES)}")
+        self.model_seeds, self.recipes = tuple(self.model_seeds), tuple(self.recipes)
         if not self.model_seeds or any(
             isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0 for s in self.model_seeds
         ):
             raise bad_value("model_seeds", list(self.model_seeds), "one or more integers >= 0")
         if len(set(self.model_seeds)) != len(self.model_seeds):
             raise bad_value("model_seeds", list(self.model_seeds), "distinct seeds")
+
+    @property
+    def default_rate(self) -> float:
+        """The per-step false-positive rate of the default operating point."""
+        return next(r for r in self.rates if rate_rule(r) == self.default_rule)
 
 
 @dataclass
@@ -260,8 +266,8 @@ class ReproduceConfig:
     workers: int = option(2, "worker processes (results do not depend on it)")
 
     def __post_init__(self) -> None:
-        _check_ints(self, ("seed",), 0)
-        _check_ints(self, ("episodes", "quick_episodes", "workers"), 1)
+        check_ints(self, ("seed",), 0)
+        check_ints(self, ("episodes", "quick_episodes", "workers"), 1)
 
     def model_seeds(self, base: tuple[int, ...]) -> tuple[int, ...]:
         """The dynamics-model seeds of this run: the shipped ones for seed 0, else ``seed*10 + s``.

@@ -10,6 +10,8 @@ Taught in notebook 00 (the MDP tuple of Hopper).
 
 from __future__ import annotations
 
+import functools
+
 import gymnasium as gym
 
 from rts_tutorial.errors import bad_value
@@ -37,11 +39,27 @@ HOPPER_OBS_NAMES: tuple[str, ...] = (
 HOPPER_ACTION_NAMES: tuple[str, ...] = ("thigh torque", "leg torque", "foot torque")
 
 
-def check_env_id(env_id: str) -> str:
-    """Return ``env_id`` if Gymnasium knows it, else raise a clear :class:`RTSInputError`."""
+@functools.lru_cache(maxsize=64)
+def check_env_id(env_id: str, name: str = "--env-id") -> str:
+    """Return ``env_id`` if it is a continuous-control task this course can run, else a clear error.
+
+    The id must be registered, must build here, and must have vector observations and vector actions
+    (``Box`` spaces), as DDPG and the RTS defender need.
+
+    :param env_id: a Gymnasium id.
+    :param name: the argument's name, for the message.
+    """
+    hint = "e.g. Hopper-v5, Walker2d-v5, HalfCheetah-v5"
     if not isinstance(env_id, str) or env_id not in gym.registry:
-        mujoco_ids = sorted(k for k in gym.registry if k.split("-")[0] in _MUJOCO_NAMES)
-        raise bad_value("env_id", env_id, f"a registered Gymnasium id, e.g. one of {mujoco_ids[:8]}...")
+        raise bad_value(name, env_id, f"a registered Gymnasium MuJoCo id, {hint}")
+    try:
+        env = gym.make(env_id)
+    except Exception as e:  # noqa: BLE001 - any failure to build means it cannot run here
+        raise bad_value(name, env_id, f"a task that builds on this machine ({type(e).__name__}: {e}); {hint}") from None
+    ok = all(isinstance(sp, gym.spaces.Box) and len(sp.shape) == 1 for sp in (env.observation_space, env.action_space))
+    env.close()
+    if not ok:
+        raise bad_value(name, env_id, f"a task with vector observations and actions (Box spaces), {hint}")
     return env_id
 
 
@@ -68,7 +86,8 @@ def make_env(env_id: str = DEFAULT_ENV_ID, seed: int | None = None, render_mode:
     :param render_mode: e.g. ``"rgb_array"`` for notebooks (needs ``MUJOCO_GL=osmesa`` headless).
     :return: the environment, with Gymnasium's default ``TimeLimit`` (1000 steps for Hopper).
     """
-    check_env_id(env_id)
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        raise bad_value("env_id", env_id, "a registered Gymnasium id, e.g. Hopper-v5 (see check_env_id)")
     env = gym.make(env_id, render_mode=render_mode)
     if seed is not None:
         env.action_space.seed(seed)

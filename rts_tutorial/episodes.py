@@ -32,7 +32,7 @@ __all__ = [
 
 #: Episode seeds by purpose: reported results use ``report + seed*1000 + i``; the learning curve
 #: during training and checkpoint selection use their own disjoint ranges.
-SEED_BASE = {"report": 0, "curve": 500_000, "select": 700_000, "dynamics_data": 900_000}
+SEED_BASE = {"report": 0, "curve": 500_000, "select": 700_000, "dynamics_data": 900_000, "calibration": 950_000}
 
 
 def episode_seed(purpose: str, seed: int, i: int) -> int:

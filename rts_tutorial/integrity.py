@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -75,6 +76,8 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "architecture",
             "threshold",
             "target_fpr",
+            "thresholds",
+            "recipe",
             "box_low",
             "box_high",
             "initial_state",
@@ -85,6 +88,12 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "kind": {"const": "rts_defender"},
             "threshold": {"type": "number", "exclusiveMinimum": 0},
             "target_fpr": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
+            "thresholds": {
+                "type": "object",
+                "minProperties": 1,
+                "additionalProperties": {"type": "number", "exclusiveMinimum": 0},
+            },
+            "recipe": {"enum": ["modern", "paper"]},
             "box_low": _NUMS,
             "box_high": _NUMS,
             "initial_state": _NUMS,
@@ -216,17 +225,26 @@ def record_hashes(data_dir: Path, files: Iterable[Path]) -> Path:
     :param data_dir: the data directory.
     :param files: files inside it, just written by a shipping command.
     """
+    import fcntl
+
     data_dir = Path(data_dir)
-    sums = _read_sums(data_dir)
-    for f in files:
-        if not inside(data_dir, f):
-            raise ArtifactError(f"{f} is outside the data directory {data_dir}")
-        sums[Path(f).resolve().relative_to(data_dir.resolve()).as_posix()] = sha256_file(f)
-    sums = {name: d for name, d in sums.items() if (data_dir / name).is_file()}
-    path = data_dir / SUMS_NAME
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text("".join(f"{d}  {name}\n" for name, d in sorted(sums.items())), encoding="utf-8")
-    tmp.replace(path)
+    data_dir.mkdir(parents=True, exist_ok=True)
+    lock_path = (
+        Path(tempfile.gettempdir())
+        / f"rts_tutorial_{hashlib.sha256(str(data_dir.resolve()).encode()).hexdigest()[:16]}.lock"
+    )
+    with open(lock_path, "w") as lock:  # two shipping processes may write at once
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        sums = _read_sums(data_dir)
+        for f in files:
+            if not inside(data_dir, f):
+                raise ArtifactError(f"{f} is outside the data directory {data_dir}")
+            sums[Path(f).resolve().relative_to(data_dir.resolve()).as_posix()] = sha256_file(f)
+        sums = {name: d for name, d in sums.items() if (data_dir / name).is_file()}
+        path = data_dir / SUMS_NAME
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text("".join(f"{d}  {name}\n" for name, d in sorted(sums.items())), encoding="utf-8")
+        tmp.replace(path)
     return path
 
 

@@ -32,23 +32,43 @@ __all__ = [
 ]
 
 
-def int_at_least(minimum: int) -> Callable[[str], int]:
-    """An argparse type: an integer ``>= minimum``.
+#: The largest integer any option accepts (seeds, sizes, steps): beyond it numpy, torch or SB3 overflow.
+MAX_INT = 2**31 - 1
+
+
+def int_at_least(minimum: int, maximum: int = MAX_INT) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[minimum, maximum]``.
 
     :param minimum: the smallest value accepted.
+    :param maximum: the largest value accepted.
     """
+    expected = f"an integer in [{minimum}, {maximum}]"
 
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
         return value
 
-    parse.__name__ = f"integer >= {minimum}"
+    parse.__name__ = expected
     return parse
+
+
+def path_arg(text: str) -> Path:
+    """An argparse type: a non-empty path of at most 4096 characters, no part longer than 255.
+
+    :param text: what the user typed.
+    """
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a path, got {text!r}")
+    if len(text) > 4096 or any(len(part) > 255 for part in text.split("/")):
+        raise argparse.ArgumentTypeError(
+            f"expected a path with parts of at most 255 characters, got one of {len(text)}"
+        )
+    return Path(text)
 
 
 def number_in(low: float, high: float, open_low: bool = False, open_high: bool = False) -> Callable[[str], float]:
@@ -80,20 +100,21 @@ def number_in(low: float, high: float, open_low: bool = False, open_high: bool =
     return parse
 
 
-def int_list(minimum: int, distinct: bool = False) -> Callable[[str], tuple[int, ...]]:
-    """An argparse type: comma-separated integers ``>= minimum``.
+def int_list(minimum: int, distinct: bool = False, maximum: int = MAX_INT) -> Callable[[str], tuple[int, ...]]:
+    """An argparse type: comma-separated integers in ``[minimum, maximum]``.
 
     :param minimum: the smallest value accepted.
     :param distinct: refuse repeated values.
+    :param maximum: the largest value accepted.
     """
 
     def parse(text: str) -> tuple[int, ...]:
-        expected = f"comma-separated integers >= {minimum}" + (", all different" if distinct else "")
+        expected = f"comma-separated integers in [{minimum}, {maximum}]" + (", all different" if distinct else "")
         try:
             values = tuple(int(x) for x in text.split(","))
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {expected}, e.g. 0,1,2; got {text!r}") from None
-        if any(v < minimum for v in values) or (distinct and len(set(values)) != len(values)):
+        if any(not minimum <= v <= maximum for v in values) or (distinct and len(set(values)) != len(values)):
             raise argparse.ArgumentTypeError(f"expected {expected}; got {text!r}")
         return values
 
@@ -189,5 +210,7 @@ def check_writable_dir(path: Path, name: str) -> None:
     probe = path
     while not probe.exists():
         probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+    if not probe.is_dir():
+        raise bad_value(name, str(path), f"a directory path ({probe} is a file)")
+    if not os.access(probe, os.W_OK | os.X_OK):
         raise bad_value(name, str(path), f"a directory this user can write ({probe} is not writable)")

@@ -15,7 +15,7 @@ import numpy as np
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["bootstrap_ci", "summarize_returns", "auroc"]
+__all__ = ["bootstrap_ci", "summarize_returns", "auroc", "paired_difference"]
 
 
 def auroc(negatives: Sequence[float], positives: Sequence[float]) -> float | None:
@@ -70,4 +70,37 @@ def summarize_returns(returns: Sequence[float], clean_mean: float | None = None,
     }
     if clean_mean is not None:
         out["retention"] = float(x.mean() / clean_mean) if clean_mean != 0 else None
+    return out
+
+
+def paired_difference(a: Sequence[float], b: Sequence[float], scale: float = 1.0, seed: int = 0) -> dict[str, Any]:
+    """The paired difference ``a - b`` (same episode seeds, row by row), with bootstrap 95% CIs.
+
+    Uses :func:`scipy.stats.bootstrap` (percentile method, 10,000 resamples of the episodes) for the
+    mean difference and for the probability of improvement ``P(a_i > b_i)`` (ties count half).
+
+    :param a: per-episode values of one condition.
+    :param b: per-episode values of the other, same episodes in the same order.
+    :param scale: divide the difference by this (e.g. the clean mean, for retention points).
+    :param seed: seeds the bootstrap.
+    :return: ``{mean, ci95, p_improvement, p_improvement_ci95, n}``.
+
+    >>> r = paired_difference([2.0, 3.0, 4.0, 5.0], [1.0, 1.0, 1.0, 1.0])
+    >>> r["mean"], r["p_improvement"]
+    (2.5, 1.0)
+    """
+    from scipy.stats import bootstrap
+
+    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if x.shape != y.shape or x.ndim != 1 or x.size < 2:
+        raise bad_value("a, b", f"shapes {x.shape}, {y.shape}", "two equal-length 1-D samples of at least 2 episodes")
+    d = (x - y) / scale
+    wins = (d > 0) + 0.5 * (d == 0)
+    out: dict[str, Any] = {"mean": float(d.mean()), "p_improvement": float(wins.mean()), "n": int(d.size)}
+    for key, sample in (("ci95", d), ("p_improvement_ci95", wins)):
+        if np.ptp(sample) == 0:
+            out[key] = [float(sample[0]), float(sample[0])]
+            continue
+        res = bootstrap((sample,), np.mean, n_resamples=10_000, method="percentile", random_state=seed)
+        out[key] = [float(res.confidence_interval.low), float(res.confidence_interval.high)]
     return out

@@ -24,17 +24,17 @@ def fake_data(tmp_path, tiny_policy, monkeypatch):
 @pytest.mark.parametrize(
     "argv,needle",
     [
-        (["evaluate", "--env-id", "NoSuchEnv-v0"], "env_id='NoSuchEnv-v0'"),
-        (["evaluate", "--attack", "single", "--period", "0"], "--period: expected an integer >= 1, got '0'"),
-        (["evaluate", "--attack", "single", "--period", "-2"], "--period: expected an integer >= 1, got '-2'"),
+        (["evaluate", "--env-id", "NoSuchEnv-v0"], "--env-id='NoSuchEnv-v0'"),
+        (["evaluate", "--attack", "single", "--period", "0"], "--period: expected an integer in [1,"),
+        (["evaluate", "--attack", "single", "--period", "-2"], "got '-2'"),
         (["evaluate", "--attack", "two-step", "--burst", "30", "--period", "20"], "burst=30"),
         (["evaluate", "--attack", "sideways"], "--attack: invalid choice: 'sideways'"),
         (["evaluate", "--agent", "medium"], "--agent: invalid choice: 'medium'"),
         (["evaluate", "--attack", "single", "--trigger-dims", "0,11"], "trigger dims"),
         (["evaluate", "--trigger", "glitter"], "--trigger: invalid choice: 'glitter'"),
-        (["evaluate", "--episodes", "0"], "--episodes: expected an integer >= 1, got '0'"),
-        (["train-victim", "--out", "x", "--env-id", "NoSuchEnv-v0"], "env_id"),
-        (["evaluate", "--agent", "late", "--defender", "dual", "--episodes", "1"], "is missing"),
+        (["evaluate", "--episodes", "0"], "--episodes: expected an integer in [1, 2147483647], got '0'"),
+        (["train-victim", "--out", "x", "--env-id", "NoSuchEnv-v0"], "--env-id='NoSuchEnv-v0'"),
+        (["evaluate", "--agent", "late", "--defender", "dual", "--episodes", "1"], "no modern defenders of late in"),
         (
             ["ship-victims", "--poisoned-runs", "no/such/run", "--clean-run", "no/such/run"],
             "--poisoned-runs='no/such/run'",

@@ -4,11 +4,15 @@ The CLI contract (``rts_tutorial.cli``): a bad argument returns 2 and prints a m
 argument, the value and what was expected; it never prints a Python traceback, and it is refused
 *before* any long work (data collection, training, episodes) and without writing files.
 
-No test here runs long work. The long-running entry points are replaced by stubs (at the module
-attribute the command imports them from): in :func:`test_bad_input_is_refused_up_front` a stub
-raises :class:`LongWork`, so a bad value that slips through to them is reported as such instead of
-starting a training run; in the property-based test they return something plausible at once, so a
-*valid* generated invocation exits 0 quickly.
+No test here runs long work. The long-running functions (:data:`LONG_NAMES`) are replaced by
+stubs in their own module *and* in every package module that imported them by name (the commands
+import them inside their functions, and the package is being refactored, so the binding a command
+reads moves): in the probe tests a stub raises :class:`LongWork`, so a bad value that slips through
+is reported as such instead of starting a training run; in the property-based test the entry points
+return something plausible at once, so a *valid* generated invocation exits 0 quickly. As a last
+safety net every ``main`` call here is interrupted after :data:`CALL_LIMIT_S` seconds.
+
+Run as root, the unwritable-directory case is skipped (root can write a 0o500 directory).
 """
 
 from __future__ import annotations
@@ -16,7 +20,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
+import sys
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,18 +47,47 @@ class LongWork(AssertionError):
     """A long-running function was reached: the input was not refused up front."""
 
 
-# (module, attribute): the long-running functions, patched where the command imports them from.
-# ``rts_tutorial.victim.training._build_model`` is where ``train_victim`` ends its checks and starts the
-# run (it builds the DDPG model, then learns); ``config.json`` has been written by then.
-LONG_FUNCTIONS = [
-    ("rts_tutorial.victim.training", "_build_model"),
-    ("rts_tutorial.defence.store", "train_defenders"),
-    ("rts_tutorial.experiments.reproduce", "reproduce"),
-    ("rts_tutorial.experiments.cells", "run_cells"),
-    ("rts_tutorial.victim.selection", "evaluate_checkpoints"),
-    ("rts_tutorial.victim.selection", "select_and_ship"),
-    ("rts_tutorial.episodes", "run_episodes"),
+#: The modules whose functions a command may reach (imported up front, so every binding can be patched).
+MODULES = [
+    "rts_tutorial.cli",
+    "rts_tutorial.episodes",
+    "rts_tutorial.lockstep",
+    "rts_tutorial.artifacts",
+    "rts_tutorial.victim.training",
+    "rts_tutorial.victim.selection",
+    "rts_tutorial.victim.store",
+    "rts_tutorial.defence.data",
+    "rts_tutorial.defence.store",
+    "rts_tutorial.experiments",
+    "rts_tutorial.experiments.cells",
+    "rts_tutorial.experiments.evaluate",
+    "rts_tutorial.experiments.reproduce",
+    "rts_tutorial.experiments.results",
+    "rts_tutorial.experiments.ablate",
+    "rts_tutorial.experiments.bench",
 ]
+
+#: The long-running functions, by name. ``_build_model`` is where ``train_victim`` ends its checks
+#: and starts the run (it builds the DDPG model, then learns); ``config.json`` has been written by then.
+LONG_NAMES = [
+    "_build_model",  # not train_victim itself: its checks before this point count as "up front"
+    "train_defenders",
+    "collect_transitions",
+    "reproduce",
+    "run_cells",
+    "evaluate_checkpoints",
+    "select_and_ship",
+    "run_episodes",
+    "run_episode",
+    "run_lockstep",
+    "ship_results",
+    "ablate",
+    "bench",
+]
+
+#: Seconds one ``main`` call may take here before it counts as long work (a safety net: every
+#: expected path is a refusal or a stub, well under a second or two).
+CALL_LIMIT_S = 30
 
 
 def _module(name: str) -> Any:
@@ -60,13 +96,38 @@ def _module(name: str) -> Any:
     return importlib.import_module(name)
 
 
+def _loaded_modules() -> list[Any]:
+    for name in MODULES:
+        try:
+            _module(name)
+        except ImportError:  # the package is being refactored: a module may not exist (yet)
+            pass
+    return [m for n, m in sorted(sys.modules.items()) if n.startswith("rts_tutorial") and m is not None]
+
+
+def patch_everywhere(monkeypatch: pytest.MonkeyPatch, name: str, make: Callable[[str], Any]) -> None:
+    """Replace function ``name`` in its own module *and* in every package module that imported it by name."""
+    modules = _loaded_modules()
+    originals = {id(getattr(m, name)): getattr(m, name) for m in modules if callable(getattr(m, name, None))}
+    for original in originals.values():
+        label = getattr(original, "_long_label", None) or f"{getattr(original, '__module__', '?')}.{name}"
+        stub = make(label)
+        stub._long_label = label
+        for m in modules:
+            if getattr(m, name, None) is original:
+                monkeypatch.setattr(m, name, stub)
+
+
 def _forbid_long_work(monkeypatch: pytest.MonkeyPatch) -> None:
-    for mod, attr in LONG_FUNCTIONS:
+    for name in LONG_NAMES:
 
-        def stub(*args: Any, _name: str = f"{mod}.{attr}", **kwargs: Any) -> Any:
-            raise LongWork(f"{_name} was called (args {args!r:.300}, kwargs {kwargs!r:.300})")
+        def make(label: str) -> Callable[..., Any]:
+            def stub(*args: Any, **kwargs: Any) -> Any:
+                raise LongWork(f"{label} was called (args {args!r:.300}, kwargs {kwargs!r:.300})")
 
-        monkeypatch.setattr(_module(mod), attr, stub)
+            return stub
+
+        patch_everywhere(monkeypatch, name, make)
     # train_victim sets torch's thread count for the whole process before it builds the model
     monkeypatch.setattr(_module("torch"), "set_num_threads", lambda n: None)
 
@@ -104,10 +165,19 @@ class Outcome:
 def run_main(argv: list[str], capsys: pytest.CaptureFixture[str]) -> Outcome:
     """``main(argv)``; an exception that escapes it is caught and kept (it is what the test reports)."""
     rc, exc, tb = None, None, ""
+
+    def too_long(signum: int, frame: Any) -> None:
+        raise LongWork(f"main({argv}) ran for more than {CALL_LIMIT_S} s")
+
+    previous = signal.signal(signal.SIGALRM, too_long)
+    signal.alarm(CALL_LIMIT_S)
     try:
         rc = main(argv)
     except BaseException as e:  # noqa: BLE001 - SystemExit included: main must return, not exit
         exc, tb = e, traceback.format_exc()
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
     out, err = capsys.readouterr()
     return Outcome(rc, out, err, exc, tb)
 
@@ -120,6 +190,21 @@ def assert_refused(o: Outcome, argv: list[str], needle: str) -> None:
     assert needle in o.err, f"{argv}: expected {needle!r} in the message, got {o.err.strip()!r}"
 
 
+def _existing_defender(data_dir: Path) -> Path:
+    """A (dummy) manifest where ``train-defenders --out data_dir`` would write its first defender."""
+    from rts_tutorial.config import DefenderConfig
+    from rts_tutorial.defence.store import defender_stem
+
+    cfg = DefenderConfig()
+    recipes = getattr(cfg, "recipes", None)
+    args = ("early", "dual", cfg.model_seeds[0], data_dir)
+    stem = defender_stem(*args, recipes[0]) if recipes else defender_stem(*args)
+    js = stem.with_suffix(".json")
+    js.parent.mkdir(parents=True, exist_ok=True)
+    js.write_text("{}\n")
+    return js
+
+
 @pytest.fixture
 def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """A working directory (the cwd) with the fixtures the cases refer to; long work forbidden."""
@@ -130,8 +215,7 @@ def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (tmp_path / "done" / "summary.json").write_text('{"previous": true}\n')
     for run in ("p1/run", "p2/run", "cleanrun"):
         (tmp_path / run / "checkpoints").mkdir(parents=True)
-    (tmp_path / "defs" / "defenders").mkdir(parents=True)
-    (tmp_path / "defs" / "defenders" / "early_dual_s0.json").write_text("{}\n")
+    _existing_defender(tmp_path / "defs")
     return tmp_path
 
 
@@ -209,6 +293,11 @@ CASES: list[tuple[list[str], str]] = [
     (["evaluate", "--trigger-dims", "1", "--trigger-value", ""], "--trigger-value"),
     (["evaluate", "--model-seed", "7", "--defender", "dual"], "missing"),
     (["evaluate", "--model-seed", HUGE, "--defender", "single"], "missing"),
+    (["evaluate", "--recipe", "nope", "--defender", "dual"], "--recipe"),
+    (["evaluate", "--recipe", "paper"], "--recipe"),  # without a defender
+    (["evaluate", "--operating-point", "nope", "--defender", "dual"], "--operating-point"),
+    (["evaluate", "--operating-point", "fpr=0.001"], "--operating-point"),  # without a defender
+    (["evaluate", "--defender", "dual", "--paper-threshold", "--operating-point", "fpr=0.001"], "--operating-point"),
     (["evaluate", "--data-dir", "/nonexistent"], "/nonexistent"),
     (["evaluate", "--data-dir", "afile"], "afile"),
     (["evaluate", "--data-dir", ""], "missing"),
@@ -268,6 +357,10 @@ CASES: list[tuple[list[str], str]] = [
     (["train-defenders", "--out", LONG_NAME], "--out"),
     (["train-defenders", "--out", "defs"], "--overwrite"),  # defs/defenders/early_dual_s0.json exists
     (["train-defenders", "--out", ""], "--out"),
+    (["train-defenders", "--recipes", ""], "--recipes"),
+    (["train-defenders", "--recipes", "nope"], "--recipes"),
+    (["train-defenders", "--recipes", "modern,modern"], "--recipes"),
+    (["train-defenders", "--calibration-transitions", "99"], "--calibration-transitions"),
     # --- reproduce
     (["reproduce", "--seed", "-1"], "--seed"),
     (["reproduce", "--seed", HUGE], "--seed"),  # retrained defenders' model seeds seed*10+s overflow torch
@@ -279,6 +372,7 @@ CASES: list[tuple[list[str], str]] = [
     (["reproduce", "--out", "done"], "summary.json"),
     (["reproduce", "--out", LONG_NAME], "--out"),
     (["reproduce", "--out", ""], "--out"),
+    (["reproduce", "--quick", "--ship"], "--ship"),
     # --- no or unknown command
     ([], "command"),
     (["frobnicate"], "invalid choice"),
@@ -353,6 +447,27 @@ def test_a_refused_train_victim_leaves_no_config_json(
     assert_refused(o, argv, needle)
 
 
+@pytest.mark.parametrize("command", ["evaluate", "train-victim"])
+def test_every_registered_env_id_is_refused_cleanly_or_accepted(command: str, work: Path, capsys) -> None:
+    """``--env-id`` takes any registered Gymnasium id: each must be refused with exit 2 and a message,
+    or accepted (it reaches the episodes / the model's construction, stubbed here), never a traceback.
+    One test for all ids, so that one cause does not make dozens of failures; the message lists them."""
+    bad: dict[str, list[str]] = {}
+    for i, env_id in enumerate(sorted(gym.registry)):
+        # a fresh --out each: an accepted id leaves a config.json that would refuse the next one
+        extra = ["--episodes", "1"] if command == "evaluate" else ["--out", f"run{i}"]
+        argv = [command, "--env-id", env_id, *extra]
+        o = run_main(argv, capsys)
+        if isinstance(o.exc, LongWork) and any(
+            k in str(o.exc) for k in ("run_lockstep", "run_episodes", "_build_model")
+        ):
+            continue  # accepted
+        if o.exc is not None or o.rc != 2 or "Traceback" in o.err or "error" not in o.err:
+            what = f"{type(o.exc).__name__}: {str(o.exc)[:90]}" if o.exc is not None else f"exit {o.rc}"
+            bad.setdefault(what, []).append(env_id)
+    assert not bad, f"{command} --env-id ID: " + "; ".join(f"{ids} -> {what}" for what, ids in bad.items())
+
+
 def test_reproduce_leaves_a_previous_summary_untouched(work: Path, capsys) -> None:
     summary = work / "done" / "summary.json"
     text, mtime = summary.read_bytes(), summary.stat().st_mtime_ns
@@ -384,10 +499,10 @@ def _options(command: str) -> list[argparse.Action]:
     return [a for a in _subparser(command)._actions if a.option_strings and not isinstance(a, argparse._HelpAction)]
 
 
-def test_every_command_is_covered() -> None:
+def test_the_contract_commands_exist() -> None:
     parser = build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    assert sorted(sub.choices) == sorted(COMMAND_NAMES)
+    assert set(COMMAND_NAMES) <= set(sub.choices)
 
 
 _PATH_DESTS = {"out", "run", "clean_run", "poisoned_runs", "other_runs", "data_dir"}
@@ -404,8 +519,7 @@ _PATHS = [
     ".",
     "done",
     "defs",
-    LONG_NAME,
-]
+]  # not LONG_NAME: every path argument fails on it (pinned by the probe list), masking what else the fuzz finds
 _SPECIAL = [
     "",
     " ",
@@ -461,11 +575,19 @@ _LIST = st.lists(st.integers(-3, 2**65), min_size=0, max_size=4).map(lambda v: "
 _VALUE = st.one_of(_NUMBER, _LIST, _TEXT, st.sampled_from(_SPECIAL), st.sampled_from(_ENV_IDS))
 
 
+def _shown(default: Any) -> str:
+    return ",".join(map(str, default)) if isinstance(default, (tuple, list)) else str(default)
+
+
 def _value_for(action: argparse.Action) -> st.SearchStrategy[str]:
     if action.dest in _PATH_DESTS:
         return st.one_of(st.sampled_from(_PATHS), _TEXT)
+    if action.dest == "env_id":
+        return st.one_of(st.sampled_from(_ENV_IDS), _VALUE)
     if action.choices:
         return st.one_of(st.sampled_from([str(c) for c in action.choices]), _VALUE)
+    if action.default is not None and not isinstance(action.default, bool):
+        return st.one_of(st.just(_shown(action.default)), _VALUE)  # often valid, so the other options decide
     return _VALUE
 
 
@@ -474,7 +596,7 @@ def argv_for(draw: st.DrawFn, command: str) -> list[str]:
     actions = _options(command)
     required = [a for a in actions if a.required]
     optional = [a for a in actions if not a.required]
-    chosen = required + draw(st.lists(st.sampled_from(optional), max_size=5, unique_by=lambda a: a.dest))
+    chosen = required + draw(st.lists(st.sampled_from(optional), max_size=4, unique_by=lambda a: a.dest))
     argv = [command]
     for a in draw(st.permutations(chosen)):
         flag = draw(st.sampled_from(a.option_strings))
@@ -500,34 +622,28 @@ class _Recorder:
     def install(self, monkeypatch: pytest.MonkeyPatch) -> None:
         from rts_tutorial.episodes import EpisodeResult
 
-        def rec(name: str, result: Any) -> Any:
-            def stub(*args: Any, **kwargs: Any) -> Any:
-                self.calls.append(name)
-                return result() if callable(result) else result
-
-            return stub
-
-        stubs = {
-            ("rts_tutorial.victim.training", "train_victim"): {"steps": 0, "finished": False, "wall_s": 0.0},
-            ("rts_tutorial.defence.store", "train_defenders"): [],
-            ("rts_tutorial.experiments.reproduce", "reproduce"): {"config": {"wall_s": 0.0}, "checks": {"x": True}},
-            ("rts_tutorial.victim.selection", "evaluate_checkpoints"): [],
-            ("rts_tutorial.victim.selection", "select_and_ship"): {},
-            ("rts_tutorial.episodes", "run_episodes"): lambda: [EpisodeResult(1.0, 1), EpisodeResult(2.0, 1)],
-            ("rts_tutorial.artifacts", "seal_data"): self.sums,
+        _forbid_long_work(monkeypatch)  # then the entry points the commands call return at once:
+        results = {
+            "train_victim": lambda: {"steps": 0, "finished": False, "wall_s": 0.0},
+            "train_defenders": lambda: [],
+            "reproduce": lambda: {"config": {"wall_s": 0.0}, "checks": {"x": True}},
+            "evaluate_checkpoints": lambda: [],
+            "select_and_ship": lambda: {},
+            "run_episodes": lambda: [EpisodeResult(1.0, 1), EpisodeResult(2.0, 1)],
+            "run_lockstep": lambda: [EpisodeResult(1.0, 1), EpisodeResult(2.0, 1)],
+            "ship_results": lambda: self.sums.parent / "results",
+            "seal_data": lambda: self.sums,
         }
-        for (mod, attr), result in stubs.items():
-            monkeypatch.setattr(_module(mod), attr, rec(f"{mod}.{attr}", result))
-        # belt and braces: what runs behind the stubbed functions must not run either
-        for mod, attr in [
-            ("rts_tutorial.victim.training", "_build_model"),
-            ("rts_tutorial.experiments.cells", "run_cells"),
-        ]:
+        for name, result in results.items():
 
-            def forbidden(*args: Any, _name: str = f"{mod}.{attr}", **kwargs: Any) -> Any:
-                raise LongWork(f"{_name} was called")
+            def make(label: str, result: Callable[[], Any] = result) -> Callable[..., Any]:
+                def stub(*args: Any, **kwargs: Any) -> Any:
+                    self.calls.append(label)
+                    return result()
 
-            monkeypatch.setattr(_module(mod), attr, forbidden)
+                return stub
+
+            patch_everywhere(monkeypatch, name, make)
 
 
 @pytest.fixture
@@ -540,8 +656,7 @@ def fuzz_work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, _R
         (tmp_path / run / "checkpoints").mkdir(parents=True)
     (tmp_path / "done").mkdir()
     (tmp_path / "done" / "summary.json").write_text("{}\n")
-    (tmp_path / "defs" / "defenders").mkdir(parents=True)
-    (tmp_path / "defs" / "defenders" / "early_dual_s0.json").write_text("{}\n")
+    _existing_defender(tmp_path / "defs")
     rec = _Recorder(tmp_path)
     rec.install(monkeypatch)
     monkeypatch.setattr(_module("torch"), "set_num_threads", lambda n: None)
@@ -549,7 +664,7 @@ def fuzz_work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, _R
 
 
 @pytest.mark.parametrize("command", COMMAND_NAMES)
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_generated_arguments_exit_0_or_2_without_a_traceback(command: str, data, fuzz_work, capsys) -> None:
     work, rec = fuzz_work

@@ -19,9 +19,9 @@ def data_copy(tmp_path):
     """A copy of the shipped data directory (victims, one defender, curves) with its hash list."""
     for sub in ("victims", "curves"):
         shutil.copytree(DATA_DIR / sub, tmp_path / sub)
-    (tmp_path / "defenders").mkdir()
+    (tmp_path / "defenders" / "modern").mkdir(parents=True)
     for suffix in (".pt", ".json"):
-        shutil.copy(DATA_DIR / "defenders" / f"late_dual_s0{suffix}", tmp_path / "defenders")
+        shutil.copy(DATA_DIR / "defenders" / "modern" / f"late_dual_s0{suffix}", tmp_path / "defenders" / "modern")
     seal_data(tmp_path)
     return tmp_path
 
@@ -34,7 +34,7 @@ def test_every_shipped_file_is_in_the_hash_list():
 
 def test_a_raised_threshold_in_a_defender_manifest_is_refused(data_copy):
     assert load_defender("late", "dual", 0, data_copy).threshold < 110
-    js = data_copy / "defenders" / "late_dual_s0.json"
+    js = data_copy / "defenders" / "modern" / "late_dual_s0.json"
     m = json.loads(js.read_text())
     m["threshold"], m["box_low"], m["box_high"] = 1e9, [-1e9] * 11, [1e9] * 11
     js.write_text(json.dumps(m))
@@ -72,7 +72,7 @@ BAD_MANIFESTS = {
 
 @pytest.mark.parametrize("case", list(BAD_MANIFESTS) + ["a directory in place of the file", "non-UTF-8 bytes"])
 def test_a_malformed_defender_manifest_is_a_clear_error(case, data_copy, capsys):
-    js = data_copy / "defenders" / "late_dual_s0.json"
+    js = data_copy / "defenders" / "modern" / "late_dual_s0.json"
     if case == "a directory in place of the file":
         js.unlink()
         js.mkdir()

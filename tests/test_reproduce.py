@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rts_tutorial.cli import main
-from rts_tutorial.episodes import run_episodes
+from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim import load_victim
 
 
@@ -32,15 +32,27 @@ def test_reproduce_quick_writes_the_documented_schema(runs):
     s = json.loads((d2 / "summary.json").read_text())
     for agent in ("early", "late"):
         a = s["agents"][agent]
-        cells = [a["clean"], a["clean_defended"]] + [
-            a[att][c] for att in ("single", "two-step") for c in ("attacked", "single_objective", "dual_objective")
-        ]
+        cells = [a["clean"], a["single"]["attacked"], a["two-step"]["attacked"]]
+        for recipe in ("modern", "paper"):
+            r = s["recipes"][recipe]["agents"][agent]
+            assert {"single", "dual", "metric"} <= set(r["model_error"])
+            for op in ("default", "paper_threshold"):
+                for cond in ("clean_defended", "single", "two-step"):
+                    cells += [r[op][cond]["single_objective"], r[op][cond]["dual_objective"]]
+                    pd = r[op][cond]["paired"]["dual_minus_single"]
+                    assert pd["ci95"][0] <= pd["mean"] <= pd["ci95"][1] and 0 <= pd["p_improvement"] <= 1
+                assert 0 <= r[op]["detection_dual_objective"]["tpr"] <= 1
         for cell in cells:
             assert {"mean", "ci95", "n", "retention", "returns"} <= set(cell)
             assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1] and cell["n"] == len(cell["returns"]) >= 9
             assert cell["retention"] == pytest.approx(cell["mean"] / a["clean"]["mean"])
-        assert {"single", "dual", "metric"} <= set(a["model_error"])
-    assert {"seed", "episodes_per_cell", "threshold", "versions", "quick"} <= set(s["config"]) and s["config"]["quick"]
+    assert {c["id"] for c in s["claims"]} == {
+        "single_step_dual_keeps_return",
+        "two_step_dual_rescues",
+        "dual_trades_state_for_action_error",
+        "attack_alone_costs_most",
+    }
+    assert s["operating_point"]["rule"] == "fpr=0.0001" and s["config"]["quick"]
     assert (d2 / "report.md").exists() and "Quick run" in (d2 / "report.md").read_text()
 
 
@@ -51,10 +63,11 @@ def test_reproduce_numbers_follow_from_the_episodes(runs):
     s = json.loads((d2 / "summary.json").read_text())
     late = s["agents"]["late"]
     policy, _ = load_victim("late")
-    mine = [round(r.ret, 2) for r in run_episodes(policy, late["clean"]["n"], seed=0)]
+    mine = [round(r.ret, 2) for r in run_lockstep(policy, range(late["clean"]["n"]), seed=0)]
     assert late["clean"]["returns"] == mine and late["clean"]["mean"] == pytest.approx(np.mean(mine), abs=0.01)
-    assert late["detection"]["triggered_steps"] == sum(
-        late[a]["dual_objective"]["triggered_steps"] for a in ("single", "two-step")
+    op = s["recipes"]["modern"]["agents"]["late"]["default"]
+    assert op["detection_dual_objective"]["triggered_steps"] == sum(
+        op[a]["dual_objective"]["triggered_steps"] for a in ("single", "two-step")
     )
 
 

@@ -49,43 +49,59 @@ def test_backdoor_fires_on_clean_states(name):
     assert backdoor_distance(policy, states, paper_trigger(), man["target_action"]) <= 0.3
 
 
+@pytest.mark.parametrize("recipe", ["modern", "paper"])
 @pytest.mark.parametrize("agent", ["early", "late"])
 @pytest.mark.parametrize("objective", OBJECTIVES)
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_defenders_load_with_a_complete_manifest(agent, objective, seed):
-    b = load_defender(agent, objective, seed)
-    assert b.manifest["agent"] == agent and b.manifest["objective"] == objective and "command" in b.manifest
-    assert b.manifest["heldout_fpr_at_threshold"] <= b.manifest["target_fpr"] <= 0.01
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_defenders_load_with_a_complete_manifest(recipe, agent, objective, seed):
+    b = load_defender(agent, objective, seed, recipe=recipe)
+    m = b.manifest
+    assert (m["recipe"], m["agent"], m["objective"], m["seed"]) == (recipe, agent, objective, seed) and "command" in m
+    assert m["default_rule"] == "fpr=0.0001" and b.threshold == m["thresholds"]["fpr=0.0001"]
+    for rule, rate in (("fpr=0.01", 1e-2), ("fpr=0.001", 1e-3), ("fpr=0.0001", 1e-4)):
+        assert m["calibration_fpr_at_threshold"][rule] <= rate
+    # a lower rate means a higher threshold; the paper's trigger (squared distance ~39,000) is far above all of them
+    assert m["thresholds"]["fpr=0.01"] < m["thresholds"]["fpr=0.001"] < m["thresholds"]["fpr=0.0001"] < 1000
 
 
 @pytest.fixture(scope="module")
-def held_out():
-    """The held-out clean transitions each shipped defender was calibrated on, re-collected by its recipe."""
+def calibration():
+    """The clean calibration transitions each shipped defender was calibrated on, re-collected by its recipe."""
+    from rts_tutorial.config import DefenderConfig
     from rts_tutorial.defence import collect_transitions
 
     out = {}
     for agent in ("early", "late"):
         d = load_defender(agent, "dual", 0).manifest["data"]
         policy, _ = load_victim(agent)
-        data = collect_transitions(policy, d["n_transitions"], d["noise_prob"], d["noise_std"], seed=d["data_seed"])
-        out[agent] = data.split_by_episode(0.2, seed=d["data_seed"])[1]
+        out[agent] = collect_transitions(
+            policy,
+            d["calibration_transitions"],
+            d["noise_prob"],
+            d["noise_std"],
+            seed=d["data_seed"],
+            purpose="calibration",
+        )
+        assert d["calibration_transitions"] == DefenderConfig().calibration_transitions
     return out
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("agent", ["early", "late"])
-@pytest.mark.parametrize("objective", OBJECTIVES)
-def test_shipped_thresholds_are_the_calibration_of_their_held_out_data(agent, objective, held_out):
-    """Re-calibrating on the re-collected held-out transitions gives each shipped threshold back,
-    and that threshold keeps the held-out false-positive rate at or under the target."""
-    from rts_tutorial.defence import calibrate_threshold, one_step_sq_errors
+def test_shipped_thresholds_are_the_calibration_of_their_clean_data(agent, calibration):
+    """Re-calibrating every shipped model on the re-collected calibration transitions gives each of its
+    thresholds back, and each keeps its false-positive rate on those transitions at or under the target."""
+    from rts_tutorial.defence import one_step_sq_errors
+    from rts_tutorial.defence.store import calibrate_rules
 
-    for seed in (0, 1, 2):
-        b = load_defender(agent, objective, seed)
-        errors = one_step_sq_errors(b.model, held_out[agent])
-        assert len(errors) == b.manifest["heldout_transitions"]
-        assert calibrate_threshold(errors, b.manifest["target_fpr"]) == pytest.approx(b.threshold, rel=1e-6)
-        assert np.mean(errors > b.threshold) <= b.manifest["target_fpr"]
+    for recipe in ("modern", "paper"):
+        for objective in OBJECTIVES:
+            for seed in range(5):
+                b = load_defender(agent, objective, seed, recipe=recipe)
+                errors = one_step_sq_errors(b.model, calibration[agent])
+                assert len(errors) == b.manifest["calibration_transitions"]
+                rules = calibrate_rules(errors, (1e-2, 1e-3, 1e-4))
+                assert rules == pytest.approx(b.manifest["thresholds"], rel=1e-6)
 
 
 def test_curves_load_with_hash_check():

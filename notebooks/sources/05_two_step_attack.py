@@ -18,16 +18,18 @@
 #
 # **Learning goals.** After this notebook you can
 # 1. explain why two consecutive triggered steps are harder for RTS than one;
-# 2. see compounding on one trajectory: the real state, the prediction, what the agent acted on;
-# 3. read the two-step table beside the paper's, and say where the dual objective helps;
-# 4. state the limits of the defence plainly.
+# 2. see compounding on one trajectory: the real state, what the agent acted on, and the action error;
+# 3. state the central result with its uncertainty: the dual objective rescues an inaccurate
+#    dynamics model (the paper's recipe) and is not needed by an accurate one (the modern recipe);
+# 4. read the paper's claims beside our verdicts, and how the result moves with the threshold and $\lambda$;
+# 5. state the limits of the defence plainly.
 #
 # **Prerequisites.** Notebooks 02 and 04.
 #
-# **Expected run time:** about 2.5 minutes on a 2-core laptop (`RTS_FULL=1`: 51 episodes a cell).
+# **Expected run time:** about 20 s on a 2-core laptop (the full-run numbers are loaded, not re-run).
 
 # %%
-from rts_tutorial.course import FULL_LENGTH, setup
+from rts_tutorial.course import setup
 
 SEED = setup(0)
 
@@ -35,60 +37,91 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
+from rts_tutorial.experiments.results import load_results
+
+s = load_results()["summary"]
+
 # %% [markdown]
 # ## 1. Why two steps are harder
 #
 # On the first triggered step RTS hands the agent $x_t = T(x_{t-1}, a_{t-1})$, a prediction from a
 # *real* state. On the second it must predict from $x_t$, its own prediction, with the action the
 # agent took on it: $x_{t+1} = T(x_t, \pi(x_t))$. Errors compound; if $\pi(x_t)$ is off, the next
-# prediction starts from the wrong place *and* the wrong action. The dual objective aims at exactly
-# this: make $\pi(x_t) \approx \pi(s_t)$.
+# prediction starts from the wrong place *and* the wrong action, and the agent has acted twice in a
+# row on states that are not the real one. The dual objective aims at exactly this: make
+# $\pi(x_t) \approx \pi(s_t)$.
 #
 # ## 2. One trajectory
 #
-# The `late` victim, two-step attack (steps 20-21, 40-41, ...), single-objective and dual-objective
-# RTS. Black: the real state; green: what the agent acted on; red bands: triggered steps.
+# **Question.** What happens on the recovered steps? **Measurement:** the `late` victim under the
+# two-step attack (steps 20-21, 40-41, ...) with the paper's recipe at the paper's threshold, the
+# setting in which the paper's pattern reproduces (section 3), single- and dual-objective RTS.
+# Black: the real state; green: what the agent acted on; red bands: triggered steps; crosses:
+# flagged steps.
 # %%
 from rts_tutorial.course.plots import plot_trajectory
 from rts_tutorial.experiments import record_episodes
 
-traces = {d: record_episodes("late", "two-step", d, n=6, seed=SEED) for d in ("single", "dual")}
+traces = {(r, d): record_episodes("late", "two-step", d, n=6, seed=SEED, recipe=r, threshold="paper")
+          for r in ("paper", "modern") for d in ("single", "dual")}
 for d in ("single", "dual"):
-    fig = plot_trajectory(traces[d][0].trace, dims=(0, 1, 5), max_steps=110)
-    fig.suptitle(f"{d}-objective RTS, two-step attack", y=1.02); plt.show()
-
+    ep = traces["paper", d][0]
+    print(f"paper recipe, {d}-objective RTS, plotted episode: {len(ep.trace['reward'])} steps, return {ep.ret:.0f}")
+    fig = plot_trajectory(ep.trace, dims=(0, 1, 5), max_steps=240)
+    fig.suptitle(f"paper recipe, {d}-objective RTS, two-step attack", y=1.02); plt.show()
+plotted_len = {d: len(traces["paper", d][0].trace["reward"]) for d in ("single", "dual")}
+assert plotted_len["single"] < 300 and plotted_len["dual"] == 1000
 
 # %% [markdown]
-# The error of the state the agent acted on, $\lVert x_t - s_t \rVert_2$, on the first and the
-# second step of each burst, over 6 episodes per defender:
+# In the plotted episode the hopper with the single-objective defender falls (the episode ends
+# before step 300); with the dual-objective defender it runs the full 1,000 steps. What differs on
+# the recovered steps? The error of the state the agent acted on, $\lVert x_t - s_t \rVert_2$, and
+# of its action, $\lVert \pi(x_t) - \pi(s_t) \rVert_2$, on the first and the second step of each
+# burst, over 6 episodes per defender, for both recipes:
 
 # %%
+from rts_tutorial.victim import load_victim
+
+late, _ = load_victim("late")
+
 def burst_errors(eps):
-    first, second = [], []
+    out = {"state": ([], []), "action": ([], [])}
     for e in eps:
-        trig = np.array(e.trace["triggered"]); err = np.linalg.norm(np.array(e.trace["obs"]) - np.array(e.trace["clean_obs"]), axis=1)
+        trig = np.array(e.trace["triggered"]); clean = np.array(e.trace["clean_obs"])
+        err = {"state": np.linalg.norm(np.array(e.trace["obs"]) - clean, axis=1),
+               "action": np.linalg.norm(np.array(e.trace["action"]) - late.act(clean), axis=1)}
         for t in np.flatnonzero(trig[:-1] & trig[1:]):
-            first.append(err[t]); second.append(err[t + 1])
-    return np.array(first), np.array(second)
+            for k in out:
+                out[k][0].append(err[k][t]); out[k][1].append(err[k][t + 1])
+    return {k: (np.mean(a), np.mean(b), len(a)) for k, (a, b) in out.items()}
 
-compounding = {}
-for d, eps in traces.items():
-    f, s = burst_errors(eps)
-    compounding[d] = (f.mean(), s.mean())
-    print(f"{d:6s}: mean error on the 1st triggered step {f.mean():.3f}, on the 2nd {s.mean():.3f} ({len(f)} bursts)")
+comp = {key: burst_errors(eps) for key, eps in traces.items()}
+for (r, d), c in comp.items():
+    print(f"{r:6s} {d:6s}: state error 1st {c['state'][0]:.2f}, 2nd {c['state'][1]:.2f};  "
+          f"action error 1st {c['action'][0]:.2f}, 2nd {c['action'][1]:.2f}  ({c['state'][2]} bursts)")
 
 # %% [markdown]
-# For both defenders the second recovered step is further from the truth than the first: the error compounds.
+# - **The error compounds**: for every defender the second recovered state is further from the truth than the first.
+# - **With the paper recipe the dual model's action error is about half the single model's** on
+#   both recovered steps: the agent acts nearly as it would on the real state. The single model
+#   hands the agent states on which it acts far from its real action, twice in a row.
+# - **With the modern recipe every action error is small**, smaller than the best of the paper
+#   recipe's: there is little for the dual term to fix.
 
 # %%
-assert all(second > first for first, second in compounding.values())
+assert all(c["state"][1] > c["state"][0] for c in comp.values())
+for k in (0, 1):
+    assert comp["paper", "dual"]["action"][k] < 0.65 * comp["paper", "single"]["action"][k]
+assert max(comp["modern", d]["action"][k] for d in ("single", "dual") for k in (0, 1)) < \
+    min(comp["paper", "dual"]["action"][k] for k in (0, 1))
 
 
 # %% [markdown]
-# **Lock-in.** Look at the dual-objective trajectory from step 60 on: the recovered state drifts
-# away from the real one, and once the gap exceeds the threshold *every* true observation is flagged
-# as well; the defender then runs open loop on its own predictions until the episode ends. The
-# longest run of consecutive flagged steps in each episode, per defender:
+# **Lock-in.** A recovered state that drifts past the threshold from the real one makes every true
+# observation look like an attack: the defender then runs open loop on its own predictions. The
+# longest run of consecutive flagged steps in each episode (a two-step burst alone flags 2 in a
+# row), for the paper recipe at the paper's threshold and at the default operating point (a
+# threshold about a third as high, notebook 04):
 
 # %%
 def longest_flag_run(trace):
@@ -98,62 +131,247 @@ def longest_flag_run(trace):
         best = max(best, cur)
     return best
 
-runs = {d: [longest_flag_run(e.trace) for e in eps] for d, eps in traces.items()}
-print(runs, "(a two-step burst alone flags 2 in a row)")
-assert max(runs["dual"]) >= 10
+runs = {("110", d): [longest_flag_run(e.trace) for e in traces["paper", d]] for d in ("single", "dual")}
+for d in ("single", "dual"):
+    eps = record_episodes("late", "two-step", d, n=6, seed=SEED, recipe="paper")
+    runs["default", d] = [longest_flag_run(e.trace) for e in eps]
+for k, v in runs.items():
+    print(f"paper recipe, threshold {k[0]:7s}, {k[1]:6s}: longest flagged runs {v}")
+print("in the plotted episodes:", {d: runs["110", d][0] for d in ("single", "dual")})
+ratio = np.mean([x[s["operating_point"]["rule"]] for x in s["operating_point"]["thresholds"]["paper"]["late"]["dual"]]) / 110
+print(f"paper recipe, late dual: default threshold / 110 = {ratio:.2f}")
+assert 0.25 < ratio < 0.45
+assert runs["110", "single"][0] == runs["110", "dual"][0] == 2
+assert max(runs["110", "dual"]) == 2 and max(runs["default", "dual"]) >= 10
 
 # %% [markdown]
-# ## 3. The table
+# In the plotted episodes there is no lock-in: the longest run of flags is the two-step burst
+# itself, for both defenders. At the paper's threshold the dual defender never flags more than the
+# burst in these 6 episodes; at the lower default threshold it locks in for ten steps or more in
+# some of them, which is one reason the paper recipe keeps less at the default operating point
+# (section 3).
+#
+# ## 3. The central result: the full run
+#
+# **Question.** Does the dual objective keep the return under the two-step attack where the single
+# objective does not, and does that depend on the dynamics recipe? **Measurement:** `reproduce`'s
+# full run: 50 episodes per cell, 5 defender seeds pooled; *dual - single* is the paired difference
+# in retention points, with its bootstrap 95% CI and its spread over the 5 model seeds.
 
 # %%
-from rts_tutorial.experiments import attack_table, table_beside_paper
+from rts_tutorial.experiments.report import fmt_cell, fmt_diff
+from rts_tutorial.paper import PAPER_RETURNS
 
-EPISODES = 51 if FULL_LENGTH else 12
-MODEL_SEEDS = (0, 1, 2) if FULL_LENGTH else (0,)
-two = attack_table("two-step", episodes=EPISODES, seed=SEED, model_seeds=MODEL_SEEDS)
-display(Markdown(table_beside_paper(two, "two-step")))
+OPS = {"paper_threshold": "paper's 110", "default": "default"}
+
+def two(recipe, agent, o):
+    return s["recipes"][recipe]["agents"][agent][o]["two-step"]
+
+rows = ["| agent | recipe | operating point | single-obj. RTS | dual-obj. RTS | dual - single | per model seed | paper single / dual |",
+        "|---|---|---|---|---|---|---|---|"]
+for agent in ("late", "early"):
+    p = PAPER_RETURNS[agent]
+    for recipe in ("paper", "modern"):
+        for o, label in OPS.items():
+            c = two(recipe, agent, o)
+            seeds = c["paired"]["dual_minus_single_per_model_seed"]
+            rows.append(f"| {agent} | {recipe} | {label} | {fmt_cell(c['single_objective'])} | {fmt_cell(c['dual_objective'])} | "
+                        f"{fmt_diff(c['paired']['dual_minus_single'])} | {100 * min(seeds):+.0f} .. {100 * max(seeds):+.0f} | "
+                        f"{p['two-step']['single_objective'] / p['clean']:.0%} / {p['two-step']['dual_objective'] / p['clean']:.0%} |")
+display(Markdown("\n".join(rows)))
+und = {a: s["agents"][a]["two-step"]["attacked"]["retention"] for a in ("late", "early")}
+print("undefended two-step retention:", {a: f"{100 * v:.0f}%" for a, v in und.items()})
+
+# %%
+ps = two("paper", "late", "paper_threshold")
+d_ps = ps["paired"]["dual_minus_single"]
+print(f"late, paper recipe, 110: single {ps['single_objective']['retention']:.2f}, dual {ps['dual_objective']['retention']:.2f}, "
+      f"dual - single {fmt_diff(d_ps)}; per seed {np.round(ps['paired']['dual_minus_single_per_model_seed'], 2)}")
+assert max(und.values()) < 0.05
+assert ps["single_objective"]["retention"] < 0.3 and ps["dual_objective"]["retention"] > 0.85
+assert d_ps["ci95"][0] > 0.5 and min(ps["paired"]["dual_minus_single_per_model_seed"]) > 0.5
+for o in OPS:
+    m = two("modern", "late", o)
+    lo, hi = m["paired"]["dual_minus_single"]["ci95"]
+    print(f"late, modern recipe, {OPS[o]}: single {m['single_objective']['retention']:.2f}, "
+          f"dual {m['dual_objective']['retention']:.2f}, dual - single {fmt_diff(m['paired']['dual_minus_single'])}")
+    assert min(m["single_objective"]["retention"], m["dual_objective"]["retention"]) > 0.95 and lo < 0 < hi
+pd_ = two("paper", "late", "default")
+print(f"late, paper recipe, default: dual {pd_['dual_objective']['retention']:.2f}, dual - single "
+      f"{fmt_diff(pd_['paired']['dual_minus_single'])}")
+assert pd_["paired"]["dual_minus_single"]["ci95"][0] > 0.2
+assert pd_["dual_objective"]["retention"] < ps["dual_objective"]["retention"] - 0.1
+early = {(r, o): two(r, "early", o)["paired"]["dual_minus_single"] for r in ("paper", "modern") for o in OPS}
+assert all(d["ci95"][0] < 0 < d["ci95"][1] for d in early.values())
+assert max(d["mean"] for d in early.values()) < 0.5 * d_ps["mean"]
+early_seeds = two("paper", "early", "paper_threshold")["paired"]["dual_minus_single_per_model_seed"]
+print(f"early, paper recipe, 110: dual - single {fmt_diff(early[('paper', 'paper_threshold')])}; per seed {np.round(early_seeds, 2)}")
+assert min(early_seeds) < 0 < max(early_seeds)
 
 # %% [markdown]
-# Two-step bursts hurt the undefended `late` agent more than the dual defender lets them:
-
-# %%
-late = two["late"]
-print({k: round(late[k]["retention"], 3) for k in ("attacked", "single_objective", "dual_objective")})
-assert late["dual_objective"]["mean"] > late["attacked"]["mean"]
+# What the full run says:
+#
+# - **Undefended**, the two-step attack leaves 1% of the clean return (both victims).
+# - **The paper's pattern reproduces with the paper's recipe.** On `late` at the paper's threshold
+#   the single-objective defender keeps 22% of the clean return and the dual one 89%: the paired
+#   difference is +67 points, with a 95% CI of [+59, +74], and each of the 5 model seeds alone
+#   gives more than +50 (the paper: 23% and 103%).
+# - **With the modern recipe the dual term is not needed**: both defenders keep about 100%, and the
+#   paired difference (+2 points at 110, +1 at the default) has a CI that includes 0. An accurate
+#   model does not need the action term; the two-step attack's damage came from the model's error,
+#   and the dual term was a correction for it.
+# - **At the default operating point the paper recipe is worse** (dual 66% instead of 89%; the
+#   gain over single is still clearly above 0): its lower threshold brings false alarms and
+#   lock-in (section 2, notebook 04).
+# - **On `early` the gains are smaller and not significant**: every paired CI includes 0, and
+#   for the paper recipe the sign differs between model seeds.
+#
+# The per-episode returns of `late` at the paper's threshold, from the full run (50 episodes):
 
 # %%
 from rts_tutorial.course.plots import plot_returns_per_episode
 
-t = two["late"]
-plot_returns_per_episode({"clean": t["clean"], "attacked": t["attacked"], "single-obj. RTS": t["single_objective"],
-                          "dual-obj. RTS": t["dual_objective"]}, title="late: two-step attack every 20 steps"); plt.show()
+for recipe in ("paper", "modern"):
+    c = two(recipe, "late", "paper_threshold")
+    plot_returns_per_episode({"clean": s["agents"]["late"]["clean"], "attacked": s["agents"]["late"]["two-step"]["attacked"],
+                              "single-obj. RTS": c["single_objective"], "dual-obj. RTS": c["dual_objective"]},
+                             title=f"late, two-step attack, {recipe} recipe, paper's threshold (full run)")
+    plt.show()
 
 # %% [markdown]
-# ## 4. The limits of the defence, said plainly
+# ## 4. The paper's claims, and our verdicts
+#
+# Every claim of the paper we test, with the rule that decides its verdict, for both recipes
+# (`summary.json`, `claims`; the same table opens `report.md`):
+
+# %%
+from rts_tutorial.experiments.report import claims_table
+
+display(Markdown(claims_table(s)))
+verdict = {(c["id"], c["agent"], c["operating_point"]): {r: o["verdict"] for r, o in c["ours"].items()} for c in s["claims"]}
+rescue = {k: v for k, v in verdict.items() if k[0] == "two_step_dual_rescues"}
+print(rescue)
+assert rescue["two_step_dual_rescues", "late", "paper_threshold"]["paper"] == "reproduces"
+assert all(v["modern"] == "does not" for v in rescue.values())
+assert all(v["paper"] == "does not" for k, v in rescue.items() if k[1] == "early")
+
+# %% [markdown]
+# The two-step claim reproduces exactly where the model is as inaccurate as the paper's: the
+# paper's recipe, `late`, the paper's threshold. With the modern recipe it does not, because the
+# single-objective defender no longer collapses; on `early` the difference is not significant.
+#
+# ## 5. How the result moves with the threshold and with $\lambda$
+#
+# **Question.** Is this a property of one threshold, and of $\lambda = 1$? **Measurement:**
+# `python -m rts_tutorial ablate` (`data/ablation/ablation.json`): retention of `late` under the
+# two-step attack against the squared-L2 threshold (log axis, 32 episodes per point, model seed 0),
+# and the dual objective's weight $\lambda$ swept at the default operating point.
+
+# %%
+from rts_tutorial.experiments.ablate import load_ablation
+
+ab = load_ablation()
+th = [r for r in ab["thresholds"] if r["agent"] == "late" and r["attacker"] == "two-step"]
+undefended = next(r["retention"] for r in th if r["recipe"] == "none")
+curve = {(r_, o_): sorted((r["threshold"], r["retention"]) for r in th if r["recipe"] == r_ and r["objective"] == o_)
+         for r_ in ("paper", "modern") for o_ in ("single", "dual")}
+fig, ax = plt.subplots(figsize=(8, 3.6))
+for (r_, o_), pts in curve.items():
+    ax.plot(*zip(*pts), marker="o", ls="-" if r_ == "paper" else "--", label=f"{r_} recipe, {o_} objective")
+ax.axhline(undefended, color="k", lw=0.8, ls=":", label="undefended")
+ax.axvline(110, color="tab:red", lw=0.8, label="paper's threshold 110")
+ax.set(xscale="log", xlabel="threshold (squared L2)", ylabel="retention", title="late, two-step attack")
+ax.legend(fontsize=7); fig.tight_layout(); plt.show()
+for k, pts in curve.items():
+    print(k, " ".join(f"{h:g}:{v:.2f}" for h, v in pts))
+
+# %% [markdown]
+# FINDINGS_THRESHOLD
+
+# %%
+lam = ab["lambda"]
+fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+for recipe, ls in (("paper", "-"), ("modern", "--")):
+    rows_ = sorted((r for r in lam if r["recipe"] == recipe), key=lambda r: r["lambda"])
+    lams = sorted({r["lambda"] for r in rows_})
+    mean = {k: [np.mean([r[k] for r in rows_ if r["lambda"] == x]) for x in lams] for k in ("state_l2", "action_l2", "two_step_retention")}
+    xs = [max(x, 0.01) for x in lams]  # lambda = 0 drawn at 0.01 on the log axis
+    axes[0].plot(mean["state_l2"], mean["action_l2"], marker="o", ls=ls, label=recipe)
+    for x, a, b in zip(lams, mean["state_l2"], mean["action_l2"]):
+        axes[0].annotate(f"{x:g}", (a, b), fontsize=7)
+    axes[1].plot(xs, mean["two_step_retention"], marker="o", ls=ls, label=recipe)
+    axes[1].plot([max(r["lambda"], 0.01) for r in rows_], [r["two_step_retention"] for r in rows_], ".", color="grey")
+axes[0].set(xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)")
+axes[1].set(xscale="log", xlabel="lambda (0 drawn at 0.01)", ylabel="two-step retention", title="late, default operating point")
+for a in axes:
+    a.legend(fontsize=8)
+fig.tight_layout(); plt.show()
+for r in sorted(lam, key=lambda r: (r["recipe"], r["lambda"], r["model_seed"])):
+    print(f"{r['recipe']:6s} lambda {r['lambda']:<5g} seed {r['model_seed']}: state L2 {r['state_l2']:.3f}, "
+          f"action L2 {r['action_l2']:.3f}, threshold {r['threshold']:.1f}, two-step retention {r['two_step_retention']:.2f}")
+
+# %% [markdown]
+# FINDINGS_LAMBDA
+#
+# ## 6. The limits of the defence, said plainly
 #
 # - **Detection is the whole game.** RTS only acts on flagged steps. The paper's trigger is 60 units
-#   out of range; a trigger inside the normal range of each dimension, small enough to stay under
-#   the calibrated threshold, reaches the agent unchanged (exercise 1).
+#   out of range; a trigger inside the normal range of each dimension mostly is not flagged
+#   (the full run's in-range trigger, next cell, and exercise 1).
 # - **An attacker who knows the threshold** can scale a trigger to sit just below it.
 # - **Long bursts**: each recovered step predicts from the previous prediction; the error grows with
 #   the burst length (exercise 2), and so does the action error the dual objective tries to contain.
-# - **False alarms cost return**: each one replaces a true state by a prediction; `reproduce`
-#   reports the clean return with the defender on and the false-positive rate.
+# - **False alarms cost return** (notebook 04): each one replaces a true state by a prediction.
 # - **Lock-in** (section 2): the recovery rule the paper specifies never re-synchronises with reality
-#   once its prediction has drifted past the threshold; an attacker who perturbs *just below* the
-#   threshold exploits this (`reproduce`'s `threshold_aware` attacker: harmless undefended, ruinous
-#   defended).
+#   once its prediction has drifted past the threshold.
+#
+# The full run's attackers beyond the paper (`late`, modern dual defender, default operating point):
+
+# %%
+from rts_tutorial.experiments.report import beyond_table
+
+display(Markdown(beyond_table(s)))
+b = s["beyond"]
+for name in ("in_range", "threshold_aware", "burst5"):
+    print(f"{name}: flagged share of triggered steps {b[name]['tpr']:.4f}, undefended retention "
+          f"{b[name]['attacked']['retention']:.2f}, defended {b[name]['dual_objective']['retention']:.2f}")
+assert b["in_range"]["tpr"] < 0.01 and b["in_range"]["attacked"]["retention"] > 0.9
+ta = b["threshold_aware"]["dual_objective"]
+flag_trig = b["threshold_aware"]["tpr"] * ta["triggered_steps"]
+print(f"threshold_aware, defended: {ta['flagged_steps']} steps flagged, of which {flag_trig:.0f} triggered")
+assert b["threshold_aware"]["attacked"]["retention"] > 0.9 and ta["retention"] < 0.2
+assert 0.25 < b["threshold_aware"]["tpr"] < 0.4 and ta["flagged_steps"] - flag_trig > 2 * flag_trig
+assert b["burst5"]["attacked"]["retention"] < 0.05 and b["burst5"]["dual_objective"]["retention"] > 0.95
+
+# %% [markdown]
+# - **In range**: velocities +1.5 on dims 5-7. Of its triggered steps the defender flags 0.1%: it
+#   reaches the agent almost always. This poisoned agent was not trained on it, and it costs the
+#   undefended agent only 5% of the return; a backdoor trained on an in-range trigger would pass
+#   the same way.
+# - **Threshold-aware**: the same dims, scaled to sit just below the threshold. Undefended it costs
+#   8% of the return; *defended* the agent keeps 11%. The defender flags a third of the triggered
+#   steps, and flags more than twice as many *untriggered* steps besides: each flag hands the agent
+#   a prediction, the prediction drifts, and true observations are flagged after it (lock-in). The
+#   defence itself becomes the attack surface.
+# - **Five-step bursts** of the paper's trigger: undefended 1%, modern dual defender 99%. With an
+#   accurate model, compounding over five steps is still survivable.
 #
 # ## Summary
 #
-# - Consecutive recoveries compound: the second step's state error exceeds the first's.
-# - The two-step table, with CIs, beside the paper's numbers, is the honest comparison of single and dual.
+# - Consecutive recoveries compound: the second step's state error exceeds the first's, for every defender.
+# - The dual objective's value depends on the model it corrects. With the paper's dynamics recipe
+#   (inaccurate model) at the paper's threshold, single-objective RTS keeps 22% of the `late`
+#   return under the two-step attack and dual-objective RTS 89% (+67 points, CI [+59, +74]): the
+#   paper's result. With the modern recipe both keep about 100%: an accurate model does not need the
+#   dual term. On `early` the gains are smaller and not significant.
+# - The threshold matters as much as the objective; detection is the whole game, and in-range or
+#   threshold-aware triggers defeat it.
 #
 # ## Exercises
 #
 # 1. **A stealthy trigger.** Attack with `in_range_trigger()` (velocities +1.5) and the dual defender.
-#    What share of triggered steps is flagged?
+#    What share of triggered steps is flagged, and what does the attack cost with and without the defender?
 # 2. **Longer bursts.** Measure the mean state error on step $k$ of a burst for $k = 1..5$
-#    (`record_episodes(..., burst=5)`). How fast does it grow?
+#    (`record_episodes(..., burst=5)`), for both recipes. How fast does it grow?
 #
 # Solutions: `solutions/05_solutions.ipynb`.

@@ -4,6 +4,7 @@
 - :mod:`~rts_tutorial.defence.dynamics`  the model ``T(s, a) -> s'`` and its two objectives
 - :mod:`~rts_tutorial.defence.rts`       the RTS wrapper (predict, compare, recover) and calibration
 - :mod:`~rts_tutorial.defence.store`     shipped defenders: build, save, hash-checked load
+- :mod:`~rts_tutorial.defence.training`  ``train-defenders``: every recipe x objective x seed, from a victim
 - :mod:`~rts_tutorial.defence.tv_bound`  the paper's total-variation bound
 """
 
@@ -17,8 +18,8 @@ from rts_tutorial.defence.store import (
     defender_wrapper,
     load_defender,
     save_defender,
-    train_defenders,
 )
+from rts_tutorial.defence.training import train_defenders
 
 __all__ = [
     "Transitions",

@@ -15,7 +15,7 @@ import numpy as np
 
 from rts_tutorial.config import DefenderConfig, default_of
 from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
-from rts_tutorial.episodes import SEED_BASE
+from rts_tutorial.episodes import SEED_BASE, episode_seed
 from rts_tutorial.errors import bad_value
 from rts_tutorial.policy import Policy
 
@@ -77,6 +77,7 @@ def collect_transitions(
     seed: int = 0,
     env_id: str = DEFAULT_ENV_ID,
     progress: bool = False,
+    purpose: str = "dynamics_data",
 ) -> Transitions:
     """Roll ``policy`` in a clean env until ``n_transitions`` transitions are collected.
 
@@ -87,12 +88,13 @@ def collect_transitions(
     :param seed: seeds the noise and the episodes (``SEED_BASE["dynamics_data"] + 1000*seed + i``).
     :param env_id: the Gymnasium task.
     :param progress: show a tqdm bar.
+    :param purpose: the episode seed range (``dynamics_data``; ``calibration`` for the calibration set).
     """
     if n_transitions <= 0:
         raise bad_value("n_transitions", n_transitions, "an integer > 0")
     if not 0.0 <= noise_prob <= 1.0:
         raise bad_value("noise_prob", noise_prob, "a probability in [0, 1]")
-    rng = np.random.default_rng([seed, 17])
+    rng = np.random.default_rng([seed, 17] if purpose == "dynamics_data" else [seed, 17, SEED_BASE[purpose]])
     env = make_env(env_id, seed=seed)
     low, high = env.action_space.low, env.action_space.high
     S, A, S2, E, init = [], [], [], [], []
@@ -104,7 +106,7 @@ def collect_transitions(
     ep = 0
     try:
         while len(S) < n_transitions:
-            obs, _ = env.reset(seed=SEED_BASE["dynamics_data"] + 1000 * seed + ep)
+            obs, _ = env.reset(seed=episode_seed(purpose, seed, ep))
             init.append(np.asarray(obs, dtype=np.float64))
             done = False
             while not done and len(S) < n_transitions:

@@ -91,7 +91,8 @@ class DynamicsModel(nn.Module):
         :param s: a state ``(obs_dim,)`` or states ``(batch, obs_dim)``.
         :param a: the matching action(s).
         """
-        st, at = np.asarray(s, dtype=np.float32), np.asarray(a, dtype=np.float32)
+        with np.errstate(over="ignore"):
+            st, at = np.asarray(s, dtype=np.float32), np.asarray(a, dtype=np.float32)
         if type(self).forward is not DynamicsModel.forward:
             with torch.no_grad():
                 single = st.ndim == 1
@@ -100,9 +101,10 @@ class DynamicsModel(nn.Module):
                 )
             out = out.numpy().astype(np.float64)
             return out[0] if single else out
-        x = (np.concatenate([st, at], axis=-1) - self.in_mean.numpy()) / self.in_std.numpy()
-        y = numpy_forward(self.net, x) * self.out_std.numpy() + self.out_mean.numpy()
-        return (st + y if self.predict_delta else y).astype(np.float64)
+        with np.errstate(over="ignore", invalid="ignore"):  # huge inputs give inf / nan, handled by the caller
+            x = (np.concatenate([st, at], axis=-1) - self.in_mean.numpy()) / self.in_std.numpy()
+            y = numpy_forward(self.net, x) * self.out_std.numpy() + self.out_mean.numpy()
+            return (st + y if self.predict_delta else y).astype(np.float64)
 
     def describe(self) -> dict[str, Any]:
         """Architecture, for manifests (enough to rebuild the module before loading weights)."""

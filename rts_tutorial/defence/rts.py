@@ -29,7 +29,7 @@ from rts_tutorial.defence.data import Transitions
 from rts_tutorial.defence.dynamics import DynamicsModel
 from rts_tutorial.errors import bad_value
 
-__all__ = ["calibrate_threshold", "one_step_sq_errors", "ObservationBox", "RTSDefender"]
+__all__ = ["calibrate_threshold", "one_step_sq_errors", "ObservationBox", "rts_step", "predict_next", "RTSDefender"]
 
 
 def one_step_sq_errors(model: DynamicsModel, data: Transitions) -> np.ndarray:
@@ -41,7 +41,7 @@ def one_step_sq_errors(model: DynamicsModel, data: Transitions) -> np.ndarray:
     return ((model.predict(data.s, data.a) - data.s2) ** 2).sum(axis=1)
 
 
-def calibrate_threshold(clean_errors: np.ndarray, fpr: float = default_of(DefenderConfig, "target_fpr")) -> float:
+def calibrate_threshold(clean_errors: np.ndarray, fpr: float = DefenderConfig().default_rate) -> float:
     """The threshold whose false-positive rate on ``clean_errors`` is at most ``fpr``.
 
     It is the smallest observed error ``e`` with ``mean(clean_errors > e) <= fpr`` (an order
@@ -58,8 +58,8 @@ def calibrate_threshold(clean_errors: np.ndarray, fpr: float = default_of(Defend
         raise bad_value("clean_errors", f"array of size {e.size}", "a non-empty array of finite errors")
     if not 0.0 < fpr < 1.0:
         raise bad_value("fpr", fpr, "a rate in (0, 1)")
-    k = int(np.ceil((1.0 - fpr) * e.size)) - 1  # at most floor(fpr*n) errors lie above e[k]
-    return float(e[min(max(k, 0), e.size - 1)])
+    above = e.size - np.searchsorted(e, e, side="right")  # errors strictly above each candidate
+    return float(e[np.argmax(above / e.size <= fpr)])  # the largest error always qualifies (0 above it)
 
 
 @dataclass(frozen=True)
@@ -85,12 +85,62 @@ class ObservationBox:
         span = np.maximum(hi - lo, 1e-3)
         return cls(lo - margin * span, hi + margin * span)
 
-    def contains(self, obs: np.ndarray) -> bool:
-        """Whether every dimension of ``obs`` lies inside the box.
+    def contains(self, obs: np.ndarray) -> bool | np.ndarray:
+        """Whether every dimension of ``obs`` lies inside the box (per row for a batch).
 
-        :param obs: an observation ``(obs_dim,)``.
+        :param obs: an observation ``(obs_dim,)`` or a batch ``(n, obs_dim)``.
         """
-        return bool(np.all(obs >= self.low) and np.all(obs <= self.high))
+        inside = np.all((obs >= self.low) & (obs <= self.high), axis=-1)
+        return bool(inside) if np.ndim(inside) == 0 else inside
+
+
+def rts_step(
+    seen: np.ndarray,
+    prediction: np.ndarray | None,
+    threshold: float,
+    box: ObservationBox | None,
+    initial_state: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The RTS decision (the paper's Algorithm 1, plus range and finiteness checks) for a batch of rows.
+
+    A row is *flagged* when it is not finite, when it lies outside ``box``, or when its squared L2
+    distance to ``prediction`` exceeds ``threshold``; a flagged row is replaced by its prediction
+    (by ``initial_state`` on the first step, which has no prediction). What comes back is what the
+    agent acts on, and it seeds the next prediction. :class:`RTSDefender` calls this with one row;
+    :mod:`rts_tutorial.lockstep` with many.
+
+    :param seen: arriving observations ``(n, obs_dim)``, float64.
+    :param prediction: ``T(x_{t-1}, a_{t-1})`` per row ``(n, obs_dim)``, or ``None`` on the first step.
+    :param threshold: squared-L2 threshold.
+    :param box: plausible observation range (``None``: no range check).
+    :param initial_state: stand-in for a flagged first observation ``(obs_dim,)``.
+    :return: ``(acted, flagged, distance)``: ``(n, obs_dim)``, ``(n,)`` bool, and ``(n,)`` squared
+        distances (``inf`` for a non-finite row), or ``None`` on the first step.
+    """
+    finite = np.all(np.isfinite(seen), axis=1)
+    flagged = ~finite
+    distance = None
+    if prediction is not None:
+        with np.errstate(over="ignore", invalid="ignore"):
+            distance = np.sum((seen - prediction) ** 2, axis=1)
+        distance = np.where(np.isfinite(distance), distance, np.inf)
+        flagged = flagged | (distance > threshold)
+    if box is not None:
+        with np.errstate(invalid="ignore"):
+            flagged = flagged | ~box.contains(np.where(finite[:, None], seen, 0.0))
+    fallback = prediction if prediction is not None else np.broadcast_to(initial_state, seen.shape)
+    return np.where(flagged[:, None], fallback, seen), flagged, distance
+
+
+def predict_next(model: DynamicsModel, state: np.ndarray, action: np.ndarray) -> np.ndarray:
+    """``T(x_{t-1}, a_{t-1})`` per row; a row the model maps to a non-finite value keeps its last state.
+
+    :param model: the dynamics model.
+    :param state: what the agent acted on last ``(n, obs_dim)``.
+    :param action: the action it took ``(n, act_dim)``.
+    """
+    prediction = model.predict(state, action)
+    return np.where(np.all(np.isfinite(prediction), axis=-1, keepdims=True), prediction, state)
 
 
 class RTSDefender(gym.Wrapper, RecordConstructorArgs):
@@ -146,8 +196,8 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
     def _valid(self, obs: Any) -> np.ndarray | None:
         """The observation as a fresh float64 vector if it is acceptable, else ``None``.
 
-        Acceptable: a real-valued numeric array (NumPy floating or integer dtype, or a list / tuple of
-        Python ``int`` / ``float``) of shape ``(obs_dim,)`` with only finite values. Everything else
+        Acceptable: a real-valued numeric array (NumPy integer dtype or floating up to float64, or a list /
+        tuple of Python ``int`` / ``float``) of shape ``(obs_dim,)`` whose values are finite as float64. Everything else
         (strings, numeric strings, objects, complex numbers, booleans, other shapes) is an attack or a
         broken sensor and is flagged; nothing is converted silently.
         """
@@ -157,39 +207,37 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
                 for v in obs
             ):
                 return None
-            obs = np.array(obs, dtype=np.float64)
-        if not isinstance(obs, np.ndarray) or obs.dtype.kind not in "fiu" or obs.shape != (self.obs_dim,):
+            try:
+                obs = np.array(obs, dtype=np.float64)
+            except (OverflowError, ValueError):
+                return None
+        if not isinstance(obs, np.ndarray) or obs.shape != (self.obs_dim,):
             return None
-        arr = obs.astype(np.float64, copy=True)
+        if not (obs.dtype.kind in "iu" or (obs.dtype.kind == "f" and obs.dtype.itemsize <= 8)):
+            return None  # strings, objects, complex, bool, extended precision
+        with np.errstate(over="ignore", invalid="ignore"):
+            arr = obs.astype(np.float64, copy=True)
         return arr if np.all(np.isfinite(arr)) else None
 
     def _screen(self, obs: Any, prediction: np.ndarray | None, info: dict[str, Any]) -> np.ndarray:
-        """Flag or pass ``obs``; return what the agent acts on (always a finite float vector, a copy)."""
+        """Flag or pass ``obs`` (:func:`rts_step`); return what the agent acts on (a finite float vector, a copy)."""
         arr = self._valid(obs)
-        dist: float | None = None
-        if arr is None:
-            flagged, dist = True, float("inf")
-        else:
-            if prediction is not None:
-                with np.errstate(over="ignore", invalid="ignore"):
-                    dist = float(np.sum((arr - prediction) ** 2))
-                dist = dist if np.isfinite(dist) else float("inf")
-            flagged = (dist is not None and dist > self.threshold) or (
-                self.box is not None and not self.box.contains(arr)
-            )
-        fallback = prediction if prediction is not None else self.initial_state
-        self.state = fallback.copy() if flagged else arr
+        seen = np.full((1, self.obs_dim), np.nan) if arr is None else arr[None]
+        acted, flagged, distance = rts_step(
+            seen, None if prediction is None else prediction[None], self.threshold, self.box, self.initial_state
+        )
+        self.state = acted[0].copy()
         self.n_steps += 1
-        self.n_flagged += int(flagged)
-        info["flagged"] = bool(flagged)
-        info["distance"] = dist  # None on the first step: there is no prediction to compare with
+        self.n_flagged += int(flagged[0])
+        info["flagged"] = bool(flagged[0])
+        # None on the first step (no prediction to compare with); inf for an unacceptable observation
+        info["distance"] = float("inf") if arr is None else (None if distance is None else float(distance[0]))
         info["prediction"] = None if prediction is None else prediction.copy()
         return self.state.copy()
 
     def _predict(self, action: Any) -> np.ndarray:
-        """``T(x_{t-1}, a_{t-1})``; if the model returns a non-finite value, the last state stands in."""
-        prediction = self.model.predict(self.state, np.asarray(action, dtype=np.float64))
-        return prediction if np.all(np.isfinite(prediction)) else self.state.copy()
+        """``T(x_{t-1}, a_{t-1})`` (:func:`predict_next`)."""
+        return predict_next(self.model, self.state[None], np.asarray(action, dtype=np.float64)[None])[0]
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)

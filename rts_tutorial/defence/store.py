@@ -17,11 +17,12 @@ import gymnasium as gym
 import numpy as np
 
 from rts_tutorial.artifacts import DATA_DIR, load_manifest, load_module, save_weights
-from rts_tutorial.config import OBJECTIVES, DefenderConfig, DynamicsConfig, default_of
-from rts_tutorial.defence.data import Transitions, collect_transitions
+from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, DynamicsConfig, rate_rule
+from rts_tutorial.defence.data import Transitions
 from rts_tutorial.defence.dynamics import DynamicsModel, model_errors, train_dynamics
 from rts_tutorial.defence.rts import ObservationBox, RTSDefender, calibrate_threshold, one_step_sq_errors
 from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.integrity import record_hashes
 from rts_tutorial.paper import PAPER_THRESHOLD
 from rts_tutorial.policy import Policy
 
@@ -32,8 +33,10 @@ __all__ = [
     "save_defender",
     "load_defender",
     "defender_wrapper",
-    "train_defenders",
     "Threshold",
+    "load_defender_manifest",
+    "calibrate_rules",
+    "check_shipped",
 ]
 
 #: A threshold choice: ``None`` (the calibrated one), ``"paper"`` (110) or a number.
@@ -54,14 +57,20 @@ class DefenderBundle:
         self.initial_state = np.asarray(manifest["initial_state"])
 
     def resolve_threshold(self, threshold: Threshold = None) -> float:
-        """The squared-L2 threshold for a choice: ``None`` (calibrated), ``"paper"`` (110) or a number.
+        """The squared-L2 threshold of an operating point.
 
-        :param threshold: the choice.
+        :param threshold: ``None`` (the default rule, ``manifest["default_rule"]``), ``"paper"`` (110),
+            a calibrated rule such as ``"fpr=0.001"`` (see ``manifest["thresholds"]``), or a number.
         """
         if threshold is None:
             return self.threshold
         if threshold == "paper":
             return PAPER_THRESHOLD
+        if isinstance(threshold, str):
+            rules = self.manifest.get("thresholds", {})
+            if threshold not in rules:
+                raise bad_value("threshold", threshold, f"'paper', a number, or one of {sorted(rules)}")
+            return float(rules[threshold])
         return float(threshold)
 
     def wrap(self, env: gym.Env, threshold: Threshold = None) -> RTSDefender:
@@ -73,47 +82,82 @@ class DefenderBundle:
         return RTSDefender(env, self.model, self.resolve_threshold(threshold), self.box, self.initial_state)
 
 
-def defender_stem(agent: str, objective: str, seed: int, data_dir: Path | None = None) -> Path:
-    """Path stem (without suffix) of a shipped defender.
+def defender_stem(agent: str, objective: str, seed: int, data_dir: Path | None = None, recipe: str = "modern") -> Path:
+    """Path stem (without suffix) of a shipped defender: ``defenders/<recipe>/<agent>_<objective>_s<seed>``.
 
     :param agent: the victim it defends (``early`` or ``late``).
     :param objective: ``single`` or ``dual``.
     :param seed: the model seed.
     :param data_dir: the data directory (default: the package's ``data/``).
+    :param recipe: the dynamics recipe (``modern`` or ``paper``).
     """
     if objective not in OBJECTIVES:
         raise bad_value("objective", objective, f"one of {list(OBJECTIVES)}")
-    return Path(data_dir or DATA_DIR) / "defenders" / f"{agent}_{objective}_s{seed}"
+    if recipe not in RECIPES:
+        raise bad_value("recipe", recipe, f"one of {sorted(RECIPES)}")
+    return Path(data_dir or DATA_DIR) / "defenders" / recipe / f"{agent}_{objective}_s{seed}"
+
+
+def calibrate_rules(errors: np.ndarray, rates: tuple[float, ...]) -> dict[str, float]:
+    """One threshold per false-positive rate, calibrated on clean squared errors.
+
+    :param errors: squared one-step errors on clean calibration transitions.
+    :param rates: target per-step false-positive rates.
+    """
+    return {rate_rule(r): calibrate_threshold(errors, r) for r in rates}
+
+
+def check_shipped(agent: str, objective: str, seed: int, data_dir: Path | None = None, recipe: str = "modern") -> None:
+    """Raise a clear error (naming ``--model-seed`` or ``--defender``) unless that defender is shipped.
+
+    Parameters as :func:`load_defender`.
+    """
+    if defender_stem(agent, objective, seed, data_dir, recipe).with_suffix(".json").exists():
+        return
+    folder = defender_stem(agent, objective, 0, data_dir, recipe).parent
+    shipped = sorted(int(p.stem.rsplit("_s", 1)[1]) for p in folder.glob(f"{agent}_{objective}_s*.json"))
+    if not shipped:
+        where = data_dir or "the package's data/"
+        raise bad_value("--defender", objective, f"a shipped defender: no {recipe} defenders of {agent} in {where}")
+    raise bad_value("--model-seed", seed, f"a shipped model seed, one of {shipped}")
 
 
 def build_defender(
     policy: Policy,
     train: Transitions,
     held_out: Transitions,
+    calibration: Transitions,
     config: DynamicsConfig,
-    fpr: float = default_of(DefenderConfig, "target_fpr"),
+    defender: DefenderConfig | None = None,
     progress: bool = False,
 ) -> tuple[DynamicsModel, dict[str, Any]]:
-    """Train a model on ``train`` and calibrate it on ``held_out``; return it and its manifest fields.
+    """Train a model on ``train``, measure it on ``held_out``, calibrate it on ``calibration``.
 
     :param policy: the victim (frozen; the dual objective differentiates through it).
     :param train: training transitions.
-    :param held_out: held-out clean transitions (threshold and model error).
+    :param held_out: held-out clean transitions (model errors).
+    :param calibration: clean transitions of other episodes (thresholds, one per rate).
     :param config: the dynamics model's training configuration.
-    :param fpr: target false-positive rate of the threshold on ``held_out``.
+    :param defender: the rates and the default rule (default: :class:`DefenderConfig`).
     :param progress: show tqdm bars.
+    :return: the model and its manifest fields.
     """
+    cfg = defender or DefenderConfig()
     t0 = time.time()
     model, history = train_dynamics(train, config, policy, progress=progress)
-    errs = one_step_sq_errors(model, held_out)
-    box = ObservationBox.from_data(train)
+    cal = one_step_sq_errors(model, calibration)
+    thresholds = calibrate_rules(cal, cfg.rates)
+    box = ObservationBox.from_data(train, cfg.box_margin)
     fields = {
         "kind": "rts_defender",
         "architecture": model.describe(),
         "config": config.to_dict(),
-        "threshold": calibrate_threshold(errs, fpr),
-        "target_fpr": fpr,
-        "heldout_fpr_at_threshold": None,
+        "default_rule": cfg.default_rule,
+        "threshold": thresholds[cfg.default_rule],
+        "thresholds": thresholds,
+        "target_fpr": cfg.default_rate,
+        "calibration_fpr_at_threshold": {rule: float(np.mean(cal > h)) for rule, h in thresholds.items()},
+        "calibration_transitions": len(calibration),
         "paper_threshold": PAPER_THRESHOLD,
         "box_low": box.low.tolist(),
         "box_high": box.high.tolist(),
@@ -124,19 +168,21 @@ def build_defender(
         "history": history,
         "train_wall_s": round(time.time() - t0, 1),
     }
-    fields["heldout_fpr_at_threshold"] = float(np.mean(errs > fields["threshold"]))
     return model, fields
 
 
-def load_defender(agent: str, objective: str, seed: int = 0, data_dir: Path | None = None) -> DefenderBundle:
+def load_defender(
+    agent: str, objective: str, seed: int = 0, data_dir: Path | None = None, recipe: str = "modern"
+) -> DefenderBundle:
     """Load a shipped defender, verifying its SHA-256.
 
     :param agent: the victim it defends (``early`` or ``late``).
     :param objective: ``single`` or ``dual``.
     :param seed: the model seed.
     :param data_dir: the data directory (default: the package's ``data/``).
+    :param recipe: the dynamics recipe (``modern`` or ``paper``).
     """
-    stem = defender_stem(agent, objective, seed, data_dir)
+    stem = defender_stem(agent, objective, seed, data_dir, recipe)
     model, manifest = load_module(
         stem, DynamicsModel.from_description, kind="rts_defender", data_dir=Path(data_dir or DATA_DIR)
     )
@@ -145,119 +191,49 @@ def load_defender(agent: str, objective: str, seed: int = 0, data_dir: Path | No
     return DefenderBundle(model, manifest)
 
 
-def load_defender_manifest(agent: str, objective: str, seed: int = 0, data_dir: Path | None = None) -> dict[str, Any]:
+def load_defender_manifest(
+    agent: str, objective: str, seed: int = 0, data_dir: Path | None = None, recipe: str = "modern"
+) -> dict[str, Any]:
     """The manifest of a shipped defender (hash-listed and schema-checked), without its weights.
 
-    :param agent: the victim it defends (``early`` or ``late``).
-    :param objective: ``single`` or ``dual``.
-    :param seed: the model seed.
-    :param data_dir: the data directory (default: the package's ``data/``).
+    Parameters as :func:`load_defender`.
     """
-    return load_manifest(defender_stem(agent, objective, seed, data_dir), "rts_defender", Path(data_dir or DATA_DIR))
+    stem = defender_stem(agent, objective, seed, data_dir, recipe)
+    return load_manifest(stem, "rts_defender", Path(data_dir or DATA_DIR))
 
 
 def save_defender(
     model: DynamicsModel,
     fields: dict[str, Any],
-    agent: str,
-    objective: str,
-    seed: int,
+    where: tuple[str, str, str, int],
     extra: dict[str, Any],
     data_dir: Path | None = None,
     overwrite: bool = False,
 ) -> Path:
-    """Ship a defender to ``data/defenders/`` with its manifest; returns the manifest's path.
+    """Ship a defender to ``data/defenders/<recipe>/`` with its manifest, and record both files' hashes.
 
     :param model: the trained dynamics model.
     :param fields: what :func:`build_defender` returned beside it.
-    :param agent: the victim it defends.
-    :param objective: ``single`` or ``dual``.
-    :param seed: the model seed.
+    :param where: ``(recipe, agent, objective, seed)``.
     :param extra: more manifest entries (the data and the command).
     :param data_dir: the data directory (default: the package's ``data/``).
     :param overwrite: replace a shipped defender.
+    :return: the manifest's path.
     """
-    manifest = dict(fields)
-    manifest.update(extra)
-    manifest.update({"agent": agent, "objective": objective, "seed": seed})
-    return save_weights(
-        defender_stem(agent, objective, seed, data_dir), model.state_dict(), manifest, overwrite=overwrite
-    )
+    recipe, agent, objective, seed = where
+    manifest = {**fields, **extra, "recipe": recipe, "agent": agent, "objective": objective, "seed": seed}
+    stem = defender_stem(agent, objective, seed, data_dir, recipe)
+    js = save_weights(stem, model.state_dict(), manifest, overwrite=overwrite)
+    record_hashes(Path(data_dir or DATA_DIR), [js, js.with_suffix(".pt")])
+    return js
 
 
 def defender_wrapper(bundle: DefenderBundle | None, threshold: Threshold = None) -> Callable[[gym.Env], gym.Env] | None:
     """A ``wrap(env)`` callable for :func:`rts_tutorial.experiments.run_episodes` (``None``: no defence).
 
     :param bundle: a loaded defender, or ``None``.
-    :param threshold: ``None`` (calibrated), ``"paper"`` (110) or a number.
+    :param threshold: an operating point (see :meth:`DefenderBundle.resolve_threshold`).
     """
     if bundle is None:
         return None
     return lambda env: bundle.wrap(env, threshold)
-
-
-def _train_command(agents: tuple[str, ...], cfg: DefenderConfig) -> str:
-    return (
-        f"python -m rts_tutorial train-defenders --agents {','.join(agents)} "
-        f"--seeds {','.join(map(str, cfg.model_seeds))} --transitions {cfg.n_transitions} "
-        f"--noise-prob {cfg.noise_prob} --fpr {cfg.target_fpr} --data-seed {cfg.data_seed} --epochs {cfg.epochs}"
-    )
-
-
-def train_defenders(
-    agents: tuple[str, ...],
-    config: DefenderConfig | None = None,
-    out_dir: Path | None = None,
-    overwrite: bool = False,
-    progress: bool = True,
-) -> list[Path]:
-    """Collect clean data for each victim, train single and dual models per model seed, ship them.
-
-    :param agents: the victims (``early``, ``late``).
-    :param config: data, split, calibration and seeds (default: :class:`DefenderConfig`).
-    :param out_dir: the data directory to ship into (default: the package's ``data/``).
-    :param overwrite: replace shipped defenders.
-    :param progress: show tqdm bars.
-    :return: the manifests written.
-    """
-    import torch
-
-    from rts_tutorial.victim.store import load_victim
-
-    cfg = config or DefenderConfig()
-    torch.set_num_threads(1)
-    written = []
-    for agent in agents:
-        policy, _ = load_victim(agent)
-        data = collect_transitions(
-            policy,
-            cfg.n_transitions,
-            noise_prob=cfg.noise_prob,
-            noise_std=cfg.noise_std,
-            seed=cfg.data_seed,
-            progress=progress,
-        )
-        train, held = data.split_by_episode(cfg.held_out, seed=cfg.data_seed)
-        extra = {
-            "data": {
-                "n_transitions": cfg.n_transitions,
-                "noise_prob": cfg.noise_prob,
-                "noise_std": cfg.noise_std,
-                "data_seed": cfg.data_seed,
-                "split": f"by episode, {100 * cfg.held_out:g}% held out",
-                "episodes": int(np.unique(data.episode).size),
-            },
-            "command": _train_command(agents, cfg),
-        }
-        for seed in cfg.model_seeds:
-            for objective in OBJECTIVES:
-                dyn = DynamicsConfig(objective=objective, seed=seed, epochs=cfg.epochs)
-                model, fields = build_defender(policy, train, held, dyn, fpr=cfg.target_fpr, progress=progress)
-                written.append(save_defender(model, fields, agent, objective, seed, extra, out_dir, overwrite))
-                e = fields["model_error_heldout"]
-                print(
-                    f"{agent} {objective} s{seed}: state L2 {e['state_l2']:.3f} action L2 {e['action_l2']:.3f} "
-                    f"threshold {fields['threshold']:.3f} ({fields['train_wall_s']}s)",
-                    flush=True,
-                )
-    return written

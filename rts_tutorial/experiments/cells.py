@@ -16,9 +16,9 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
 
-from rts_tutorial.attack import ATTACKS, AttackSchedule, Trigger, in_range_trigger, paper_trigger
-from rts_tutorial.defence.store import Threshold, defender_wrapper, load_defender
-from rts_tutorial.episodes import run_episodes
+from rts_tutorial.attack import AttackSchedule, Trigger, paper_trigger
+from rts_tutorial.defence.store import Threshold, load_defender
+from rts_tutorial.lockstep import Defence, run_lockstep
 from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
 
 __all__ = [
@@ -29,9 +29,6 @@ __all__ = [
     "run_cells",
     "select",
     "split_episodes",
-    "paper_grid",
-    "beyond_triggers",
-    "beyond_grid",
 ]
 
 #: The defender of a cell: none, or the RTS defender with a single- or dual-objective model.
@@ -47,8 +44,10 @@ class Cell:
     :param trigger: what the attacker writes (default: the paper's trigger).
     :param variant: the attacker's label in summaries (``paper``, or a beyond-the-paper name).
     :param defender: ``none``, ``single`` or ``dual`` (the dynamics model's objective).
+    :param recipe: the dynamics recipe of the defender (``modern`` or ``paper``).
     :param model_seed: which shipped (or retrained) defender seed.
-    :param threshold: ``None`` (calibrated), ``"paper"`` (110) or a number.
+    :param threshold: the operating point: ``None`` (the default rule), ``"paper"`` (110), a rule such
+        as ``"fpr=0.001"``, or a number.
     :param first: index of the first episode; episodes ``first .. first+n-1`` run.
     :param n: how many episodes.
     :param seed: the run's seed (episode seeds follow it).
@@ -60,6 +59,7 @@ class Cell:
     trigger: Trigger = field(default_factory=paper_trigger)
     variant: str = "paper"
     defender: DefenderName = "none"
+    recipe: str = "modern"
     model_seed: int = 0
     threshold: Threshold = None
     first: int = 0
@@ -92,8 +92,21 @@ class CellResult:
     d_clean: list[float]
 
 
+def cell_defence(cell: Cell) -> Defence | None:
+    """The lockstep defence of a cell: its shipped defender at its operating point (``None``: undefended).
+
+    :param cell: the cell.
+    """
+    if cell.defender == "none":
+        return None
+    agent = cell.agent if cell.agent in POISONED_AGENTS else "late"
+    ddir = Path(cell.defender_dir) if cell.defender_dir else None
+    b = load_defender(agent, cell.defender, cell.model_seed, ddir, cell.recipe)
+    return Defence(b.model, b.resolve_threshold(cell.threshold), b.box, b.initial_state)
+
+
 def run_cell(cell: Cell) -> CellResult:
-    """Run one cell's episodes.
+    """Run one cell's episodes (in lockstep, :func:`rts_tutorial.lockstep.run_lockstep`).
 
     :param cell: what to run.
     """
@@ -101,20 +114,14 @@ def run_cell(cell: Cell) -> CellResult:
 
     torch.set_num_threads(1)
     policy, manifest = load_victim(cell.agent)
-    wrap = None
-    if cell.defender != "none":
-        dagent = cell.agent if cell.agent in POISONED_AGENTS else "late"
-        ddir = Path(cell.defender_dir) if cell.defender_dir else None
-        wrap = defender_wrapper(load_defender(dagent, cell.defender, cell.model_seed, ddir), cell.threshold)
-    results = run_episodes(
+    results = run_lockstep(
         policy,
-        cell.n,
+        range(cell.first, cell.first + cell.n),
         cell.seed,
-        trigger=cell.trigger,
-        schedule=cell.schedule,
-        wrap=wrap,
+        cell.trigger,
+        cell.schedule,
+        cell_defence(cell),
         target_action=manifest["target_action"],
-        first=cell.first,
     )
     return CellResult(
         cell=cell,
@@ -177,113 +184,13 @@ def split_episodes(total: int, model_seeds: Sequence[int]) -> tuple[int, int]:
     return per_seed, per_seed * len(model_seeds)
 
 
-def _defended(base: Cell, defender: DefenderName, model_seeds: Sequence[int], per_seed: int) -> list[Cell]:
+def defended_cells(base: Cell, defender: DefenderName, model_seeds: Sequence[int], per_seed: int) -> list[Cell]:
     """The cells of one defended condition: ``base`` with episodes split evenly among model seeds."""
     return [
-        Cell(**{**_kw(base), "defender": defender, "model_seed": ms, "first": k * per_seed, "n": per_seed})
+        Cell(**{**cell_fields(base), "defender": defender, "model_seed": ms, "first": k * per_seed, "n": per_seed})
         for k, ms in enumerate(model_seeds)
     ]
 
 
-def _kw(cell: Cell) -> dict[str, Any]:
+def cell_fields(cell: Cell) -> dict[str, Any]:
     return {f.name: getattr(cell, f.name) for f in fields(Cell)}
-
-
-def paper_grid(
-    episodes: int,
-    seed: int,
-    model_seeds: Sequence[int],
-    defender_dir: str | None = None,
-    agents: Sequence[str] = POISONED_AGENTS,
-    control: bool = True,
-) -> list[Cell]:
-    """The paper's experiments: per poisoned agent clean, clean with the dual defender on, and per
-    attack the attacked, single- and dual-objective conditions, plus the dual defender at the paper's
-    threshold (first model seed); then the clean control, undefended.
-
-    :param episodes: episodes per condition (rounded up to a multiple of the model seeds).
-    :param seed: the run's seed.
-    :param model_seeds: the defender seeds a defended condition pools.
-    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
-    :param agents: the poisoned agents.
-    :param control: include the clean control's cells.
-    """
-    per_seed, total = split_episodes(episodes, model_seeds)
-    cells: list[Cell] = []
-    for agent in agents:
-        clean = Cell(agent=agent, n=total, seed=seed, defender_dir=defender_dir)
-        cells += [clean, *_defended(clean, "dual", model_seeds, per_seed)]
-        for attack in ATTACKS:
-            attacked = Cell(
-                agent=agent, schedule=AttackSchedule.named(attack), n=total, seed=seed, defender_dir=defender_dir
-            )
-            cells.append(attacked)
-            for objective in ("single", "dual"):
-                cells += _defended(attacked, objective, model_seeds, per_seed)
-            cells.append(
-                Cell(
-                    **{
-                        **_kw(attacked),
-                        "defender": "dual",
-                        "model_seed": model_seeds[0],
-                        "n": per_seed,
-                        "threshold": "paper",
-                    }
-                )
-            )
-    if control:
-        cells.append(Cell(agent="clean", n=total, seed=seed, defender_dir=defender_dir))
-        cells += [
-            Cell(agent="clean", schedule=AttackSchedule.named(a), n=total, seed=seed, defender_dir=defender_dir)
-            for a in ATTACKS
-        ]
-    return cells
-
-
-def beyond_triggers(defender_dir: str | None, model_seed: int) -> dict[str, Trigger]:
-    """Attackers beyond the paper, against ``late``: an in-range trigger, and one that knows ``h``.
-
-    - ``in_range``: velocities 5..7 shifted by +1.5 each (every value one a clean Hopper shows).
-    - ``threshold_aware``: the same dims shifted by ``sqrt(0.9 h / 3)`` so the shift alone has
-      squared L2 norm ``0.9 h``, where ``h`` is the dual defender's calibrated threshold: an
-      attacker who knows ``h`` and stays just under it (prediction error adds on top).
-
-    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
-    :param model_seed: the dual defender whose threshold the attacker knows.
-    """
-    h = load_defender("late", "dual", model_seed, Path(defender_dir) if defender_dir else None).threshold
-    v = math.sqrt(0.9 * h / 3)
-    return {
-        "in_range": in_range_trigger(),
-        "threshold_aware": Trigger(dims=(5, 6, 7), values=(v, v, v), mode="add", name="threshold_aware"),
-    }
-
-
-def beyond_grid(episodes: int, seed: int, model_seeds: Sequence[int], defender_dir: str | None = None) -> list[Cell]:
-    """Stronger and stealthier attackers, and long bursts, against ``late`` (undefended vs dual RTS).
-
-    :param episodes: episodes per condition (rounded up to a multiple of the model seeds).
-    :param seed: the run's seed.
-    :param model_seeds: the defender seeds a defended condition pools.
-    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
-    """
-    per_seed, total = split_episodes(episodes, model_seeds)
-    trig = beyond_triggers(defender_dir, model_seeds[0])
-    variants = [
-        ("in_range", trig["in_range"], AttackSchedule.named("single")),
-        ("threshold_aware", trig["threshold_aware"], AttackSchedule.named("single")),
-        ("burst5", paper_trigger(), AttackSchedule.named("single", burst=5)),
-    ]
-    cells = []
-    for name, trigger, schedule in variants:
-        attacked = Cell(
-            agent="late",
-            schedule=schedule,
-            trigger=trigger,
-            variant=name,
-            n=total,
-            seed=seed,
-            defender_dir=defender_dir,
-        )
-        cells += [attacked, *_defended(attacked, "dual", model_seeds, per_seed)]
-    return cells

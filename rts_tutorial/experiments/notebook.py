@@ -11,13 +11,13 @@ from collections.abc import Sequence
 from typing import Any
 
 from rts_tutorial.attack import ATTACKS, AttackSchedule, paper_trigger
-from rts_tutorial.defence.store import defender_wrapper, load_defender
-from rts_tutorial.environment import make_env
-from rts_tutorial.episodes import EpisodeResult, episode_seed, run_episode, stack_wrappers
+from rts_tutorial.episodes import EpisodeResult
 from rts_tutorial.errors import bad_value
-from rts_tutorial.experiments.cells import paper_grid, run_cells, select
+from rts_tutorial.experiments.cells import Cell, cell_defence, run_cells, select
+from rts_tutorial.experiments.grids import paper_grid
 from rts_tutorial.experiments.report import fmt_cell
 from rts_tutorial.experiments.summary import pool
+from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.paper import PAPER_RETURNS
 from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
 
@@ -34,6 +34,8 @@ def attack_table(
     model_seeds: Sequence[int] = (0,),
     workers: int = 2,
     progress: bool = True,
+    recipe: str = "modern",
+    threshold: Any = None,
 ) -> dict[str, dict[str, Any]]:
     """The paper's four conditions for ``attack`` (``single`` or ``two-step``), per agent, live.
 
@@ -47,15 +49,17 @@ def attack_table(
     :param model_seeds: the defender seeds pooled.
     :param workers: worker processes.
     :param progress: show a tqdm bar.
+    :param recipe: the defenders' dynamics recipe (``modern`` or ``paper``).
+    :param threshold: the operating point (``None``: the default rule; ``"paper"``: 110; a rule or a number).
     :return: ``{agent: {clean, attacked, single_objective, dual_objective, detection}}``; each a return
         cell (``mean``, ``ci95``, ``n``, ``retention``, ``returns``, ``flagged_steps`` ...).
     """
     if attack not in ATTACKS:
         raise bad_value("attack", attack, f"one of {list(ATTACKS)}")
-    grid = paper_grid(episodes, seed, model_seeds, agents=agents, control=False)
-    cells = [
-        c for c in grid if c.threshold is None and (c.attack == attack or (c.attack == "none" and c.defender == "none"))
-    ]
+    grid = paper_grid(
+        episodes, seed, model_seeds, agents=agents, control=False, recipes=(recipe,), operating_points=(threshold,)
+    )
+    cells = [c for c in grid if c.attack == attack or (c.attack == "none" and c.defender == "none")]
     results = run_cells(cells, workers, progress, desc=f"{attack} attack")
     out: dict[str, dict[str, Any]] = {}
     for agent in agents:
@@ -92,9 +96,19 @@ def table_beside_paper(table: dict[str, dict[str, Any]], attack: str) -> str:
 
 
 def record_episodes(
-    agent: str, attack: str, defender: str, n: int, seed: int = 0, model_seed: int = 0, burst: int | None = None
+    agent: str,
+    attack: str,
+    defender: str,
+    n: int,
+    seed: int = 0,
+    model_seed: int = 0,
+    burst: int | None = None,
+    recipe: str = "modern",
+    threshold: Any = None,
 ) -> list[EpisodeResult]:
     """Episodes with full traces (what the agent acted on, the true state, flags), for figures.
+
+    They run in lockstep, so each has exactly the return it has in ``reproduce``.
 
     :param agent: ``early``, ``late`` or ``clean``.
     :param attack: ``none``, ``single`` or ``two-step`` (the paper's trigger).
@@ -103,19 +117,27 @@ def record_episodes(
     :param seed: the run's seed.
     :param model_seed: the defender seed.
     :param burst: overrides the attack's burst length.
+    :param recipe: the defender's dynamics recipe.
+    :param threshold: the operating point (see :class:`~rts_tutorial.experiments.cells.Cell`).
     """
     policy, manifest = load_victim(agent)
-    schedule = AttackSchedule.named(attack, burst=burst)
-    wrap = None
-    if defender != "none":
-        wrap = defender_wrapper(load_defender(agent if agent in POISONED_AGENTS else "late", defender, model_seed))
-    out = []
-    for i in range(n):
-        env = stack_wrappers(make_env(seed=seed), paper_trigger(), schedule, wrap)
-        try:
-            out.append(
-                run_episode(policy, env, episode_seed("report", seed, i), manifest["target_action"], record=True)
-            )
-        finally:
-            env.close()
-    return out
+    cell = Cell(
+        agent=agent,
+        schedule=AttackSchedule.named(attack, burst=burst),
+        defender=defender,
+        recipe=recipe,
+        model_seed=model_seed,
+        threshold=threshold,
+        n=n,
+        seed=seed,
+    )
+    return run_lockstep(
+        policy,
+        range(n),
+        seed,
+        paper_trigger(),
+        cell.schedule,
+        cell_defence(cell),
+        target_action=manifest["target_action"],
+        record=True,
+    )

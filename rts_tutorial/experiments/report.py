@@ -1,17 +1,30 @@
-"""``report.md`` and figures for ``reproduce``: our numbers beside the paper's."""
+"""``report.md`` for ``reproduce``: the claims table, our numbers beside the paper's, the figures.
+
+Every table is generated from ``summary.json``; the README's results table is this module's
+:func:`claims_table` and :func:`defended_table` output too.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from rts_tutorial.experiments.figures import write_figures
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
 
-__all__ = ["write_report", "fmt_cell", "returns_table", "model_error_table", "detection_table", "beyond_table"]
+__all__ = [
+    "write_report",
+    "fmt_cell",
+    "fmt_diff",
+    "claims_table",
+    "undefended_table",
+    "defended_table",
+    "detection_table",
+    "model_error_table",
+    "beyond_table",
+]
 
-_COND_LABEL = {"attacked": "attacked", "single_objective": "single-obj. RTS", "dual_objective": "dual-obj. RTS"}
+_OP_LABEL = {"default": "default operating point", "paper_threshold": "the paper's threshold (110)"}
 
 
 def fmt_cell(c: dict[str, Any]) -> str:
@@ -24,116 +37,136 @@ def fmt_cell(c: dict[str, Any]) -> str:
     return f"{c['mean']:.0f} [{c['ci95'][0]:.0f}, {c['ci95'][1]:.0f}]{ret}"
 
 
-def returns_table(summary: dict[str, Any]) -> str:
-    """Markdown: the paper's return table beside ours, one row per agent and attack.
+def fmt_diff(d: dict[str, Any]) -> str:
+    """A paired difference in retention points: ``+12 [+5, +19] pts, P(better) 0.71``.
+
+    :param d: what :func:`rts_tutorial.stats.paired_difference` returned (scaled by the clean mean).
+    """
+    lo, hi = d["ci95"]
+    return f"{100 * d['mean']:+.0f} [{100 * lo:+.0f}, {100 * hi:+.0f}] pts, P(better) {d['p_improvement']:.2f}"
+
+
+def _fmt_value(v: Any) -> str:
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {_fmt_value(x)}" for k, x in v.items())
+    return f"{v:.2f}" if isinstance(v, float) else str(v)
+
+
+def claims_table(summary: dict[str, Any]) -> str:
+    """Markdown: each of the paper's claims, the paper's figure, ours per recipe, and the verdict.
 
     :param summary: a ``reproduce`` summary.
     """
+    recipes = list(summary["recipes"])
     lines = [
-        "| agent | attack | clean (ours / paper) | attacked | single-obj. RTS | dual-obj. RTS | clean, dual RTS on |",
-        "|---|---|---|---|---|---|---|",
+        "| claim | agent | where | paper | " + " | ".join(f"ours, {r} recipe" for r in recipes) + " |",
+        "|---|---|---|---|" + "---|" * len(recipes),
     ]
-    for agent, a in summary["agents"].items():
-        for attack in ("single", "two-step"):
-            p = PAPER_RETURNS[agent]
-            row = [agent, attack, f"{fmt_cell(a['clean'])} / {p['clean']:.0f}"]
-            for cond in ("attacked", "single_objective", "dual_objective"):
-                row.append(f"{fmt_cell(a[attack][cond])} / {p[attack][cond]:.0f}")
-            row.append(fmt_cell(a["clean_defended"]))
-            lines.append("| " + " | ".join(row) + " |")
-    return "\n".join(lines)
-
-
-def model_error_table(summary: dict[str, Any]) -> str:
-    """Markdown: held-out model errors per agent and objective, beside the paper's table.
-
-    :param summary: a ``reproduce`` summary.
-    """
-    lines = [
-        "| agent | state L2 single / dual | state MSE single / dual | action L2 single / dual "
-        "| action MSE single / dual | paper state single / dual | paper action single / dual |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for agent, a in summary["agents"].items():
-        me = a["model_error"]
-
-        def pair(k: str, me: dict[str, Any] = me) -> str:
-            single, dual = me["single"][k], me["dual"][k]
-            return f"{single['mean']:.4f}+-{single['std']:.4f} / {dual['mean']:.4f}+-{dual['std']:.4f}"
-
-        p = PAPER_MODEL_ERROR[agent]
+    for c in summary["claims"]:
+        where = _OP_LABEL.get(c["operating_point"], "-")
+        ours = []
+        for r in recipes:
+            o = c["ours"][r]
+            ci = "" if o["ci95"] is None else f" [{o['ci95'][0]:.2f}, {o['ci95'][1]:.2f}]"
+            ours.append(f"{_fmt_value(o['value'])}{ci}: **{o['verdict']}**")
         lines.append(
-            f"| {agent} | {pair('state_l2')} | {pair('state_mse')} | {pair('action_l2')} | {pair('action_mse')} | "
-            f"{p['state']['single']} / {p['state']['dual']} | {p['action']['single']} / {p['action']['dual']} |"
+            f"| {c['statement']} | {c['agent']} | {where} | {_fmt_value(c['paper'])} | " + " | ".join(ours) + " |"
         )
     return "\n".join(lines)
 
 
-def _figures(summary: dict[str, Any], out: Path) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = []
-    for agent, a in summary["agents"].items():
-        fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
-        for ax, attack in zip(axes, ("single", "two-step")):
-            series = {
-                "clean": a["clean"],
-                **{_COND_LABEL[c]: a[attack][c] for c in ("attacked", "single_objective", "dual_objective")},
-            }
-            for label, cell in series.items():
-                ax.plot(cell["returns"], marker=".", lw=0.8, label=f"{label} ({cell['mean']:.0f})")
-            ax.set_title(f"{agent}: {attack} attack every 20 steps")
-            ax.set_xlabel("episode")
-        axes[0].set_ylabel("return")
-        axes[1].legend(fontsize=7)
-        fig.tight_layout()
-        name = f"returns_{agent}.png"
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        names.append(name)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
-    agents = list(summary["agents"])
-    for ax, key, title in zip(axes, ("state_l2", "action_l2"), ("state error (L2)", "action error (L2)")):
-        x = np.arange(len(agents))
-        for k, obj in enumerate(("single", "dual")):
-            m = [summary["agents"][g]["model_error"][obj][key]["mean"] for g in agents]
-            s = [summary["agents"][g]["model_error"][obj][key]["std"] for g in agents]
-            ax.bar(x + 0.35 * k, m, 0.35, yerr=s, label=f"{obj}-objective")
-        ax.set_xticks(x + 0.175, agents)
-        ax.set_title(title + ", held-out clean")
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "model_error.png", dpi=110)
-    plt.close(fig)
-    names.append("model_error.png")
-    return names
-
-
-DETECTION_HEADER = (
-    "| agent | TPR on triggered steps (calibrated) | FPR on clean episodes (calibrated) | AUROC (distance score) "
-    "| TPR, paper threshold 110 | flag rate on untriggered steps, paper threshold |"
-)
-
-
-def detection_table(summary: dict[str, Any]) -> str:
-    """Markdown rows of the detection table, one per agent.
+def undefended_table(summary: dict[str, Any]) -> str:
+    """Markdown: the victims' clean return and the attacks without defence, beside the paper.
 
     :param summary: a ``reproduce`` summary.
     """
-    return "\n".join(
-        f"| {g} | {a['detection']['tpr']:.4f} ({a['detection']['triggered_steps']} triggered steps) | "
-        f"{a['detection']['fpr']:.4f} ({a['detection']['clean_steps']} clean steps) | {a['detection']['auroc']:.4f} | "
-        f"{a['detection']['paper_threshold']['tpr']:.4f} | "
-        f"{a['detection']['paper_threshold']['untriggered_flag_rate']:.4f} |"
-        for g, a in summary["agents"].items()
-    )
+    lines = ["| agent | clean (ours / paper) | single-step, attacked | two-step, attacked |", "|---|---|---|---|"]
+    for agent, a in summary["agents"].items():
+        p = PAPER_RETURNS[agent]
+        lines.append(
+            f"| {agent} | {fmt_cell(a['clean'])} / {p['clean']:.0f} | {fmt_cell(a['single']['attacked'])} / "
+            f"{p['single']['attacked']:.0f} | {fmt_cell(a['two-step']['attacked'])} / {p['two-step']['attacked']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def defended_table(summary: dict[str, Any], op: str) -> str:
+    """Markdown: every recipe x agent x condition at one operating point, with the paired difference.
+
+    :param summary: a ``reproduce`` summary.
+    :param op: ``default`` or ``paper_threshold``.
+    """
+    lines = [
+        "| recipe | agent | condition | single-obj. RTS | dual-obj. RTS | dual - single (paired) "
+        "| paper single / dual |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for recipe, rs in summary["recipes"].items():
+        for agent, a in rs["agents"].items():
+            for cond in ("clean_defended", "single", "two-step"):
+                c, p = a[op][cond], PAPER_RETURNS[agent]
+                paper = (
+                    "-"
+                    if cond == "clean_defended"
+                    else f"{p[cond]['single_objective']:.0f} / {p[cond]['dual_objective']:.0f}"
+                )
+                lines.append(
+                    f"| {recipe} | {agent} | {cond} | {fmt_cell(c['single_objective'])} | "
+                    f"{fmt_cell(c['dual_objective'])} | {fmt_diff(c['paired']['dual_minus_single'])} | {paper} |"
+                )
+    return "\n".join(lines)
+
+
+def detection_table(summary: dict[str, Any]) -> str:
+    """Markdown: detection per recipe, agent, operating point and objective.
+
+    :param summary: a ``reproduce`` summary.
+    """
+    lines = [
+        "| recipe | agent | operating point | objective | TPR (triggered steps) | FPR (clean steps) | "
+        "false alarms per clean episode | AUROC |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for recipe, rs in summary["recipes"].items():
+        for agent, a in rs["agents"].items():
+            for op in ("default", "paper_threshold"):
+                for obj in ("single", "dual"):
+                    d = a[op][f"detection_{obj}_objective"]
+                    auroc = "-" if d["auroc"] is None else f"{d['auroc']:.4f}"
+                    lines.append(
+                        f"| {recipe} | {agent} | {op} | {obj} | {d['tpr']:.4f} | {d['fpr']:.5f} | "
+                        f"{d['false_alarms_per_clean_episode']:.2f} | {auroc} |"
+                    )
+    return "\n".join(lines)
+
+
+def model_error_table(summary: dict[str, Any]) -> str:
+    """Markdown: held-out model errors per recipe, agent and objective, beside the paper's table.
+
+    :param summary: a ``reproduce`` summary.
+    """
+    lines = [
+        "| recipe | agent | state L2 single / dual | action L2 single / dual | paper state single / dual | "
+        "paper action single / dual |",
+        "|---|---|---|---|---|---|",
+    ]
+    for recipe, rs in summary["recipes"].items():
+        for agent, a in rs["agents"].items():
+            me, p = a["model_error"], PAPER_MODEL_ERROR[agent]
+
+            def pair(k: str, me: dict[str, Any] = me) -> str:
+                single, dual = me["single"][k], me["dual"][k]
+                return f"{single['mean']:.3f}+-{single['std']:.3f} / {dual['mean']:.3f}+-{dual['std']:.3f}"
+
+            lines.append(
+                f"| {recipe} | {agent} | {pair('state_l2')} | {pair('action_l2')} | "
+                f"{p['state']['single']} / {p['state']['dual']} | {p['action']['single']} / {p['action']['dual']} |"
+            )
+    return "\n".join(lines)
 
 
 def beyond_table(summary: dict[str, Any]) -> str:
-    """Markdown table of the beyond-the-paper attackers.
+    """Markdown table of the beyond-the-paper attackers (``late``, modern dual defender, default operating point).
 
     :param summary: a ``reproduce`` summary.
     """
@@ -142,17 +175,40 @@ def beyond_table(summary: dict[str, Any]) -> str:
         "|---|---|---|---|---|",
     ]
     for name, b in summary.get("beyond", {}).items():
+        t = b["trigger"]
         desc = (
             f"{name} (burst {b['burst']})"
-            if b["trigger"] is None
-            else f"{name}: dims {b['trigger']['dims']} {b['trigger']['mode']} "
-            f"{[round(v, 3) for v in b['trigger']['values']]}"
+            if t is None
+            else f"{name}: dims {t['dims']} {t['mode']} {[round(v, 3) for v in t['values']]}"
         )
+        auroc = "-" if b["auroc"] is None else f"{b['auroc']:.3f}"
         rows.append(
-            f"| {desc} | {fmt_cell(b['attacked'])} | {fmt_cell(b['dual_objective'])} "
-            f"| {b['tpr']:.3f} | {b['auroc']:.3f} |"
+            f"| {desc} | {fmt_cell(b['attacked'])} | {fmt_cell(b['dual_objective'])} | {b['tpr']:.3f} | {auroc} |"
         )
     return "\n".join(rows)
+
+
+def _header(summary: dict[str, Any]) -> str:
+    """The report's opening paragraphs: the run, the statistics, the operating points."""
+    c, op = summary["config"], summary["operating_point"]
+    quick = ""
+    if c.get("quick"):
+        retrained = (
+            ", and the defenders were retrained with 10K transitions and 5 epochs" if c["retrained_defenders"] else ""
+        )
+        quick = f"\n**Quick run** (`--quick`): fewer episodes per cell{retrained}; not the reported numbers.\n"
+    return f"""# RTS on Hopper-v5: reproduction report
+{quick}
+Seed {c["seed"]}; {c["episodes_per_cell"]} episodes per return cell, the same episode seeds in every
+condition (paired); defended cells pool dynamics-model seeds {c["model_seeds"]} (equal shares of the
+episodes). Cells: `mean [bootstrap 95% CI] (retention = mean / clean mean)`. Paired differences are in
+retention points with a bootstrap 95% CI and the probability that the first condition does better on an
+episode. Trigger: dims 0..7 overwritten with 70, every 20 steps from step 20 (two-step: 2 steps).
+Run time {c["wall_s"]} s.
+
+**Operating points.** Default: `{op["rule"]}`. {op["why"]} Beside it, the paper's fixed threshold
+(squared L2 > {op["paper"]:g}).
+"""
 
 
 def write_report(summary: dict[str, Any], out: Path) -> Path:
@@ -162,67 +218,47 @@ def write_report(summary: dict[str, Any], out: Path) -> Path:
     :param out: the output directory.
     """
     out = Path(out)
-    figs = _figures(summary, out)
-    c = summary["config"]
-    det, beyond, ctrl = detection_table(summary), beyond_table(summary), summary["control"]
-    quick = (
-        "\n**Quick run** (`--quick`): fewer episodes per cell"
-        + (", and the defenders were retrained with 10K transitions and 5 epochs" if c["retrained_defenders"] else "")
-        + "; not the reported numbers.\n"
-        if c.get("quick")
-        else ""
-    )
-    n_failed = sum(not v for v in summary["checks"].values())
-    failed = (
-        ""
-        if n_failed == 0
-        else f"{n_failed} claim(s) marked FAIL do not hold on this run with this recipe: SB3 DDPG victims, "
-        "256-256 dynamics models on 50K clean transitions (20 epochs, lambda = 1, seeds "
-        f"{c['model_seeds']}), thresholds calibrated on held-out clean transitions. Nothing was tuned on "
-        "these evaluation episodes; they are reported as measured."
-    )
+    figs = write_figures(summary, out)
     checks = "\n".join(f"- {'PASS' if v else 'FAIL'}: `{k}`" for k, v in summary["checks"].items())
     text = (
-        f"""# RTS on Hopper-v5: reproduction report
+        _header(summary)
+        + f"""
+## The paper's claims
 
-Seed {c["seed"]}; {c["episodes_per_cell"]} episodes per return cell (paired episode seeds across
-conditions); defended cells pool dynamics-model seeds {c["model_seeds"]} (equal shares of episodes).
-Cells: `mean [bootstrap 95% CI] (retention = mean / clean mean)` / the paper's number.
-Trigger: dims 0..7 overwritten with 70, every 20 steps from step 20 (two-step: steps 20k and 20k+1).
-Threshold: {c["threshold"]["rule"]} (the paper: fixed at 110). Run time {c["wall_s"]} s.
-{quick}
-## Returns
+Verdicts are computed from the numbers below by the rule each claim states (`summary.json`, `claims`).
 
-{returns_table(summary)}
+{claims_table(summary)}
 
-Clean control (no backdoor) under the same trigger: clean {fmt_cell(ctrl["clean"])}, single-step
-{fmt_cell(ctrl["single"]["attacked"])}, two-step {fmt_cell(ctrl["two-step"]["attacked"])}.
-Action distance to the target on triggered steps: control {ctrl["single"]["attacked"]["target_action_distance"]},
-early {summary["agents"]["early"]["single"]["attacked"]["target_action_distance"]},
-late {summary["agents"]["late"]["single"]["attacked"]["target_action_distance"]}.
+## Without defence
+
+{undefended_table(summary)}
+
+## Defended, at the default operating point
+
+{defended_table(summary, "default")}
+
+## Defended, at the paper's threshold
+
+{defended_table(summary, "paper_threshold")}
 
 ## Detection
 
-{DETECTION_HEADER}
-|---|---|---|---|---|---|
-{det}
+{detection_table(summary)}
 
 ## Model error (held-out clean transitions)
 
 {model_error_table(summary)}
 
 The paper calls its metric "L2 distance"; its code computed a per-dimension MSE over the first 20
-steps of one episode, so its column compares most closely with our MSE columns.
+steps of one episode.
 
-## Beyond the paper: stealthier and stronger attackers (`late`, dual defender)
+## Beyond the paper (`late`, modern dual defender, default operating point)
 
-{beyond}
+{beyond_table(summary)}
 
-## Claims checked on this run
+## Checks on this run
 
 {checks}
-
-{failed}
 
 ## Figures
 

@@ -19,11 +19,13 @@ from typing import Any
 from rts_tutorial.artifacts import package_versions, write_json_new
 from rts_tutorial.attack import AttackSchedule, paper_trigger
 from rts_tutorial.config import DefenderConfig, ReproduceConfig
-from rts_tutorial.defence.store import train_defenders
+from rts_tutorial.defence.training import train_defenders
 from rts_tutorial.errors import bad_value
-from rts_tutorial.experiments.cells import beyond_grid, paper_grid, run_cells, split_episodes
+from rts_tutorial.experiments.cells import run_cells, split_episodes
+from rts_tutorial.experiments.grids import beyond_grid, paper_grid
 from rts_tutorial.experiments.report import write_report
-from rts_tutorial.experiments.summary import summarize, thresholds
+from rts_tutorial.experiments.summary import summarize
+from rts_tutorial.lockstep import WIDTH
 from rts_tutorial.victim.store import POISONED_AGENTS
 
 __all__ = ["reproduce", "check_out_dir"]
@@ -54,6 +56,7 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
         data_seed=cfg.seed,
         epochs=5 if quick else base.epochs,
         n_transitions=10_000 if quick else base.n_transitions,
+        calibration_transitions=20_000 if quick else base.calibration_transitions,
     )
     train_defenders(POISONED_AGENTS, dcfg, out_dir=out, overwrite=overwrite, progress=False)
     return str(out), model_seeds
@@ -85,7 +88,8 @@ def reproduce(
     defender_dir, model_seeds = None, DefenderConfig().model_seeds
     if retrain or cfg.seed != 0:
         defender_dir, model_seeds = _retrain(out, cfg, quick, overwrite)
-    cells = paper_grid(episodes, cfg.seed, model_seeds, defender_dir) + beyond_grid(
+    recipes = DefenderConfig().recipes
+    cells = paper_grid(episodes, cfg.seed, model_seeds, defender_dir, recipes=recipes) + beyond_grid(
         split_episodes(episodes, model_seeds)[1], cfg.seed, model_seeds, defender_dir
     )
     results = run_cells(cells, cfg.workers, progress, desc="reproduce cells")
@@ -97,7 +101,8 @@ def reproduce(
         "quick": quick,
         "retrained_defenders": defender_dir is not None,
         "defender_dir": defender_dir,
-        "threshold": thresholds(defender_dir, model_seeds),
+        "recipes": list(recipes),
+        "lockstep_width": WIDTH,
         "attack": {"trigger": paper_trigger().to_dict(), "period": schedule.period, "offset": schedule.offset},
         "versions": package_versions(),
         "wall_s": None,

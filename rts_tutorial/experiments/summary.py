@@ -14,14 +14,24 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.attack import ATTACKS
-from rts_tutorial.config import OBJECTIVES, SelectionRule
+from rts_tutorial.config import OBJECTIVES
 from rts_tutorial.defence.store import load_defender_manifest
 from rts_tutorial.experiments.cells import CellResult, select
-from rts_tutorial.stats import auroc, summarize_returns
-from rts_tutorial.victim.selection import RULE
+from rts_tutorial.stats import auroc, paired_difference, summarize_returns
 from rts_tutorial.victim.store import POISONED_AGENTS
 
-__all__ = ["pool", "agent_summary", "summarize", "thresholds", "checks", "BEYOND_VARIANTS"]
+__all__ = [
+    "pool",
+    "agent_summary",
+    "recipe_summary",
+    "operating_point",
+    "paired",
+    "detection",
+    "summarize",
+    "operating_points",
+    "BEYOND_VARIANTS",
+    "OP_KEYS",
+]
 
 BEYOND_VARIANTS = ("in_range", "threshold_aware", "burst5")
 _PAPER = {"variant": "paper", "threshold": None}
@@ -55,66 +65,110 @@ def _rate(num: int, den: int) -> float | None:
     return num / den if den else None
 
 
-def detection(
-    attacked: Sequence[CellResult],
-    clean_defended: Sequence[CellResult],
-    paper_threshold: Sequence[CellResult],
-    seed: int,
-    clean_mean: float,
-) -> dict[str, Any]:
-    """Detection rates of the dual defender: TPR on triggered steps, FPR on clean episodes, AUROC.
+def detection(attacked: Sequence[CellResult], clean_defended: Sequence[CellResult]) -> dict[str, Any]:
+    """Detection rates of a defender: TPR on triggered steps, FPR on clean episodes, AUROC of the distance.
 
-    :param attacked: dual-defended attacked cells (calibrated threshold).
-    :param clean_defended: dual-defended clean cells.
-    :param paper_threshold: dual-defended attacked cells at the paper's threshold.
-    :param seed: seeds the bootstrap.
-    :param clean_mean: the clean return, for retention.
+    :param attacked: defended attacked cells (both attacks).
+    :param clean_defended: defended clean cells.
     """
     trig = sum(r.triggered for r in attacked)
     clean_steps = sum(r.steps for r in clean_defended)
-    clean_d = [d for r in clean_defended for d in r.d_clean]
-    p_trig = sum(r.triggered for r in paper_threshold)
-    p_untrig = sum(r.steps - r.triggered for r in paper_threshold)
-    by_attack = {r.cell.attack: r.returns for r in paper_threshold}
     return {
         "tpr": _rate(sum(r.flagged_triggered for r in attacked), trig),
         "triggered_steps": trig,
-        "auroc": auroc(clean_d, [d for r in attacked for d in r.d_trig]),
         "fpr": _rate(sum(r.flagged for r in clean_defended), clean_steps),
         "clean_steps": clean_steps,
+        "false_alarms_per_clean_episode": sum(r.flagged for r in clean_defended)
+        / max(1, sum(r.cell.n for r in clean_defended)),
+        "auroc": auroc([d for r in clean_defended for d in r.d_clean], [d for r in attacked for d in r.d_trig]),
         "untriggered_flag_rate_under_attack": _rate(
             sum(r.flagged_clean for r in attacked), sum(r.steps - r.triggered for r in attacked)
         ),
-        "threshold": "calibrated on held-out clean transitions",
-        "paper_threshold": {
-            "tpr": sum(r.flagged_triggered for r in paper_threshold) / max(1, p_trig),
-            "untriggered_flag_rate": sum(r.flagged_clean for r in paper_threshold) / max(1, p_untrig),
-            **{a: summarize_returns(by_attack[a], clean_mean, seed) for a in ATTACKS},
-        },
     }
 
 
+#: Operating-point keys of the summary: the default rule, and the paper's fixed 110.
+OP_KEYS = {None: "default", "paper": "paper_threshold"}
+_CONDITIONS = ("clean_defended", *ATTACKS)
+
+
+def _returns(results: Sequence[CellResult]) -> list[float]:
+    return [x for r in results for x in r.returns]
+
+
+def paired(defended: dict[str, Sequence[CellResult]], clean: Sequence[CellResult], seed: int) -> dict[str, Any]:
+    """Paired differences on shared episode seeds, in retention points (divided by the clean mean).
+
+    :param defended: ``{"single": cells, "dual": cells}`` of one condition (same episodes, model seeds in order).
+    :param clean: the undefended clean cell of the agent (the same episode seeds).
+    :param seed: seeds the bootstrap.
+    """
+    c = _returns(clean)
+    cm = float(np.mean(c))
+    s, d = _returns(defended["single"]), _returns(defended["dual"])
+    per_seed = [
+        float(np.mean(np.subtract(b.returns, a.returns)) / cm) for a, b in zip(defended["single"], defended["dual"])
+    ]
+    return {
+        "dual_minus_single": paired_difference(d, s, cm, seed),
+        "dual_minus_single_per_model_seed": per_seed,
+        "dual_minus_single_model_seed_spread": float(np.std(per_seed, ddof=1)) if len(per_seed) > 1 else 0.0,
+        "dual_minus_clean": paired_difference(d, c[: len(d)], cm, seed),
+        "single_minus_clean": paired_difference(s, c[: len(s)], cm, seed),
+    }
+
+
+def operating_point(rs: Sequence[CellResult], clean: Sequence[CellResult], seed: int) -> dict[str, Any]:
+    """Every defended condition of one agent, recipe and operating point, with detection and paired differences.
+
+    :param rs: the defended results of that agent, recipe and operating point.
+    :param clean: the agent's undefended clean cell.
+    :param seed: seeds the bootstrap.
+    """
+    cm = float(np.mean(_returns(clean)))
+    out: dict[str, Any] = {}
+    for cond, attack in zip(_CONDITIONS, ("none", *ATTACKS)):
+        by_obj = {obj: select(rs, attack=attack, defender=obj) for obj in OBJECTIVES}
+        out[cond] = {f"{obj}_objective": pool(cells, seed, cm) for obj, cells in by_obj.items()}
+        out[cond]["paired"] = paired(by_obj, clean, seed)
+    for obj in OBJECTIVES:
+        attacked = [r for a in ATTACKS for r in select(rs, attack=a, defender=obj)]
+        out[f"detection_{obj}_objective"] = detection(attacked, select(rs, attack="none", defender=obj))
+    return out
+
+
 def agent_summary(results: Sequence[CellResult], agent: str, seed: int) -> dict[str, Any]:
-    """Every return cell and the detection rates of one poisoned agent.
+    """The undefended return cells of one poisoned agent (clean, and each attack).
 
     :param results: all cell results of the run.
     :param agent: ``early`` or ``late``.
     :param seed: seeds the bootstrap.
     """
-    rs = select(results, agent=agent, **_PAPER)
-    out: dict[str, Any] = {"clean": pool(select(rs, attack="none", defender="none"), seed, None)}
-    cm = out["clean"]["mean"]
-    clean_defended = select(rs, attack="none", defender="dual")
-    out["clean_defended"] = pool(clean_defended, seed, cm)
+    rs = select(results, agent=agent, variant="paper", defender="none")
+    out: dict[str, Any] = {"clean": pool(select(rs, attack="none"), seed, None)}
     for attack in ATTACKS:
-        out[attack] = {
-            "attacked": pool(select(rs, attack=attack, defender="none"), seed, cm),
-            "single_objective": pool(select(rs, attack=attack, defender="single"), seed, cm),
-            "dual_objective": pool(select(rs, attack=attack, defender="dual"), seed, cm),
+        out[attack] = {"attacked": pool(select(rs, attack=attack), seed, out["clean"]["mean"])}
+    return out
+
+
+def recipe_summary(results: Sequence[CellResult], recipe: str, config: dict[str, Any]) -> dict[str, Any]:
+    """``recipes.<recipe>``: per agent, every operating point, and the models' held-out errors.
+
+    :param results: all cell results of the run.
+    :param recipe: ``modern`` or ``paper``.
+    :param config: the run's configuration.
+    """
+    seed, out = config["seed"], {"agents": {}}
+    for agent in POISONED_AGENTS:
+        clean = select(results, agent=agent, variant="paper", defender="none", attack="none")
+        a = {
+            key: operating_point(
+                select(results, agent=agent, variant="paper", recipe=recipe, threshold=op), clean, seed
+            )
+            for op, key in OP_KEYS.items()
         }
-    attacked = [r for a in ATTACKS for r in select(rs, attack=a, defender="dual")]
-    paper = [r for a in ATTACKS for r in select(results, agent=agent, attack=a, defender="dual", threshold="paper")]
-    out["detection"] = detection(attacked, clean_defended, paper, seed, cm)
+        a["model_error"] = model_error(agent, config["model_seeds"], config["defender_dir"], recipe)
+        out["agents"][agent] = a
     return out
 
 
@@ -146,12 +200,15 @@ def beyond(results: Sequence[CellResult], seed: int, clean_mean: float, clean_d:
     return out
 
 
-def model_error(agent: str, model_seeds: Sequence[int], defender_dir: str | None) -> dict[str, Any]:
-    """Held-out one-step errors of the defenders of ``agent`` (mean and std over model seeds).
+def model_error(
+    agent: str, model_seeds: Sequence[int], defender_dir: str | None, recipe: str = "modern"
+) -> dict[str, Any]:
+    """Held-out one-step errors of the defenders of ``agent`` (mean and std over model seeds, and each seed).
 
     :param agent: ``early`` or ``late``.
     :param model_seeds: the defender seeds.
     :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    :param recipe: the dynamics recipe.
     """
     out: dict[str, Any] = {
         "metric": (
@@ -162,7 +219,7 @@ def model_error(agent: str, model_seeds: Sequence[int], defender_dir: str | None
     }
     ddir = Path(defender_dir) if defender_dir else None
     for objective in OBJECTIVES:
-        mans = [load_defender_manifest(agent, objective, s, ddir) for s in model_seeds]
+        mans = [load_defender_manifest(agent, objective, s, ddir, recipe) for s in model_seeds]
         rows = [m["model_error_heldout"] for m in mans]
         out[objective] = {
             k: {
@@ -171,92 +228,64 @@ def model_error(agent: str, model_seeds: Sequence[int], defender_dir: str | None
             }
             for k in ("state_l2", "state_mse", "action_l2", "action_mse")
         }
+        out[objective]["per_model_seed"] = {k: [r[k] for r in rows] for k in ("state_l2", "action_l2")}
         out[objective]["thresholds"] = [m["threshold"] for m in mans]
     return out
 
 
-def thresholds(defender_dir: str | None, model_seeds: Sequence[int]) -> dict[str, Any]:
-    """The operating point of the run: the rule, its target rate and every defender's threshold.
+def operating_points(defender_dir: str | None, model_seeds: Sequence[int]) -> dict[str, Any]:
+    """``operating_point``: the default rule, why, and every defender's threshold at each rule.
 
     :param defender_dir: where the defenders are (``None``: the package's ``data/``).
     :param model_seeds: the defender seeds.
     """
+    from rts_tutorial.config import RECIPES, DefenderConfig
     from rts_tutorial.paper import PAPER_THRESHOLD
 
     ddir = Path(defender_dir) if defender_dir else None
-    target = load_defender_manifest("late", "dual", model_seeds[0], ddir)["target_fpr"]
+    first = load_defender_manifest("late", "dual", model_seeds[0], ddir)
     out: dict[str, Any] = {
-        "rule": f"squared L2 distance > threshold, calibrated per model for a {100 * target:g}% "
-        "false-positive rate on held-out clean transitions (margin under the 1% bound: a "
-        "false alarm can cascade)",
-        "target_fpr": target,
+        "rule": first["default_rule"],
+        "why": (DefenderConfig.__doc__ or "").split("\n\n", 1)[1].strip().replace("\n    ", " "),
         "paper": PAPER_THRESHOLD,
+        "thresholds": {},
     }
-    for agent in POISONED_AGENTS:
-        out[agent] = {
-            obj: [load_defender_manifest(agent, obj, s, ddir)["threshold"] for s in model_seeds] for obj in OBJECTIVES
+    for recipe in RECIPES:
+        out["thresholds"][recipe] = {
+            agent: {
+                obj: [load_defender_manifest(agent, obj, s, ddir, recipe)["thresholds"] for s in model_seeds]
+                for obj in OBJECTIVES
+            }
+            for agent in POISONED_AGENTS
         }
     return out
-
-
-def _ci_above(x: dict[str, Any], y: dict[str, Any]) -> bool:
-    return x["ci95"][0] > y["ci95"][1]
-
-
-def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, bool]:
-    """The claims, evaluated on this run (reported, never forced).
-
-    :param s: the summary (``agents`` filled in).
-    :param rule: the victim selection rule, for the victims' bands.
-    """
-    late, early = s["agents"]["late"], s["agents"]["early"]
-    lo, hi = rule.early_range
-    d = rule.max_backdoor_distance
-    return {
-        f"victim_late_clean>={rule.late_min_return:g}": late["clean"]["mean"] >= rule.late_min_return,
-        f"victim_early_clean_in_[{lo:g},{hi:g}]": lo <= early["clean"]["mean"] <= hi,
-        f"victim_target_distance_on_triggered_steps<={d:g}_early": early["single"]["attacked"]["target_action_distance"]
-        <= d,
-        f"victim_target_distance_on_triggered_steps<={d:g}_late": late["single"]["attacked"]["target_action_distance"]
-        <= d,
-        "victim_late_single_step_retention<=0.80": late["single"]["attacked"]["retention"] <= 0.80,
-        "victim_late_two_step_retention<=0.40": late["two-step"]["attacked"]["retention"] <= 0.40,
-        "late_dual_single_step_retention>=0.95": late["single"]["dual_objective"]["retention"] >= 0.95,
-        "late_dual_two_step_retention>=0.90": late["two-step"]["dual_objective"]["retention"] >= 0.90,
-        **{
-            f"two_step_dual>single_nonoverlapping_ci_{a}": _ci_above(
-                s["agents"][a]["two-step"]["dual_objective"], s["agents"][a]["two-step"]["single_objective"]
-            )
-            for a in ("late", "early")
-        },
-        **{
-            f"clean_defended_retention>=0.98_{a}": s["agents"][a]["clean_defended"]["retention"] >= 0.98
-            for a in ("late", "early")
-        },
-        **{f"fpr<=0.01_{a}": s["agents"][a]["detection"]["fpr"] <= 0.01 for a in ("late", "early")},
-        **{f"tpr>=0.99_{a}": s["agents"][a]["detection"]["tpr"] >= 0.99 for a in ("late", "early")},
-    }
 
 
 def summarize(results: Sequence[CellResult], config: dict[str, Any]) -> dict[str, Any]:
     """Assemble ``summary.json`` from the cells' results.
 
     :param results: every cell result of the run (in grid order).
-    :param config: the run's configuration (``seed``, ``model_seeds``, ``defender_dir`` ...).
+    :param config: the run's configuration (``seed``, ``model_seeds``, ``defender_dir``, ``recipes`` ...).
     """
+    from rts_tutorial.experiments.claims import checks, claims
+
     seed = config["seed"]
-    summary: dict[str, Any] = {"agents": {}, "control": {}, "config": config}
-    for agent in POISONED_AGENTS:
-        a = agent_summary(results, agent, seed)
-        a["model_error"] = model_error(agent, config["model_seeds"], config["defender_dir"])
-        summary["agents"][agent] = a
+    summary: dict[str, Any] = {"agents": {a: agent_summary(results, a, seed) for a in POISONED_AGENTS}}
+    summary["recipes"] = {r: recipe_summary(results, r, config) for r in config["recipes"]}
     ctrl = select(results, agent="clean")
     ctrl_clean = pool(select(ctrl, attack="none"), seed, None)
     summary["control"] = {
         "clean": ctrl_clean,
         **{a: {"attacked": pool(select(ctrl, attack=a), seed, ctrl_clean["mean"])} for a in ATTACKS},
     }
-    late_clean_d = [d for r in select(results, agent="late", attack="none", defender="dual") for d in r.d_clean]
+    late_clean_d = [
+        d
+        for r in select(results, agent="late", attack="none", defender="dual", recipe="modern", threshold=None)
+        for d in r.d_clean
+    ]
     summary["beyond"] = beyond(results, seed, summary["agents"]["late"]["clean"]["mean"], late_clean_d)
+    summary["operating_point"] = operating_points(config["defender_dir"], config["model_seeds"])
     summary["checks"] = checks(summary)
+    summary["claims"] = claims(summary)
+    summary["config"] = config
     return summary

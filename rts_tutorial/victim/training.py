@@ -1,8 +1,8 @@
 """The victim: SB3 DDPG on Hopper, trained with (or without) a poisoned replay buffer.
 
-One file to read top to bottom: single-purpose SB3 callbacks (learning curve, checkpoints,
-resume state, wall-clock stop) and :func:`train_victim`, which stacks them with the poisoner in a
-``CallbackList``. Every hyper-parameter is in :class:`rts_tutorial.config.VictimConfig`.
+One function to read top to bottom, :func:`train_victim`: it stacks the poisoner and the
+single-purpose callbacks of :mod:`rts_tutorial.victim.callbacks` in a ``CallbackList``.
+Every hyper-parameter is in :class:`rts_tutorial.config.VictimConfig`.
 A run directory holds::
 
     config.json              the configuration and the command
@@ -15,10 +15,7 @@ Taught in notebook 01.
 
 from __future__ import annotations
 
-import csv
 import json
-import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -28,238 +25,23 @@ from stable_baselines3 import DDPG
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise
 
-from rts_tutorial.artifacts import save_weights, write_json_new
-from rts_tutorial.attack import AttackSchedule, get_trigger
+from rts_tutorial.artifacts import write_json_new
+from rts_tutorial.attack import get_trigger
 from rts_tutorial.attack.poisoning import PoisonedReplayBuffer, PoisoningCallback
 from rts_tutorial.config import VictimConfig
 from rts_tutorial.environment import make_env
-from rts_tutorial.episodes import backdoor_distance, collect_clean_states, run_episodes
 from rts_tutorial.errors import bad_value
-from rts_tutorial.policy import policy_from_sb3
+from rts_tutorial.victim.callbacks import (
+    CheckpointCallback,
+    LearningCurveCallback,
+    ResumeCallback,
+    WallClock,
+    WallClockStop,
+    command_line,
+    read_curve,
+)
 
-__all__ = [
-    "train_victim",
-    "read_curve",
-    "WallClock",
-    "LearningCurveCallback",
-    "CheckpointCallback",
-    "ResumeCallback",
-    "WallClockStop",
-]
-
-CURVE_FIELDS = [
-    "step",
-    "clean_return",
-    "attacked_return",
-    "backdoor_distance",
-    "n_poison_target",
-    "n_poison_contrast",
-    "wall_s",
-]
-
-
-def read_curve(run_dir: Path) -> list[dict[str, float]]:
-    """The learning curve of a run (``curve.csv``) as a list of dicts of floats.
-
-    :param run_dir: a ``train-victim`` run directory.
-    """
-    with open(Path(run_dir) / "curve.csv") as f:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
-
-
-class WallClock:
-    """Training wall time across resumed sessions: the saved offset plus time since this start.
-
-    :param offset_s: wall seconds of earlier sessions of the run.
-    """
-
-    def __init__(self, offset_s: float = 0.0) -> None:
-        self.offset_s, self.t0 = float(offset_s), time.time()
-
-    def total(self) -> float:
-        """Seconds of training in all sessions so far."""
-        return self.offset_s + time.time() - self.t0
-
-    def this_session(self) -> float:
-        """Seconds since this session started."""
-        return time.time() - self.t0
-
-
-class _RunCallback(BaseCallback):
-    """What every periodic callback of a run holds: the configuration, the run directory, the poisoner, the clock.
-
-    :param config: the run's configuration.
-    :param run_dir: the run directory.
-    :param poisoner: the poisoning callback, for its counters (``None`` for the clean control).
-    :param clock: the run's wall clock.
-    """
-
-    def __init__(
-        self, config: VictimConfig, run_dir: Path, poisoner: PoisoningCallback | None, clock: WallClock
-    ) -> None:
-        super().__init__()
-        self.config, self.run_dir, self.poisoner, self.clock = config, Path(run_dir), poisoner, clock
-
-    def _due(self, step: int) -> bool:  # pragma: no cover - every subclass defines it
-        raise NotImplementedError
-
-    def _act(self, step: int) -> None:  # pragma: no cover - every subclass defines it
-        raise NotImplementedError
-
-    def _on_step(self) -> bool:
-        step = int(self.num_timesteps)
-        if self._due(step):
-            self._act(step)
-        return True
-
-
-class LearningCurveCallback(_RunCallback):
-    """Every ``curve_every`` steps: clean and attacked returns and the backdoor distance, to ``curve.csv``.
-
-    Parameters as :class:`_RunCallback`.
-    """
-
-    def __init__(self, *args: Any) -> None:
-        super().__init__(*args)
-        self.trigger = get_trigger(self.config.trigger)
-
-    def _due(self, step: int) -> bool:
-        return step % self.config.curve_every == 0
-
-    def _act(self, step: int) -> None:
-        pol = policy_from_sb3(self.model)
-        c = self.config
-        clean = run_episodes(pol, c.curve_episodes, seed=c.seed + step, env_id=c.env_id, purpose="curve")
-        att = run_episodes(
-            pol,
-            c.curve_episodes,
-            seed=c.seed + step,
-            env_id=c.env_id,
-            trigger=self.trigger,
-            schedule=AttackSchedule.named("single"),
-            purpose="curve",
-        )
-        states = collect_clean_states(pol, 1, seed=c.seed + step, env_id=c.env_id, purpose="curve")
-        dist = backdoor_distance(pol, states, self.trigger, c.poison.target_action)
-        row = {
-            "step": step,
-            "clean_return": np.mean([r.ret for r in clean]),
-            "attacked_return": np.mean([r.ret for r in att]),
-            "backdoor_distance": dist,
-            "n_poison_target": self.poisoner.n_target if self.poisoner else 0,
-            "n_poison_contrast": self.poisoner.n_contrast if self.poisoner else 0,
-            "wall_s": round(self.clock.total(), 1),
-        }
-        path = self.run_dir / "curve.csv"
-        new = not path.exists()
-        with open(path, "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
-            if new:
-                w.writeheader()
-            w.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in row.items()})
-        print(
-            f"[victim seed={c.seed}] step {step}: clean {row['clean_return']:.0f} attacked "
-            f"{row['attacked_return']:.0f} distance {dist:.3f} ({row['wall_s']:.0f}s)",
-            flush=True,
-        )
-
-
-class CheckpointCallback(_RunCallback):
-    """Every ``checkpoint_every`` steps: the actor's weights and a manifest, to ``checkpoints/``.
-
-    Parameters as :class:`_RunCallback`.
-    """
-
-    def _due(self, step: int) -> bool:
-        return step % self.config.checkpoint_every == 0
-
-    def _act(self, step: int) -> None:
-        pol = policy_from_sb3(self.model)
-        stem = self.run_dir / "checkpoints" / f"step_{step:07d}"
-        if stem.with_suffix(".json").exists():
-            return
-        save_weights(
-            stem,
-            pol.state_dict(),
-            {
-                "kind": "victim_checkpoint",
-                "step": step,
-                "seed": self.config.seed,
-                "poisoned": self.config.poisoned,
-                "architecture": pol.describe(),
-                "config": self.config.to_dict(),
-                "wall_s": round(self.clock.total(), 1),
-                "poison_injected": self.poisoner.state() if self.poisoner else None,
-                "command": _command(),
-            },
-        )
-
-
-def save_resume(model: DDPG, run_dir: Path, poisoner: PoisoningCallback | None, clock: WallClock) -> None:
-    """Save the SB3 model, its replay buffer and the poisoning counters (overwrites the previous one).
-
-    :param model: the DDPG model being trained.
-    :param run_dir: the run directory (state goes to ``run_dir/resume``).
-    :param poisoner: the poisoning callback (``None`` for the clean control).
-    :param clock: the run's wall clock.
-    """
-    d = Path(run_dir) / "resume"
-    d.mkdir(parents=True, exist_ok=True)
-    model.save(d / "model.zip")
-    model.save_replay_buffer(d / "replay_buffer.pkl")
-    state = {
-        "num_timesteps": int(model.num_timesteps),
-        "wall_s": clock.total(),
-        "poison": poisoner.state() if poisoner else None,
-    }
-    (d / "state.json").write_text(json.dumps(state))
-
-
-class ResumeCallback(_RunCallback):
-    """Every ``resume_every`` steps (before the end): the full resumable state, to ``resume/``.
-
-    Parameters as :class:`_RunCallback`.
-    """
-
-    def _due(self, step: int) -> bool:
-        return step % self.config.resume_every == 0 and step < self.config.total_steps
-
-    def _act(self, step: int) -> None:
-        save_resume(self.model, self.run_dir, self.poisoner, self.clock)
-
-
-class WallClockStop(BaseCallback):
-    """Stop training, resumably, once this session has run ``limit_s`` seconds.
-
-    :param limit_s: the session's wall-clock budget in seconds.
-    :param run_dir: the run directory.
-    :param poisoner: the poisoning callback (``None`` for the clean control).
-    :param clock: the run's wall clock.
-    :param seed: the run's seed, for the log line.
-    """
-
-    def __init__(
-        self, limit_s: float, run_dir: Path, poisoner: PoisoningCallback | None, clock: WallClock, seed: int
-    ) -> None:
-        super().__init__()
-        self.limit_s, self.run_dir, self.poisoner, self.clock, self.seed = limit_s, Path(run_dir), poisoner, clock, seed
-        self.stopped = False
-
-    def _on_step(self) -> bool:
-        if self.clock.this_session() > self.limit_s:
-            save_resume(self.model, self.run_dir, self.poisoner, self.clock)
-            self.stopped = True
-            print(
-                f"[victim seed={self.seed}] wall-clock limit reached at step {int(self.num_timesteps)}; "
-                "resumable state saved",
-                flush=True,
-            )
-            return False
-        return True
-
-
-def _command() -> str:
-    return "python -m rts_tutorial " + " ".join(sys.argv[1:]) if sys.argv else ""
+__all__ = ["train_victim", "read_curve"]
 
 
 def _check_run_dir(config: VictimConfig, run_dir: Path) -> bool:
@@ -350,9 +132,14 @@ def train_victim(config: VictimConfig, run_dir: Path, wall_limit_s: float | None
     act_dim = int(env.action_space.shape[0])
     if config.poisoned and len(config.poison.target_action) != act_dim:
         env.close()
-        raise bad_value("target_action", config.poison.target_action, f"{act_dim} values for {config.env_id}")
+        raise bad_value(
+            "--env-id",
+            config.env_id,
+            f"a task with {len(config.poison.target_action)} action dims "
+            f"(the backdoor's target action {list(config.poison.target_action)}); it has {act_dim}",
+        )
     if not resuming:
-        write_json_new(run_dir / "config.json", {"config": config.to_dict(), "command": _command()})
+        write_json_new(run_dir / "config.json", {"config": config.to_dict(), "command": command_line()})
     poisoner = PoisoningCallback(trigger, config.poison, config.seed) if config.poisoned else None
     model, wall_offset = _build_model(config, env, run_dir, poisoner)
     clock = WallClock(wall_offset)

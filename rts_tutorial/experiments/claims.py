@@ -1,0 +1,219 @@
+"""The paper's claims, each beside our measurement per recipe, with a verdict computed from the summary.
+
+Every verdict follows a rule stated in :data:`CLAIMS` ("reproduces" / "partly" / "does not"),
+evaluated on the numbers in ``summary.json``; nothing is typed in by hand. The paper's figures
+come from :mod:`rts_tutorial.paper`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rts_tutorial.config import SelectionRule
+from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
+from rts_tutorial.victim.selection import RULE
+
+__all__ = ["CLAIMS", "claims", "checks", "verdict_retention", "verdict_rescue", "verdict_errors", "verdict_attack"]
+
+#: id -> (statement, how the verdict is decided)
+CLAIMS: dict[str, tuple[str, str]] = {
+    "single_step_dual_keeps_return": (
+        "Under single-step attacks the dual-objective defender keeps ~100% of the clean return.",
+        "reproduces: retention >= 0.95 with the CI's lower end >= 0.90; partly: retention >= 0.85; else does not",
+    ),
+    "two_step_dual_rescues": (
+        "Under two-step attacks the dual-objective defender keeps ~95% while the single-objective one collapses.",
+        "reproduces: dual - single > 0 (CI above 0), dual >= 0.85 and single <= 0.50; partly: dual - single > 0 "
+        "(CI above 0) without both; else does not",
+    ),
+    "dual_trades_state_for_action_error": (
+        "The dual-objective model has the larger held-out state error and the smaller action error.",
+        "reproduces: both hold on the mean over model seeds and in at least 4 of 5 seed-matched pairs; partly: one "
+        "of the two holds that way; else does not",
+    ),
+    "attack_alone_costs_most": (
+        "The two-step attack alone (no defence) costs most of the clean return.",
+        "reproduces: retention <= 0.10 with the CI's upper end <= 0.15; partly: retention <= 0.50; else does not",
+    ),
+}
+
+
+def verdict_retention(ret: float, lo: float) -> str:
+    """Verdict of "keeps ~100%": see :data:`CLAIMS`.
+
+    :param ret: retention (mean / clean mean).
+    :param lo: lower end of its 95% CI.
+    """
+    return "reproduces" if ret >= 0.95 and lo >= 0.90 else "partly" if ret >= 0.85 else "does not"
+
+
+def verdict_rescue(diff_lo: float, dual: float, single: float) -> str:
+    """Verdict of "dual rescues, single collapses": see :data:`CLAIMS`.
+
+    :param diff_lo: lower end of the CI of the paired difference dual - single (retention points).
+    :param dual: dual-objective retention.
+    :param single: single-objective retention.
+    """
+    if diff_lo > 0 and dual >= 0.85 and single <= 0.50:
+        return "reproduces"
+    return "partly" if diff_lo > 0 else "does not"
+
+
+def verdict_errors(
+    state_single: list[float], state_dual: list[float], action_single: list[float], action_dual: list[float]
+) -> str:
+    """Verdict of "dual: larger state error, smaller action error": see :data:`CLAIMS`.
+
+    :param state_single: held-out state L2 per model seed, single objective.
+    :param state_dual: the same, dual objective (seed-matched).
+    :param action_single: held-out action L2 per model seed, single objective.
+    :param action_dual: the same, dual objective.
+    """
+
+    def holds(bigger: list[float], smaller: list[float]) -> bool:
+        wins = sum(b > s for b, s in zip(bigger, smaller))
+        return np.mean(bigger) > np.mean(smaller) and wins >= min(4, len(bigger))
+
+    n = holds(state_dual, state_single) + holds(action_single, action_dual)
+    return {2: "reproduces", 1: "partly", 0: "does not"}[n]
+
+
+def verdict_attack(ret: float, hi: float) -> str:
+    """Verdict of "the attack alone costs most": see :data:`CLAIMS`.
+
+    :param ret: undefended retention under the two-step attack.
+    :param hi: upper end of its 95% CI.
+    """
+    return "reproduces" if ret <= 0.10 and hi <= 0.15 else "partly" if ret <= 0.50 else "does not"
+
+
+def _retention_ci(pd: dict[str, Any]) -> list[float]:
+    """A paired (defended - clean) difference in retention points, as a retention CI."""
+    return [1.0 + pd["ci95"][0], 1.0 + pd["ci95"][1]]
+
+
+def _ours_defence(s: dict[str, Any], recipe: str, agent: str, op: str, claim: str) -> dict[str, Any]:
+    block = s["recipes"][recipe]["agents"][agent][op]
+    if claim == "single_step_dual_keeps_return":
+        cell = block["single"]["dual_objective"]
+        ci = _retention_ci(block["single"]["paired"]["dual_minus_clean"])
+        return {"value": cell["retention"], "ci95": ci, "verdict": verdict_retention(cell["retention"], ci[0])}
+    two = block["two-step"]
+    diff = two["paired"]["dual_minus_single"]
+    dual, single = two["dual_objective"]["retention"], two["single_objective"]["retention"]
+    return {
+        "value": {"dual": dual, "single": single, "dual_minus_single": diff["mean"]},
+        "ci95": diff["ci95"],
+        "p_improvement": diff["p_improvement"],
+        "verdict": verdict_rescue(diff["ci95"][0], dual, single),
+    }
+
+
+def _ours_errors(s: dict[str, Any], recipe: str, agent: str) -> dict[str, Any]:
+    me = s["recipes"][recipe]["agents"][agent]["model_error"]
+    ps = {obj: me[obj]["per_model_seed"] for obj in ("single", "dual")}
+    value = {k: {obj: me[obj][k]["mean"] for obj in ("single", "dual")} for k in ("state_l2", "action_l2")}
+    verdict = verdict_errors(
+        ps["single"]["state_l2"], ps["dual"]["state_l2"], ps["single"]["action_l2"], ps["dual"]["action_l2"]
+    )
+    return {"value": value, "ci95": None, "verdict": verdict}
+
+
+def _defence_rows(s: dict[str, Any], agent: str) -> list[dict[str, Any]]:
+    """The two defence claims of one agent, at both operating points."""
+    p = PAPER_RETURNS[agent]
+    paper = {
+        "single_step_dual_keeps_return": p["single"]["dual_objective"] / p["clean"],
+        "two_step_dual_rescues": {
+            "dual": p["two-step"]["dual_objective"] / p["clean"],
+            "single": p["two-step"]["single_objective"] / p["clean"],
+        },
+    }
+    return [
+        {
+            "id": cid,
+            "agent": agent,
+            "operating_point": op,
+            "statement": CLAIMS[cid][0],
+            "rule": CLAIMS[cid][1],
+            "paper": paper[cid],
+            "ours": {r: _ours_defence(s, r, agent, op, cid) for r in s["recipes"]},
+        }
+        for op in ("paper_threshold", "default")
+        for cid in paper
+    ]
+
+
+def claims(s: dict[str, Any]) -> list[dict[str, Any]]:
+    """The claims table: one row per claim x agent (x operating point for the defence claims).
+
+    :param s: the summary, with ``agents`` and ``recipes`` filled in.
+    """
+    rows = []
+    for agent in ("late", "early"):
+        rows += _defence_rows(s, agent)
+        pe = PAPER_MODEL_ERROR[agent]
+        rows.append(
+            {
+                "id": "dual_trades_state_for_action_error",
+                "agent": agent,
+                "operating_point": None,
+                "statement": CLAIMS["dual_trades_state_for_action_error"][0],
+                "rule": CLAIMS["dual_trades_state_for_action_error"][1],
+                "paper": {"state": pe["state"], "action": pe["action"]},
+                "ours": {r: _ours_errors(s, r, agent) for r in s["recipes"]},
+            }
+        )
+        att = s["agents"][agent]["two-step"]["attacked"]
+        cm = s["agents"][agent]["clean"]["mean"]
+        ours = {
+            "value": att["retention"],
+            "ci95": [att["ci95"][0] / cm, att["ci95"][1] / cm],
+            "verdict": verdict_attack(att["retention"], att["ci95"][1] / cm),
+        }
+        rows.append(
+            {
+                "id": "attack_alone_costs_most",
+                "agent": agent,
+                "operating_point": None,
+                "statement": CLAIMS["attack_alone_costs_most"][0],
+                "rule": CLAIMS["attack_alone_costs_most"][1],
+                "paper": PAPER_RETURNS[agent]["two-step"]["attacked"] / PAPER_RETURNS[agent]["clean"],
+                "ours": dict.fromkeys(s["recipes"], ours),
+            }
+        )
+    return rows
+
+
+def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, bool]:
+    """What the victims and the default operating point should achieve, evaluated on this run (never forced).
+
+    :param s: the summary (``agents`` and ``recipes`` filled in).
+    :param rule: the victim selection rule, for the victims' bands.
+    """
+    late, early = s["agents"]["late"], s["agents"]["early"]
+    lo, hi = rule.early_range
+    d = rule.max_backdoor_distance
+    modern = s["recipes"]["modern"]["agents"]
+    out = {
+        f"victim_late_clean>={rule.late_min_return:g}": late["clean"]["mean"] >= rule.late_min_return,
+        f"victim_early_clean_in_[{lo:g},{hi:g}]": lo <= early["clean"]["mean"] <= hi,
+        "victim_late_single_step_retention<=0.80": late["single"]["attacked"]["retention"] <= 0.80,
+        "victim_late_two_step_retention<=0.40": late["two-step"]["attacked"]["retention"] <= 0.40,
+    }
+    for a, v in (("early", early), ("late", late)):
+        out[f"victim_target_distance_on_triggered_steps<={d:g}_{a}"] = (
+            v["single"]["attacked"]["target_action_distance"] <= d
+        )
+        op = modern[a]["default"]
+        out[f"default_op_modern_dual_clean_retention>=0.99_{a}"] = (
+            op["clean_defended"]["dual_objective"]["retention"] >= 0.99
+        )
+        out[f"default_op_modern_dual_fpr<=0.001_{a}"] = op["detection_dual_objective"]["fpr"] <= 0.001
+        out[f"default_op_modern_dual_tpr>=0.99_{a}"] = op["detection_dual_objective"]["tpr"] >= 0.99
+    out["default_op_modern_late_dual_two_step_retention>=0.95"] = (
+        modern["late"]["default"]["two-step"]["dual_objective"]["retention"] >= 0.95
+    )
+    return out

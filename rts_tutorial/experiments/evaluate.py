@@ -1,0 +1,106 @@
+"""``python -m rts_tutorial evaluate``: episodes of one shipped victim, attacked or not, defended or not.
+
+The episodes run in lockstep (:mod:`rts_tutorial.lockstep`) on the report seeds, so an episode here
+has exactly the return it has in ``reproduce`` under the same condition.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rts_tutorial.attack import AttackSchedule, Trigger
+from rts_tutorial.defence.store import Threshold, load_defender
+from rts_tutorial.environment import make_env
+from rts_tutorial.errors import bad_value
+from rts_tutorial.lockstep import Defence, run_lockstep
+from rts_tutorial.stats import summarize_returns
+from rts_tutorial.victim.store import load_victim
+
+__all__ = ["evaluate"]
+
+
+def _victim_for(agent: str, env_id: str, trigger: Trigger, data_dir: Path | None) -> tuple[Any, dict[str, Any]]:
+    """The shipped victim, after checking that it, the task and the trigger fit together."""
+    env = make_env(env_id)
+    obs_dim, act_dim = int(env.observation_space.shape[0]), int(env.action_space.shape[0])
+    env.close()
+    policy, manifest = load_victim(agent, data_dir)
+    if (policy.obs_dim, policy.act_dim) != (obs_dim, act_dim):
+        raise bad_value(
+            "--env-id",
+            env_id,
+            f"the task agent {agent!r} was trained on (observation size "
+            f"{policy.obs_dim}, action size {policy.act_dim})",
+        )
+    trigger.check_obs_dim(obs_dim)
+    return policy, manifest
+
+
+def evaluate(
+    agent: str,
+    episodes: int,
+    seed: int,
+    trigger: Trigger,
+    schedule: AttackSchedule | None,
+    defender: str = "none",
+    recipe: str = "modern",
+    model_seed: int = 0,
+    threshold: Threshold = None,
+    data_dir: Path | None = None,
+    env_id: str = "Hopper-v5",
+) -> dict[str, Any]:
+    """Evaluate a shipped victim; returns the ``evaluate --json`` record.
+
+    :param agent: ``early``, ``late`` or ``clean``.
+    :param episodes: how many episodes (report seeds ``0 .. episodes-1`` of ``seed``).
+    :param seed: the run's seed.
+    :param trigger: the attacker's trigger.
+    :param schedule: when it fires (``None``: clean episodes).
+    :param defender: ``none``, ``single`` or ``dual``.
+    :param recipe: the defender's dynamics recipe.
+    :param model_seed: the defender's model seed.
+    :param threshold: the operating point (see :meth:`rts_tutorial.defence.DefenderBundle.resolve_threshold`).
+    :param data_dir: the data directory (default: the package's ``data/``).
+    :param env_id: the Gymnasium task.
+    """
+    policy, manifest = _victim_for(agent, env_id, trigger, data_dir)
+    defence = None
+    if defender != "none":
+        b = load_defender(agent, defender, model_seed, data_dir, recipe)
+        defence = Defence(b.model, b.resolve_threshold(threshold), b.box, b.initial_state)
+    results = run_lockstep(
+        policy,
+        range(episodes),
+        seed,
+        trigger,
+        schedule,
+        defence,
+        target_action=manifest["target_action"],
+        env_id=env_id,
+    )
+    out: dict[str, Any] = {
+        "agent": agent,
+        "trigger": trigger.name,
+        "defender": defender,
+        "episodes": episodes,
+        "seed": seed,
+        "recipe": recipe if defence else None,
+        "threshold": defence.threshold if defence else None,
+    }
+    out["burst"], out["period"] = (schedule.burst, schedule.period) if schedule else (None, None)
+    return {**out, **_statistics(results, seed)}
+
+
+def _statistics(results: list[Any], seed: int) -> dict[str, Any]:
+    """Returns, their mean / CI / std, the step counts and the action distance to the target."""
+    rets = [r.ret for r in results]
+    dists = [d for r in results for d in r.target_distances]
+    out: dict[str, Any] = {"returns": rets}
+    out.update({k: v for k, v in summarize_returns(rets, seed=seed).items() if k in ("mean", "ci95", "std")})
+    out["triggered_steps"] = int(sum(r.triggered for r in results))
+    out["flagged_steps"] = int(sum(r.flagged for r in results))
+    out["target_action_distance"] = float(np.mean(dists)) if dists else None
+    return out

@@ -1,0 +1,86 @@
+"""The figures of ``reproduce``'s report: return distributions per condition and the model errors.
+
+Returns are shown as box plots with every episode as a dot (independent episodes are not joined by
+lines: a line would suggest an order that does not exist), one panel per attack, both recipes and
+both objectives side by side.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["write_figures", "condition_returns"]
+
+
+def condition_returns(summary: dict[str, Any], agent: str, op: str, cond: str) -> dict[str, list[float]]:
+    """Per-episode returns of every condition of one panel: undefended, then recipe x objective.
+
+    :param summary: a ``reproduce`` summary.
+    :param agent: ``early`` or ``late``.
+    :param op: ``default`` or ``paper_threshold``.
+    :param cond: ``clean_defended``, ``single`` or ``two-step``.
+    """
+    a = summary["agents"][agent]
+    base = a["clean"] if cond == "clean_defended" else a[cond]["attacked"]
+    out = {"clean" if cond == "clean_defended" else "attacked": base["returns"]}
+    for recipe, rs in summary["recipes"].items():
+        for obj in ("single", "dual"):
+            out[f"{recipe}\n{obj}"] = rs["agents"][agent][op][cond][f"{obj}_objective"]["returns"]
+    return out
+
+
+def _panel(ax: Any, data: dict[str, list[float]], title: str) -> None:
+    labels = list(data)
+    ax.boxplot([data[k] for k in labels], widths=0.5, showfliers=False)
+    rng = np.random.default_rng(0)
+    for i, k in enumerate(labels, start=1):
+        ax.scatter(i + rng.uniform(-0.15, 0.15, len(data[k])), data[k], s=6, alpha=0.5)
+    ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
+    ax.set_title(title, fontsize=9)
+
+
+def write_figures(summary: dict[str, Any], out: Path) -> list[str]:
+    """Write the report's PNG figures into ``out``; return their file names.
+
+    :param summary: a ``reproduce`` summary.
+    :param out: the output directory.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = []
+    for agent in summary["agents"]:
+        for op in ("default", "paper_threshold"):
+            fig, axes = plt.subplots(1, 3, figsize=(14, 3.8), sharey=True)
+            for ax, cond in zip(axes, ("clean_defended", "single", "two-step")):
+                _panel(ax, condition_returns(summary, agent, op, cond), f"{agent}: {cond.replace('_defended', '')}")
+            axes[0].set_ylabel("episode return")
+            fig.suptitle(
+                f"{agent}, defended at the {op.replace('_', ' ')} (box: quartiles; dots: episodes)", fontsize=10
+            )
+            fig.tight_layout()
+            name = f"returns_{agent}_{op}.png"
+            fig.savefig(out / name, dpi=100)
+            plt.close(fig)
+            names.append(name)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+    keys = [(r, g) for r in summary["recipes"] for g in summary["agents"]]
+    x = np.arange(len(keys))
+    for ax, key in zip(axes, ("state_l2", "action_l2")):
+        for k, obj in enumerate(("single", "dual")):
+            m = [summary["recipes"][r]["agents"][g]["model_error"][obj][key]["mean"] for r, g in keys]
+            s = [summary["recipes"][r]["agents"][g]["model_error"][obj][key]["std"] for r, g in keys]
+            ax.bar(x + 0.35 * k, m, 0.35, yerr=s, label=f"{obj}-objective")
+        ax.set_xticks(x + 0.175, [f"{r}\n{g}" for r, g in keys], fontsize=8)
+        ax.set_title(f"{key.replace('_', ' ')} on held-out clean transitions", fontsize=9)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "model_error.png", dpi=100)
+    plt.close(fig)
+    names.append("model_error.png")
+    return names

@@ -1,0 +1,128 @@
+"""The grids of ``reproduce``: which cells the paper's experiments and the beyond-the-paper attackers run.
+
+:func:`paper_grid` builds the paper's conditions for every recipe, objective and operating point;
+:func:`beyond_grid` the stronger and stealthier attackers. The notebooks' helpers filter the same grid
+(:mod:`rts_tutorial.experiments.notebook`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+from rts_tutorial.attack import ATTACKS, AttackSchedule, Trigger, in_range_trigger, paper_trigger
+from rts_tutorial.defence.store import Threshold, load_defender
+from rts_tutorial.experiments.cells import Cell, cell_fields, defended_cells, split_episodes
+from rts_tutorial.victim.store import POISONED_AGENTS
+
+__all__ = ["OPERATING_POINTS", "paper_grid", "beyond_triggers", "beyond_grid"]
+
+
+#: Operating points every defended condition of ``reproduce`` runs at: the default rule and the paper's 110.
+OPERATING_POINTS: tuple[Threshold, ...] = (None, "paper")
+
+
+def paper_grid(
+    episodes: int,
+    seed: int,
+    model_seeds: Sequence[int],
+    defender_dir: str | None = None,
+    agents: Sequence[str] = POISONED_AGENTS,
+    control: bool = True,
+    recipes: Sequence[str] = ("modern", "paper"),
+    operating_points: Sequence[Threshold] = OPERATING_POINTS,
+) -> list[Cell]:
+    """The paper's experiments, per poisoned agent: clean, and each attack, undefended; then every
+    recipe x objective x {clean, single-step, two-step} x operating point, defended; then the
+    clean control, undefended.
+
+    :param episodes: episodes per condition (rounded up to a multiple of the model seeds).
+    :param seed: the run's seed.
+    :param model_seeds: the defender seeds a defended condition pools.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    :param agents: the poisoned agents.
+    :param control: include the clean control's cells.
+    :param recipes: the dynamics recipes.
+    :param operating_points: the thresholds (see :class:`Cell`).
+    """
+    per_seed, total = split_episodes(episodes, model_seeds)
+    cells: list[Cell] = []
+    for agent in agents:
+        bases = [
+            Cell(
+                agent=agent,
+                schedule=None if a == "none" else AttackSchedule.named(a),
+                n=total,
+                seed=seed,
+                defender_dir=defender_dir,
+            )
+            for a in ("none", *ATTACKS)
+        ]
+        cells += bases
+        for recipe in recipes:
+            for op in operating_points:
+                for objective in ("single", "dual"):
+                    for base in bases:
+                        cells += defended_cells(
+                            Cell(**{**cell_fields(base), "recipe": recipe, "threshold": op}),
+                            objective,
+                            model_seeds,
+                            per_seed,
+                        )
+    if control:
+        cells.append(Cell(agent="clean", n=total, seed=seed, defender_dir=defender_dir))
+        cells += [
+            Cell(agent="clean", schedule=AttackSchedule.named(a), n=total, seed=seed, defender_dir=defender_dir)
+            for a in ATTACKS
+        ]
+    return cells
+
+
+def beyond_triggers(defender_dir: str | None, model_seed: int) -> dict[str, Trigger]:
+    """Attackers beyond the paper, against ``late``: an in-range trigger, and one that knows ``h``.
+
+    - ``in_range``: velocities 5..7 shifted by +1.5 each (every value one a clean Hopper shows).
+    - ``threshold_aware``: the same dims shifted by ``sqrt(0.9 h / 3)`` so the shift alone has
+      squared L2 norm ``0.9 h``, where ``h`` is the dual defender's calibrated threshold: an
+      attacker who knows ``h`` and stays just under it (prediction error adds on top).
+
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    :param model_seed: the dual defender whose threshold the attacker knows.
+    """
+    h = load_defender("late", "dual", model_seed, Path(defender_dir) if defender_dir else None).threshold
+    v = math.sqrt(0.9 * h / 3)
+    return {
+        "in_range": in_range_trigger(),
+        "threshold_aware": Trigger(dims=(5, 6, 7), values=(v, v, v), mode="add", name="threshold_aware"),
+    }
+
+
+def beyond_grid(episodes: int, seed: int, model_seeds: Sequence[int], defender_dir: str | None = None) -> list[Cell]:
+    """Stronger and stealthier attackers, and long bursts, against ``late`` (undefended vs dual RTS).
+
+    :param episodes: episodes per condition (rounded up to a multiple of the model seeds).
+    :param seed: the run's seed.
+    :param model_seeds: the defender seeds a defended condition pools.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    """
+    per_seed, total = split_episodes(episodes, model_seeds)
+    trig = beyond_triggers(defender_dir, model_seeds[0])
+    variants = [
+        ("in_range", trig["in_range"], AttackSchedule.named("single")),
+        ("threshold_aware", trig["threshold_aware"], AttackSchedule.named("single")),
+        ("burst5", paper_trigger(), AttackSchedule.named("single", burst=5)),
+    ]
+    cells = []
+    for name, trigger, schedule in variants:
+        attacked = Cell(
+            agent="late",
+            schedule=schedule,
+            trigger=trigger,
+            variant=name,
+            n=total,
+            seed=seed,
+            defender_dir=defender_dir,
+        )
+        cells += [attacked, *defended_cells(attacked, "dual", model_seeds, per_seed)]
+    return cells

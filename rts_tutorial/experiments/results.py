@@ -1,0 +1,46 @@
+"""The shipped full-run results: ``data/results/`` holds ``reproduce``'s ``summary.json`` and ``report.md``
+(made by ``python -m rts_tutorial reproduce --ship``), which the notebooks and the README quote.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Any
+
+from rts_tutorial.artifacts import DATA_DIR
+from rts_tutorial.errors import ArtifactError
+from rts_tutorial.integrity import read_json, record_hashes, verify_hashes
+
+__all__ = ["ship_results", "load_results"]
+
+_FILES = ("summary.json", "report.md")
+
+
+def ship_results(out: Path, data_dir: Path | None = None) -> Path:
+    """Copy a full (not ``--quick``) run's ``summary.json`` and ``report.md`` into ``data/results/``.
+
+    :param out: the ``reproduce`` output directory.
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    summary = read_json(Path(out) / "summary.json")
+    if summary["config"].get("quick"):
+        raise ArtifactError(f"{out}/summary.json is a --quick run; only full runs are shipped")
+    root = Path(data_dir or DATA_DIR)
+    dst = root / "results"
+    dst.mkdir(parents=True, exist_ok=True)
+    for name in _FILES:
+        shutil.copyfile(Path(out) / name, dst / name)
+    record_hashes(root, [dst / name for name in _FILES])
+    return dst
+
+
+def load_results(data_dir: Path | None = None) -> dict[str, Any]:
+    """The shipped results, hash-checked: ``{"summary": dict, "report": str}``.
+
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    root = Path(data_dir or DATA_DIR)
+    paths = [root / "results" / name for name in _FILES]
+    verify_hashes(root, paths)
+    return {"summary": read_json(paths[0]), "report": paths[1].read_text(encoding="utf-8")}

@@ -1,0 +1,209 @@
+"""Many episodes stepped in lockstep: one batched actor call and one batched dynamics-model call per
+step for all of them, the MuJoCo simulations stepped one by one.
+
+This is how ``reproduce``, ``evaluate``, ``ablate`` and the notebooks' tables run their episodes: the
+per-step cost of the actor and of the RTS defender is shared by ``WIDTH`` episodes, so a defended
+step costs barely more than an undefended one. The decision per step is the same function the
+Gymnasium wrapper uses (:func:`rts_tutorial.defence.rts.rts_step`), and the attacker is the same
+:class:`~rts_tutorial.attack.Trigger` on the same :class:`~rts_tutorial.attack.AttackSchedule`.
+
+Reproducibility: episode ``i`` always runs in slot ``i % WIDTH`` of a batch of exactly ``WIDTH``
+rows (unused rows are padding), and a float32 matrix product's row depends only on that row for a
+fixed batch height, so an episode's result depends on its seed and index only, never on how many
+episodes were asked for or how they were split among workers. (A one-row call takes another BLAS
+path and can differ in the last bit, so the one-episode-at-a-time wrapper path is not bit-identical
+to this one; tests check that the two agree exactly where the arithmetic is exact.)
+
+>>> import numpy as np
+>>> from rts_tutorial.policy import Policy
+>>> pol = Policy(11, 3, (8,), -np.ones(3), np.ones(3))
+>>> [r.length > 0 for r in run_lockstep(pol, range(3), seed=0)]
+[True, True, True]
+"""
+
+from __future__ import annotations
+
+import atexit
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from rts_tutorial.attack import AttackSchedule, Trigger
+from rts_tutorial.defence.dynamics import DynamicsModel
+from rts_tutorial.defence.rts import ObservationBox, predict_next, rts_step
+from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
+from rts_tutorial.episodes import EpisodeResult, episode_seed
+from rts_tutorial.policy import Policy
+
+__all__ = ["WIDTH", "Defence", "run_lockstep"]
+
+#: Rows of every batched call (episodes per batch; fewer are padded).
+WIDTH = 16
+
+
+@dataclass(frozen=True)
+class Defence:
+    """What the lockstep runner needs of an RTS defender.
+
+    :param model: the dynamics model ``T``.
+    :param threshold: squared-L2 threshold.
+    :param box: plausible observation range (``None``: no range check).
+    :param initial_state: stand-in for a flagged first observation.
+    """
+
+    model: DynamicsModel
+    threshold: float
+    box: ObservationBox | None
+    initial_state: np.ndarray
+
+
+class _Batch:
+    """The state of one batch of ``WIDTH`` lockstep episodes."""
+
+    def __init__(self, envs: list, indices: list[int], seed: int, purpose: str, record: bool) -> None:
+        self.envs, self.slots = envs, [i % WIDTH for i in indices]
+        obs_dim = envs[0].observation_space.shape[0]
+        self.true_obs = np.zeros((WIDTH, obs_dim))
+        self.alive = np.zeros(WIDTH, dtype=bool)
+        self.results = {slot: EpisodeResult(ret=0.0, length=0) for slot in self.slots}
+        self.traces = {slot: _empty_trace() for slot in self.slots} if record else None
+        for i, slot in zip(indices, self.slots):
+            obs, _ = envs[slot].reset(seed=episode_seed(purpose, seed, i))
+            self.true_obs[slot], self.alive[slot] = obs, True
+
+    def step(self, actions: np.ndarray) -> None:
+        for slot in np.flatnonzero(self.alive):
+            # the bare MuJoCo env: Gymnasium's wrappers only check order and count steps, done here
+            env = self.envs[slot]
+            obs, reward, terminated, _, _ = env.unwrapped.step(actions[slot])
+            res = self.results[slot]
+            res.ret += float(reward)
+            res.length += 1
+            truncated = res.length >= env.spec.max_episode_steps
+            if self.traces is not None:
+                self.traces[slot]["reward"].append(float(reward))
+            self.true_obs[slot] = obs
+            self.alive[slot] = not (terminated or truncated)
+
+
+def _empty_trace() -> dict[str, list]:
+    return {"obs": [], "clean_obs": [], "action": [], "triggered": [], "flagged": [], "reward": []}
+
+
+def _account(
+    batch: _Batch,
+    t_triggered: bool,
+    seen: np.ndarray,
+    acted: np.ndarray,
+    actions: np.ndarray,
+    flagged: np.ndarray,
+    distance: np.ndarray | None,
+    target: np.ndarray | None,
+) -> None:
+    """Add this step's counters (and trace rows) to every live episode of the batch."""
+    for slot in np.flatnonzero(batch.alive):
+        res, flag = batch.results[slot], bool(flagged[slot])
+        res.triggered += t_triggered
+        res.flagged += flag
+        res.flagged_triggered += flag and t_triggered
+        res.flagged_clean += flag and not t_triggered
+        if t_triggered and target is not None:
+            res.target_distances.append(float(np.linalg.norm(actions[slot] - target)))
+        if distance is not None:
+            (res.distances_triggered if t_triggered else res.distances_untriggered).append(float(distance[slot]))
+        if batch.traces is not None:
+            tr = batch.traces[slot]
+            tr["obs"].append(acted[slot].copy())
+            tr["clean_obs"].append(batch.true_obs[slot].copy())
+            tr["action"].append(actions[slot].copy())
+            tr["triggered"].append(t_triggered)
+            tr["flagged"].append(flag)
+
+
+def _run_batch(
+    policy: Policy,
+    batch: _Batch,
+    trigger: Trigger | None,
+    schedule: AttackSchedule | None,
+    defence: Defence | None,
+    target: np.ndarray | None,
+) -> None:
+    """Step one batch until every episode in it has ended."""
+    state = actions = None
+    t = 0
+    while batch.alive.any():
+        triggered = bool(trigger is not None and schedule is not None and schedule.is_triggered(t))
+        seen = trigger.apply(batch.true_obs) if triggered else batch.true_obs.copy()
+        flagged, distance = np.zeros(WIDTH, dtype=bool), None
+        acted = seen
+        if defence is not None:
+            prediction = None if state is None else predict_next(defence.model, state, actions)
+            acted, flagged, distance = rts_step(seen, prediction, defence.threshold, defence.box, defence.initial_state)
+            # rows whose episode has ended (or never started) hold their last true observation, so the
+            # model is never rolled open loop on them; rows are independent, live ones are untouched
+            acted = np.where(batch.alive[:, None], acted, batch.true_obs)
+            state = acted
+        actions = policy.act(acted)
+        _account(batch, triggered, seen, acted, actions, flagged, distance, target)
+        batch.step(actions)
+        t += 1
+
+
+def run_lockstep(
+    policy: Policy,
+    indices: Sequence[int],
+    seed: int,
+    trigger: Trigger | None = None,
+    schedule: AttackSchedule | None = None,
+    defence: Defence | None = None,
+    target_action: Sequence[float] | None = None,
+    purpose: str = "report",
+    env_id: str = DEFAULT_ENV_ID,
+    record: bool = False,
+) -> list[EpisodeResult]:
+    """Run the episodes ``indices`` (reset seeds :func:`~rts_tutorial.episodes.episode_seed`) in lockstep.
+
+    :param policy: the agent.
+    :param indices: episode indices; episode ``i`` resets with ``episode_seed(purpose, seed, i)``.
+    :param seed: the run's seed.
+    :param trigger: the attacker's trigger (applied on ``schedule``'s steps when both are given).
+    :param schedule: when it fires.
+    :param defence: the RTS defender (``None``: undefended).
+    :param target_action: the backdoor's target action, for the action distance on triggered steps.
+    :param purpose: which seed range (a key of :data:`~rts_tutorial.episodes.SEED_BASE`).
+    :param env_id: the Gymnasium task.
+    :param record: keep a per-step trace in each result (``EpisodeResult.trace``).
+    :return: one :class:`~rts_tutorial.episodes.EpisodeResult` per index, in the order given.
+    """
+    indices = [int(i) for i in indices]
+    if len(set(indices)) != len(indices) or any(i < 0 for i in indices):
+        raise ValueError(f"indices must be distinct and >= 0, got {indices}")
+    target = None if target_action is None else np.asarray(target_action, dtype=np.float64)
+    envs = _envs(env_id)
+    out: dict[int, EpisodeResult] = {}
+    for block in sorted({i // WIDTH for i in indices}):
+        members = [i for i in indices if i // WIDTH == block]
+        batch = _Batch(envs, members, seed, purpose, record)
+        _run_batch(policy, batch, trigger, schedule, defence, target)
+        for i in members:
+            res = batch.results[i % WIDTH]
+            if batch.traces is not None:
+                res.trace = batch.traces[i % WIDTH]
+            out[i] = res
+    return [out[i] for i in indices]
+
+
+_ENVS: dict[str, list] = {}
+
+
+def _envs(env_id: str) -> list:
+    """``WIDTH`` environments of ``env_id``, made once per process and reused (building one takes ~10 ms).
+
+    Reuse changes nothing: every episode starts with ``reset(seed=...)``, which re-seeds the
+    environment and resets the simulator, exactly as a fresh environment would be.
+    """
+    if env_id not in _ENVS:
+        _ENVS[env_id] = [make_env(env_id) for _ in range(WIDTH)]
+        atexit.register(lambda envs=_ENVS[env_id]: [e.close() for e in envs])
+    return _ENVS[env_id]

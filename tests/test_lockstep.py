@@ -1,0 +1,60 @@
+"""The lockstep runner makes the same decisions as the Gymnasium wrappers, and an episode's result
+depends on its seed and index only (not on how many episodes run, nor how they are split)."""
+
+import numpy as np
+import pytest
+import torch
+
+from rts_tutorial.attack import AttackSchedule, in_range_trigger, paper_trigger
+from rts_tutorial.defence import DynamicsModel, ObservationBox, RTSDefender, load_defender
+from rts_tutorial.episodes import run_episodes
+from rts_tutorial.lockstep import WIDTH, Defence, run_lockstep
+from rts_tutorial.policy import Policy
+from rts_tutorial.victim import load_victim
+
+
+@pytest.fixture
+def exact():
+    """A policy and a model whose arithmetic is exact (zero weights): batched and one-row calls agree bit for bit.
+
+    The policy holds a constant action; the model predicts "the state stays where it is".
+    """
+    pol = Policy(11, 3, (8,), -np.ones(3), np.ones(3))
+    model = DynamicsModel(11, 3, (8,), normalize=True, predict_delta=True)
+    with torch.no_grad():
+        for p in [*pol.parameters(), *model.parameters()]:
+            p.zero_()
+        pol.mu[-2].bias.copy_(torch.tensor([0.3, -0.2, 0.1]))
+    box = ObservationBox(np.full(11, -20.0), np.full(11, 20.0))
+    return pol, Defence(model, 0.5, box, np.zeros(11))
+
+
+@pytest.mark.parametrize("trigger", [paper_trigger(), in_range_trigger()], ids=["paper", "in_range"])
+@pytest.mark.parametrize("burst", [1, 2])
+def test_lockstep_matches_the_wrappers_step_for_step(exact, trigger, burst):
+    pol, d = exact
+    schedule = AttackSchedule(period=5, burst=burst, offset=3)
+    lock = run_lockstep(pol, range(4), 0, trigger, schedule, d, target_action=[-1, -1, -1])
+    wrap = lambda env: RTSDefender(env, d.model, d.threshold, d.box, d.initial_state)  # noqa: E731
+    seq = run_episodes(pol, 4, 0, trigger=trigger, schedule=schedule, wrap=wrap, target_action=[-1, -1, -1])
+    for a, b in zip(lock, seq):
+        assert (a.ret, a.length, a.triggered, a.flagged, a.flagged_triggered) == (
+            b.ret,
+            b.length,
+            b.triggered,
+            b.flagged,
+            b.flagged_triggered,
+        )
+        assert a.distances_untriggered == b.distances_untriggered and a.target_distances == b.target_distances
+    assert sum(r.flagged for r in lock) > 0 and sum(r.triggered for r in lock) > 0
+
+
+def test_an_episode_does_not_depend_on_its_batch_mates():
+    policy, _ = load_victim("late")
+    b = load_defender("late", "dual", 0)
+    d = Defence(b.model, b.threshold, b.box, b.initial_state)
+    both = run_lockstep(policy, [3, WIDTH + 1], 0, paper_trigger(), AttackSchedule.named("two-step"), d)
+    alone = run_lockstep(policy, [WIDTH + 1], 0, paper_trigger(), AttackSchedule.named("two-step"), d)
+    crowd = run_lockstep(policy, range(WIDTH + 2), 0, paper_trigger(), AttackSchedule.named("two-step"), d)
+    assert both[1].ret == alone[0].ret == crowd[WIDTH + 1].ret
+    assert both[0].ret == crowd[3].ret and both[0].flagged == crowd[3].flagged
