@@ -248,11 +248,11 @@ CASES: list[tuple[list[str], str]] = [
     (TV + ["--wall-limit-min", "inf"], "--wall-limit-min"),
     (TV + ["--trigger", "nope"], "--trigger"),
     (TV + ["--env-id", "NoSuchEnv-v0"], "NoSuchEnv-v0"),
-    (TV + ["--env-id", ""], "env_id=''"),
+    (TV + ["--env-id", ""], "--env-id=''"),
     (TV + ["--env-id", "Hopper-v3"], "Hopper-v3"),  # registered, but gym.make raises ImportError
     (TV + ["--env-id", "FrozenLake-v1"], "FrozenLake-v1"),  # discrete observation space: no shape[0]
-    (TV + ["--env-id", "CartPole-v1"], "trigger dims"),  # 4 observation dims, the paper trigger needs 8
-    (TV + ["--env-id", "Reacher-v4"], "target_action"),  # 2 actions, the target action has 3
+    (TV + ["--env-id", "CartPole-v1"], "--env-id='CartPole-v1'"),  # discrete actions: not a DDPG task
+    (TV + ["--env-id", "Reacher-v4"], "3 action dims"),  # 2 actions, the target action has 3
     (TV + ["--frobnicate"], "unrecognized arguments"),
     (["train-victim"], "--out"),
     (["train-victim", "--out", "afile"], "afile"),
@@ -262,13 +262,13 @@ CASES: list[tuple[list[str], str]] = [
     # --- evaluate
     (["evaluate", "--seed", "-1"], "--seed"),
     (["evaluate", "--seed", "1.5"], "--seed"),
-    (["evaluate", "--episodes", "0"], "--episodes: expected an integer >= 1, got '0'"),
+    (["evaluate", "--episodes", "0"], "--episodes: expected an integer in [1,"),
     (["evaluate", "--episodes", "1e3"], "--episodes"),
     (["evaluate", "--episodes"], "--episodes"),
     (["evaluate", "--attack", "none", "--burst", "0"], "--burst"),
     (["evaluate", "--attack", "none", "--burst", "3"], "--burst=3"),
     (["evaluate", "--attack", "single", "--burst", "30", "--period", "20"], "burst=30"),
-    (["evaluate", "--attack", "single", "--period", "0"], "--period: expected an integer >= 1, got '0'"),
+    (["evaluate", "--attack", "single", "--period", "0"], "--period: expected an integer in [1,"),
     (["evaluate", "--attack", "single", "--period=-2"], "--period"),
     (["evaluate", "--attack", "single", "--period", "1.5"], "--period"),
     (["evaluate", "--attack", "sideways"], "--attack: invalid choice: 'sideways'"),
@@ -286,13 +286,13 @@ CASES: list[tuple[list[str], str]] = [
     (["evaluate", "--trigger-dims", ","], "--trigger-dims"),
     (["evaluate", "--trigger-dims=-1"], "--trigger-dims"),
     (["evaluate", "--attack", "single", "--trigger-dims", "0,11"], "trigger dims"),
-    (["evaluate", "--attack", "single", "--trigger-dims", HUGE], "trigger dims"),
+    (["evaluate", "--attack", "single", "--trigger-dims", HUGE], "--trigger-dims"),
     (["evaluate", "--trigger-dims", "1", "--trigger-value", "nan"], "--trigger-value"),
     (["evaluate", "--trigger-dims", "1", "--trigger-value", "inf"], "--trigger-value"),
     (["evaluate", "--trigger-dims", "1", "--trigger-value", "1e7"], "--trigger-value"),
     (["evaluate", "--trigger-dims", "1", "--trigger-value", ""], "--trigger-value"),
-    (["evaluate", "--model-seed", "7", "--defender", "dual"], "missing"),
-    (["evaluate", "--model-seed", HUGE, "--defender", "single"], "missing"),
+    (["evaluate", "--model-seed", "7", "--defender", "dual"], "a shipped model seed, one of [0, 1, 2, 3, 4]"),
+    (["evaluate", "--model-seed", HUGE, "--defender", "single"], "--model-seed"),
     (["evaluate", "--recipe", "nope", "--defender", "dual"], "--recipe"),
     (["evaluate", "--recipe", "paper"], "--recipe"),  # without a defender
     (["evaluate", "--operating-point", "nope", "--defender", "dual"], "--operating-point"),
@@ -300,12 +300,12 @@ CASES: list[tuple[list[str], str]] = [
     (["evaluate", "--defender", "dual", "--paper-threshold", "--operating-point", "fpr=0.001"], "--operating-point"),
     (["evaluate", "--data-dir", "/nonexistent"], "/nonexistent"),
     (["evaluate", "--data-dir", "afile"], "afile"),
-    (["evaluate", "--data-dir", ""], "missing"),
+    (["evaluate", "--data-dir", ""], "--data-dir: expected a path"),
     (["evaluate", "--data-dir", LONG_NAME], "--data-dir"),
-    (["evaluate", "--env-id", "NoSuchEnv-v0"], "env_id='NoSuchEnv-v0'"),
-    (["evaluate", "--env-id", ""], "env_id=''"),
+    (["evaluate", "--env-id", "NoSuchEnv-v0"], "--env-id='NoSuchEnv-v0'"),
+    (["evaluate", "--env-id", ""], "--env-id=''"),
     (["evaluate", "--env-id", "Walker2d-v5"], "--env-id='Walker2d-v5'"),  # 17 observation dims, the victim has 11
-    (["evaluate", "--env-id", "CartPole-v1"], "trigger dims"),
+    (["evaluate", "--env-id", "CartPole-v1"], "--env-id='CartPole-v1'"),
     (["evaluate", "--env-id", "Hopper-v3"], "Hopper-v3"),  # registered, but gym.make raises ImportError
     (["evaluate", "--env-id", "CarRacing-v3"], "CarRacing-v3"),  # registered, Box2D not installed
     (["evaluate", "--env-id", "FrozenLake-v1"], "FrozenLake-v1"),  # Discrete observation space: shape ()
@@ -329,7 +329,7 @@ CASES: list[tuple[list[str], str]] = [
     (["ship-victims", "--poisoned-runs", LONG_NAME, "--clean-run", "cleanrun"], "--poisoned-runs"),
     (["seal-data", "--data-dir", "/nonexistent"], "--data-dir='/nonexistent'"),
     (["seal-data", "--data-dir", "afile"], "--data-dir='afile'"),
-    (["seal-data", "--data-dir", ""], "no shipped artifacts"),  # "" is the (empty) cwd here
+    (["seal-data", "--data-dir", ""], "--data-dir: expected a path"),
     (["seal-data", "--data-dir", LONG_NAME], "--data-dir"),
     # --- train-defenders
     (["train-defenders", "--seeds=-1"], "--seeds"),
@@ -414,8 +414,8 @@ def test_out_under_an_unwritable_directory_is_refused(work: Path, capsys) -> Non
 CONFIG_JSON_CASES = [
     (["--env-id", "NoSuchEnv-v0"], "NoSuchEnv-v0"),
     (["--trigger", "nope"], "--trigger"),
-    (["--env-id", "CartPole-v1"], "trigger dims"),  # refused inside train_victim, before config.json
-    (["--env-id", "Reacher-v4"], "target_action"),  # refused inside train_victim, before config.json
+    (["--env-id", "CartPole-v1"], "--env-id='CartPole-v1'"),  # refused before config.json
+    (["--env-id", "Reacher-v4"], "3 action dims"),  # refused inside train_victim, before config.json
     (["--env-id", "FrozenLake-v1"], "FrozenLake-v1"),  # IndexError inside train_victim
     (["--env-id", "Hopper-v3"], "Hopper-v3"),  # ImportError from gym.make inside train_victim
     (["--seed", str(2**32)], "--seed"),  # DDPG refuses it, after config.json was written

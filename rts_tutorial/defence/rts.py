@@ -208,7 +208,8 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
             ):
                 return None
             try:
-                obs = np.array(obs, dtype=np.float64)
+                with np.errstate(over="ignore", invalid="ignore"):
+                    obs = np.array(obs, dtype=np.float64)
             except (OverflowError, ValueError):
                 return None
         if not isinstance(obs, np.ndarray) or obs.shape != (self.obs_dim,):
