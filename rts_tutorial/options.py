@@ -36,25 +36,29 @@ __all__ = [
 MAX_INT = 2**31 - 1
 
 
+def _argtype(convert: Callable[[str], Any], accept: Callable[[Any], bool], expected: str) -> Callable[[str], Any]:
+    """An argparse type: ``convert(text)`` if it works and ``accept`` says yes, else a message naming ``expected``."""
+
+    def parse(text: str) -> Any:
+        try:
+            value = convert(text)
+        except (ValueError, OverflowError):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not accept(value):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return value
+
+    parse.__name__ = expected
+    return parse
+
+
 def int_at_least(minimum: int, maximum: int = MAX_INT) -> Callable[[str], int]:
     """An argparse type: an integer in ``[minimum, maximum]``.
 
     :param minimum: the smallest value accepted.
     :param maximum: the largest value accepted.
     """
-    expected = f"an integer in [{minimum}, {maximum}]"
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
-        if not minimum <= value <= maximum:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
-        return value
-
-    parse.__name__ = expected
-    return parse
+    return _argtype(int, lambda v: minimum <= v <= maximum, f"an integer in [{minimum}, {maximum}]")
 
 
 def path_arg(text: str) -> Path:
@@ -80,24 +84,11 @@ def number_in(low: float, high: float, open_low: bool = False, open_high: bool =
     :param open_high: exclude ``high``.
     """
     lo, hi = ("(" if open_low else "["), (")" if open_high else "]")
-    expected = f"a finite number in {lo}{low:g}, {high:g}{hi}"
 
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
-        ok = (
-            np.isfinite(value)
-            and (value > low if open_low else value >= low)
-            and (value < high if open_high else value <= high)
-        )
-        if not ok:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
-        return value
+    def accept(v: float) -> bool:
+        return bool(np.isfinite(v)) and (v > low if open_low else v >= low) and (v < high if open_high else v <= high)
 
-    parse.__name__ = expected
-    return parse
+    return _argtype(float, accept, f"a finite number in {lo}{low:g}, {high:g}{hi}")
 
 
 def int_list(minimum: int, distinct: bool = False, maximum: int = MAX_INT) -> Callable[[str], tuple[int, ...]]:

@@ -146,6 +146,18 @@ def _defence_rows(s: dict[str, Any], agent: str) -> list[dict[str, Any]]:
     ]
 
 
+def _row(cid: str, agent: str, paper: Any, ours: dict[str, Any], op: str | None = None) -> dict[str, Any]:
+    return {
+        "id": cid,
+        "agent": agent,
+        "operating_point": op,
+        "statement": CLAIMS[cid][0],
+        "rule": CLAIMS[cid][1],
+        "paper": paper,
+        "ours": ours,
+    }
+
+
 def claims(s: dict[str, Any]) -> list[dict[str, Any]]:
     """The claims table: one row per claim x agent (x operating point for the defence claims).
 
@@ -154,35 +166,25 @@ def claims(s: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for agent in ("late", "early"):
         rows += _defence_rows(s, agent)
-        pe = PAPER_MODEL_ERROR[agent]
+        pe, p = PAPER_MODEL_ERROR[agent], PAPER_RETURNS[agent]
         rows.append(
-            {
-                "id": "dual_trades_state_for_action_error",
-                "agent": agent,
-                "operating_point": None,
-                "statement": CLAIMS["dual_trades_state_for_action_error"][0],
-                "rule": CLAIMS["dual_trades_state_for_action_error"][1],
-                "paper": {"state": pe["state"], "action": pe["action"]},
-                "ours": {r: _ours_errors(s, r, agent) for r in s["recipes"]},
-            }
+            _row(
+                "dual_trades_state_for_action_error",
+                agent,
+                {"state": pe["state"], "action": pe["action"]},
+                {r: _ours_errors(s, r, agent) for r in s["recipes"]},
+            )
         )
-        att = s["agents"][agent]["two-step"]["attacked"]
-        cm = s["agents"][agent]["clean"]["mean"]
-        ours = {
-            "value": att["retention"],
-            "ci95": [att["ci95"][0] / cm, att["ci95"][1] / cm],
-            "verdict": verdict_attack(att["retention"], att["ci95"][1] / cm),
-        }
+        att, cm = s["agents"][agent]["two-step"]["attacked"], s["agents"][agent]["clean"]["mean"]
+        ci = [att["ci95"][0] / cm, att["ci95"][1] / cm]
+        ours = {"value": att["retention"], "ci95": ci, "verdict": verdict_attack(att["retention"], ci[1])}
         rows.append(
-            {
-                "id": "attack_alone_costs_most",
-                "agent": agent,
-                "operating_point": None,
-                "statement": CLAIMS["attack_alone_costs_most"][0],
-                "rule": CLAIMS["attack_alone_costs_most"][1],
-                "paper": PAPER_RETURNS[agent]["two-step"]["attacked"] / PAPER_RETURNS[agent]["clean"],
-                "ours": dict.fromkeys(s["recipes"], ours),
-            }
+            _row(
+                "attack_alone_costs_most",
+                agent,
+                p["two-step"]["attacked"] / p["clean"],
+                dict.fromkeys(s["recipes"], ours),
+            )
         )
     return rows
 

@@ -115,14 +115,7 @@ def beyond_grid(episodes: int, seed: int, model_seeds: Sequence[int], defender_d
     ]
     cells = []
     for name, trigger, schedule in variants:
-        attacked = Cell(
-            agent="late",
-            schedule=schedule,
-            trigger=trigger,
-            variant=name,
-            n=total,
-            seed=seed,
-            defender_dir=defender_dir,
-        )
+        common = {"n": total, "seed": seed, "defender_dir": defender_dir}
+        attacked = Cell(agent="late", schedule=schedule, trigger=trigger, variant=name, **common)
         cells += [attacked, *defended_cells(attacked, "dual", model_seeds, per_seed)]
     return cells

@@ -121,23 +121,7 @@ def record_episodes(
     :param threshold: the operating point (see :class:`~rts_tutorial.experiments.cells.Cell`).
     """
     policy, manifest = load_victim(agent)
-    cell = Cell(
-        agent=agent,
-        schedule=AttackSchedule.named(attack, burst=burst),
-        defender=defender,
-        recipe=recipe,
-        model_seed=model_seed,
-        threshold=threshold,
-        n=n,
-        seed=seed,
-    )
-    return run_lockstep(
-        policy,
-        range(n),
-        seed,
-        paper_trigger(),
-        cell.schedule,
-        cell_defence(cell),
-        target_action=manifest["target_action"],
-        record=True,
-    )
+    cell = Cell(agent, defender=defender, recipe=recipe, model_seed=model_seed, threshold=threshold)
+    schedule = AttackSchedule.named(attack, burst=burst)
+    defence, target = cell_defence(cell), manifest["target_action"]
+    return run_lockstep(policy, range(n), seed, paper_trigger(), schedule, defence, target_action=target, record=True)

@@ -90,31 +90,51 @@ def undefended_table(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+_DETECTION_HEADER = (
+    "recipe | agent | operating point | objective | TPR (triggered steps) | FPR (clean steps) | "
+    "false alarms per clean episode | AUROC"
+)
+_MODEL_ERROR_HEADER = (
+    "recipe | agent | state L2 single / dual | action L2 single / dual | paper state single / dual | "
+    "paper action single / dual"
+)
+
+
+def _table(header: str, rows: list[str]) -> str:
+    """A markdown table from ``"a | b | c"`` strings."""
+    n = header.count("|") + 1
+    return "\n".join([f"| {header} |", "|" + "---|" * n] + [f"| {r} |" for r in rows])
+
+
+def _each(summary: dict[str, Any]) -> list[tuple[str, str, dict[str, Any]]]:
+    """``(recipe, agent, block)`` for every recipe and agent of a summary."""
+    return [(r, g, a) for r, rs in summary["recipes"].items() for g, a in rs["agents"].items()]
+
+
 def defended_table(summary: dict[str, Any], op: str) -> str:
     """Markdown: every recipe x agent x condition at one operating point, with the paired difference.
 
     :param summary: a ``reproduce`` summary.
     :param op: ``default`` or ``paper_threshold``.
     """
-    lines = [
-        "| recipe | agent | condition | single-obj. RTS | dual-obj. RTS | dual - single (paired) "
-        "| paper single / dual |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for recipe, rs in summary["recipes"].items():
-        for agent, a in rs["agents"].items():
-            for cond in ("clean_defended", "single", "two-step"):
-                c, p = a[op][cond], PAPER_RETURNS[agent]
-                paper = (
-                    "-"
-                    if cond == "clean_defended"
-                    else f"{p[cond]['single_objective']:.0f} / {p[cond]['dual_objective']:.0f}"
-                )
-                lines.append(
-                    f"| {recipe} | {agent} | {cond} | {fmt_cell(c['single_objective'])} | "
-                    f"{fmt_cell(c['dual_objective'])} | {fmt_diff(c['paired']['dual_minus_single'])} | {paper} |"
-                )
-    return "\n".join(lines)
+    rows = []
+    for recipe, agent, a in _each(summary):
+        p = PAPER_RETURNS[agent]
+        for cond in ("clean_defended", "single", "two-step"):
+            c = a[op][cond]
+            paper = (
+                "-"
+                if cond == "clean_defended"
+                else f"{p[cond]['single_objective']:.0f} / {p[cond]['dual_objective']:.0f}"
+            )
+            cells = f"{fmt_cell(c['single_objective'])} | {fmt_cell(c['dual_objective'])}"
+            rows.append(
+                f"{recipe} | {agent} | {cond} | {cells} | {fmt_diff(c['paired']['dual_minus_single'])} | {paper}"
+            )
+    header = (
+        "recipe | agent | condition | single-obj. RTS | dual-obj. RTS | dual - single (paired) | paper single / dual"
+    )
+    return _table(header, rows)
 
 
 def detection_table(summary: dict[str, Any]) -> str:
@@ -122,22 +142,15 @@ def detection_table(summary: dict[str, Any]) -> str:
 
     :param summary: a ``reproduce`` summary.
     """
-    lines = [
-        "| recipe | agent | operating point | objective | TPR (triggered steps) | FPR (clean steps) | "
-        "false alarms per clean episode | AUROC |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for recipe, rs in summary["recipes"].items():
-        for agent, a in rs["agents"].items():
-            for op in ("default", "paper_threshold"):
-                for obj in ("single", "dual"):
-                    d = a[op][f"detection_{obj}_objective"]
-                    auroc = "-" if d["auroc"] is None else f"{d['auroc']:.4f}"
-                    lines.append(
-                        f"| {recipe} | {agent} | {op} | {obj} | {d['tpr']:.4f} | {d['fpr']:.5f} | "
-                        f"{d['false_alarms_per_clean_episode']:.2f} | {auroc} |"
-                    )
-    return "\n".join(lines)
+    rows = []
+    for recipe, agent, a in _each(summary):
+        for op in ("default", "paper_threshold"):
+            for obj in ("single", "dual"):
+                d = a[op][f"detection_{obj}_objective"]
+                auroc = "-" if d["auroc"] is None else f"{d['auroc']:.4f}"
+                rates = f"{d['tpr']:.4f} | {d['fpr']:.5f} | {d['false_alarms_per_clean_episode']:.2f}"
+                rows.append(f"{recipe} | {agent} | {op} | {obj} | {rates} | {auroc}")
+    return _table(_DETECTION_HEADER, rows)
 
 
 def model_error_table(summary: dict[str, Any]) -> str:
@@ -145,24 +158,17 @@ def model_error_table(summary: dict[str, Any]) -> str:
 
     :param summary: a ``reproduce`` summary.
     """
-    lines = [
-        "| recipe | agent | state L2 single / dual | action L2 single / dual | paper state single / dual | "
-        "paper action single / dual |",
-        "|---|---|---|---|---|---|",
-    ]
-    for recipe, rs in summary["recipes"].items():
-        for agent, a in rs["agents"].items():
-            me, p = a["model_error"], PAPER_MODEL_ERROR[agent]
 
-            def pair(k: str, me: dict[str, Any] = me) -> str:
-                single, dual = me["single"][k], me["dual"][k]
-                return f"{single['mean']:.3f}+-{single['std']:.3f} / {dual['mean']:.3f}+-{dual['std']:.3f}"
+    def pair(me: dict[str, Any], k: str) -> str:
+        single, dual = me["single"][k], me["dual"][k]
+        return f"{single['mean']:.3f}+-{single['std']:.3f} / {dual['mean']:.3f}+-{dual['std']:.3f}"
 
-            lines.append(
-                f"| {recipe} | {agent} | {pair('state_l2')} | {pair('action_l2')} | "
-                f"{p['state']['single']} / {p['state']['dual']} | {p['action']['single']} / {p['action']['dual']} |"
-            )
-    return "\n".join(lines)
+    rows = []
+    for recipe, agent, a in _each(summary):
+        p, me = PAPER_MODEL_ERROR[agent], a["model_error"]
+        paper = f"{p['state']['single']} / {p['state']['dual']} | {p['action']['single']} / {p['action']['dual']}"
+        rows.append(f"{recipe} | {agent} | {pair(me, 'state_l2')} | {pair(me, 'action_l2')} | {paper}")
+    return _table(_MODEL_ERROR_HEADER, rows)
 
 
 def beyond_table(summary: dict[str, Any]) -> str:
