@@ -203,11 +203,12 @@ class DefenderConfig:
     """How shipped defenders are made: clean data from the victim, split, training, calibration.
 
     The operating point (which threshold the defender uses by default) is chosen here, before any
-    evaluation episode is run: ``fpr=0.0001``, a per-step false-positive rate of 1e-4 on held-out
-    clean transitions, i.e. about 0.1 expected false alarms per 1,000-step clean episode. A false
-    alarm is not free (it hands the agent a prediction, and the next prediction starts from it),
-    and the paper's trigger sits at a squared distance of tens of thousands, far above any of
-    these thresholds, so a low rate costs no detection of it.
+    evaluation episode is run: ``fpr=0.0001``, a per-step false-positive rate of 1e-4 on clean
+    calibration transitions (episodes never trained on), i.e. about 0.1 expected first false alarms
+    per 1,000-step clean episode. A false alarm is not free (it hands the agent a prediction, and
+    the next prediction starts from it, so an inaccurate model's alarms can come in runs), and the
+    paper's trigger sits at a squared distance of tens of thousands, far above any of these
+    thresholds, so a low rate costs no detection of it.
     """
 
     n_transitions: int = option(50_000, "clean transitions collected from the victim per agent (train + held out)")

@@ -26,7 +26,7 @@
 #
 # **Prerequisites.** Notebooks 00-02.
 #
-# **Expected run time:** about 1 minute on a 2-core laptop (12 episodes a live cell; `RTS_FULL=1`:
+# **Expected run time:** about 30 s on a 2-core laptop (12 episodes a live cell; `RTS_FULL=1`:
 # 50 episodes over 5 defender seeds, as `python -m rts_tutorial reproduce` runs).
 
 # %%
@@ -195,6 +195,7 @@ display(Markdown("\n".join(rows)))
 
 # %%
 from rts_tutorial.attack import paper_trigger
+from rts_tutorial.defence import load_defender
 from rts_tutorial.experiments import collect_clean_states
 from rts_tutorial.victim import load_victim
 
@@ -216,12 +217,17 @@ assert max(fpr["modern"]) <= 4 * target and min(fpr["paper"]) > 5 * target and m
 paper_default = [t[op["rule"]] for a in op["thresholds"]["paper"].values() for o_ in a.values() for t in o_]
 assert max(paper_default) < op["paper"]  # the paper recipe's default thresholds all lie below 110
 assert all(det[k]["fpr"] == 0 for k in det if k[2] == "paper_threshold")
+box_high = {r: load_defender("late", "dual", 0, recipe=r).box.high[:8] for r in ("modern", "paper")}
+print("upper end of the clean range, dims 0..7 (late):", np.round(box_high["modern"], 1))
+assert all((h < paper_trigger().values[0]).all() for h in box_high.values())
 
 # %% [markdown]
 # **Why the TPR is 1.** The paper's trigger puts eight dimensions at 70, tens of thousands of
 # squared units from the true observation, and so from any prediction; every threshold here (the
 # calibrated ones are at most 49, the paper's is 110) is more than a hundred times smaller. Every
-# triggered step is flagged, by every defender (AUROC 1 as well). Detecting *this* trigger is
+# triggered step is flagged, by every defender (AUROC 1 as well). The defender's range check would
+# flag it even without a threshold: 70 lies outside the clean range of every one of the eight
+# dimensions (checked above). Detecting *this* trigger is
 # trivial; notebook 05 shows triggers for which it is not.
 #
 # **Why the FPR is what it is.** At the paper's threshold no clean step of the 50 episodes is
@@ -242,8 +248,8 @@ assert all(det[k]["fpr"] == 0 for k in det if k[2] == "paper_threshold")
 # longest run.
 
 # %%
-from rts_tutorial.defence import load_defender
 from rts_tutorial.experiments import record_episodes
+
 
 def flag_runs(eps):
     runs = []

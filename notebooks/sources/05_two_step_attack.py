@@ -26,7 +26,7 @@
 #
 # **Prerequisites.** Notebooks 02 and 04.
 #
-# **Expected run time:** about 20 s on a 2-core laptop (the full-run numbers are loaded, not re-run).
+# **Expected run time:** about 10 s on a 2-core laptop (the full-run numbers are loaded, not re-run).
 
 # %%
 from rts_tutorial.course import setup
@@ -101,7 +101,8 @@ for (r, d), c in comp.items():
           f"action error 1st {c['action'][0]:.2f}, 2nd {c['action'][1]:.2f}  ({c['state'][2]} bursts)")
 
 # %% [markdown]
-# - **The error compounds**: for every defender the second recovered state is further from the truth than the first.
+# - **The error compounds**: for every defender the second recovered state is further from the
+#   truth than the first, and the action on it further from the real one.
 # - **With the paper recipe the dual model's action error is about half the single model's** on
 #   both recovered steps: the agent acts nearly as it would on the real state. The single model
 #   hands the agent states on which it acts far from its real action, twice in a row.
@@ -109,7 +110,7 @@ for (r, d), c in comp.items():
 #   recipe's: there is little for the dual term to fix.
 
 # %%
-assert all(c["state"][1] > c["state"][0] for c in comp.values())
+assert all(c["state"][1] > c["state"][0] and c["action"][1] > c["action"][0] for c in comp.values())
 for k in (0, 1):
     assert comp["paper", "dual"]["action"][k] < 0.65 * comp["paper", "single"]["action"][k]
 assert max(comp["modern", d]["action"][k] for d in ("single", "dual") for k in (0, 1)) < \
@@ -280,13 +281,48 @@ for (r_, o_), pts in curve.items():
     ax.plot(*zip(*pts), marker="o", ls="-" if r_ == "paper" else "--", label=f"{r_} recipe, {o_} objective")
 ax.axhline(undefended, color="k", lw=0.8, ls=":", label="undefended")
 ax.axvline(110, color="tab:red", lw=0.8, label="paper's threshold 110")
+h0 = {r_: s["operating_point"]["thresholds"][r_]["late"]["dual"][0][s["operating_point"]["rule"]] for r_ in ("paper", "modern")}
+for r_, ls in (("paper", "-."), ("modern", ":")):
+    ax.axvline(h0[r_], color="grey", lw=0.8, ls=ls, label=f"default threshold, {r_} dual (seed 0): {h0[r_]:.0f}")
 ax.set(xscale="log", xlabel="threshold (squared L2)", ylabel="retention", title="late, two-step attack")
 ax.legend(fontsize=7); fig.tight_layout(); plt.show()
 for k, pts in curve.items():
     print(k, " ".join(f"{h:g}:{v:.2f}" for h, v in pts))
 
+# %%
+def at(recipe, obj, h):
+    return next(r for r in th if r["recipe"] == recipe and r["objective"] == obj and r["threshold"] == h)
+
+high = [h for h in ab["config"]["threshold_values"] if h >= 110]
+print("thresholds 110 .. 10000, retention range:",
+      {k: f"{min(v for h, v in pts if h >= 110):.2f} .. {max(v for h, v in pts if h >= 110):.2f}" for k, pts in curve.items()})
+assert all(at("paper", "single", h)["retention"] < 0.25 for h in high)
+assert all(at("paper", "dual", h)["retention"] > 0.9 for h in high)
+assert all(at("modern", o, h)["retention"] > 0.99 for o in ("single", "dual") for h in ab["config"]["threshold_values"] if h >= 10)
+print(f"paper dual at 30: {at('paper', 'dual', 30.0)['retention']:.2f}; full run at its default (~{h0['paper']:.0f}): "
+      f"{two('paper', 'late', 'default')['dual_objective']['retention']:.2f}; at 110: {at('paper', 'dual', 110.0)['retention']:.2f}")
+assert at("paper", "dual", 30.0)["retention"] < 0.05 < 0.5 < two("paper", "late", "default")["dual_objective"]["retention"]
+low = {k: at(*k, 1.0) for k in curve}
+print("threshold 1:", {k: (round(r["retention"], 2), round(r["false_alarm_rate"], 2)) for k, r in low.items()}, "(retention, untriggered steps flagged)")
+collapsed = [k for k, r in low.items() if r["retention"] < 0.05]
+assert max(r["retention"] for r in low.values()) <= 0.7 and len(collapsed) == 3
+assert all(low[k]["false_alarm_rate"] > 0.3 for k in collapsed)
+assert all(r["flagged_share"] == 1.0 for r in th if r["recipe"] != "none" and r["threshold"] >= 10)
+
 # %% [markdown]
-# FINDINGS_THRESHOLD
+# - **The central result is not a property of one threshold.** From 110 up to 10,000 the paper
+#   recipe's single-objective defender keeps under 25% and its dual one over 90%; the modern
+#   recipe keeps over 99% with either objective from a threshold of 10 up. From 10 up every
+#   triggered step is flagged at every threshold (the trigger is tens of thousands away, and out of
+#   the clean range, which the defender also checks), so the curves are flat there: the objective,
+#   not the detection, makes the difference.
+# - **Too low a threshold ruins the defence.** At a threshold of 1 every defender keeps at most
+#   70%, and three of the four keep under 5%: those flag a large share of the untriggered steps too
+#   (false alarms that lock in), and the agent acts open loop on predictions.
+# - **The paper recipe's dual defender sits at a cliff.** It keeps 1% at a threshold of 30 and over
+#   90% at 110; its default threshold (about 38) lies between, where the full run gives 66%. A less
+#   accurate model needs a higher threshold, and the return depends steeply on it. The modern
+#   recipe's curves are flat from 10 all the way to 10,000.
 
 # %%
 lam = ab["lambda"]
@@ -301,7 +337,7 @@ for recipe, ls in (("paper", "-"), ("modern", "--")):
         axes[0].annotate(f"{x:g}", (a, b), fontsize=7)
     axes[1].plot(xs, mean["two_step_retention"], marker="o", ls=ls, label=recipe)
     axes[1].plot([max(r["lambda"], 0.01) for r in rows_], [r["two_step_retention"] for r in rows_], ".", color="grey")
-axes[0].set(xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)")
+axes[0].set(xscale="log", yscale="log", xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)")
 axes[1].set(xscale="log", xlabel="lambda (0 drawn at 0.01)", ylabel="two-step retention", title="late, default operating point")
 for a in axes:
     a.legend(fontsize=8)
@@ -310,8 +346,42 @@ for r in sorted(lam, key=lambda r: (r["recipe"], r["lambda"], r["model_seed"])):
     print(f"{r['recipe']:6s} lambda {r['lambda']:<5g} seed {r['model_seed']}: state L2 {r['state_l2']:.3f}, "
           f"action L2 {r['action_l2']:.3f}, threshold {r['threshold']:.1f}, two-step retention {r['two_step_retention']:.2f}")
 
+# %%
+def lam_rows(recipe, x):
+    return [r for r in lam if r["recipe"] == recipe and r["lambda"] == x]
+
+def lam_mean(recipe, x, k):
+    return float(np.mean([r[k] for r in lam_rows(recipe, x)]))
+
+L = ab["config"]["lambdas"]
+for recipe in ("paper", "modern"):
+    print(recipe, "mean over seeds:", {x: (round(lam_mean(recipe, x, "state_l2"), 2), round(lam_mean(recipe, x, "action_l2"), 2),
+                                          round(lam_mean(recipe, x, "two_step_retention"), 2)) for x in L}, "(state L2, action L2, retention)")
+best = max(L, key=lambda x: lam_mean("paper", x, "two_step_retention"))
+print("paper recipe: best lambda", best)
+assert all(lam_mean("paper", x, "two_step_retention") > lam_mean("paper", 0.0, "two_step_retention") for x in L if x > 0)
+assert best in (0.1, 1.0)
+assert lam_mean("paper", 0.1, "action_l2") < 0.75 * lam_mean("paper", 0.0, "action_l2")
+assert lam_mean("paper", 0.1, "state_l2") < 1.05 * lam_mean("paper", 0.0, "state_l2")
+assert lam_mean("paper", 100.0, "state_l2") > 5 * lam_mean("paper", 0.0, "state_l2")
+assert lam_mean("paper", 100.0, "two_step_retention") < lam_mean("paper", 1.0, "two_step_retention") - 0.2
+spread10 = [r["two_step_retention"] for r in lam_rows("paper", 10.0)]
+print("paper recipe, lambda 10, retention per seed:", np.round(spread10, 2))
+assert max(spread10) - min(spread10) > 0.3
+assert all(r["two_step_retention"] > 0.95 for r in lam if r["recipe"] == "modern" and r["lambda"] <= 10)
+assert max(r["action_l2"] for r in lam if r["recipe"] == "modern") < 0.25
+assert all(0.92 < r["two_step_retention"] < 0.96 for r in lam_rows("modern", 100.0))
+
 # %% [markdown]
-# FINDINGS_LAMBDA
+# - **Paper recipe: any action term helps, but more is not better.** Every $\lambda > 0$ keeps more
+#   than $\lambda = 0$ (the single objective, about 20%). At $\lambda = 0.1$ the action error falls by
+#   a third at almost no cost in state error; the best mean retention is at $\lambda = 0.1$ or 1.
+#   At $\lambda = 100$ the state error is over five times that of $\lambda = 0$ and the retention
+#   falls again. Two model seeds per point are few: at $\lambda = 10$ they disagree by more than 30
+#   points, so read the curve's shape, not its points.
+# - **Modern recipe: $\lambda$ hardly matters.** Every model up to $\lambda = 10$ keeps over 95%; the
+#   action error stays under 0.25 at every $\lambda$, so there is nothing to trade; only
+#   $\lambda = 100$, whose state error is the largest, costs several points (it keeps 93-95%).
 #
 # ## 6. The limits of the defence, said plainly
 #
@@ -320,7 +390,8 @@ for r in sorted(lam, key=lambda r: (r["recipe"], r["lambda"], r["model_seed"])):
 #   (the full run's in-range trigger, next cell, and exercise 1).
 # - **An attacker who knows the threshold** can scale a trigger to sit just below it.
 # - **Long bursts**: each recovered step predicts from the previous prediction; the error grows with
-#   the burst length (exercise 2), and so does the action error the dual objective tries to contain.
+#   the burst length (exercise 2), and the action error grows from a burst's first recovered step to
+#   its second (section 2).
 # - **False alarms cost return** (notebook 04): each one replaces a true state by a prediction.
 # - **Lock-in** (section 2): the recovery rule the paper specifies never re-synchronises with reality
 #   once its prediction has drifted past the threshold.

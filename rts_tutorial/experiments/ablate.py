@@ -68,7 +68,11 @@ def _cells(episodes: int, seed: int) -> list[Cell]:
 
 
 def threshold_sweep(episodes: int, seed: int, workers: int, progress: bool = True) -> list[dict[str, Any]]:
-    """Rows ``{agent, attacker, recipe, objective, threshold, mean, retention, flagged_share, fpr}``.
+    """Rows ``{agent, attacker, recipe, objective, threshold, mean, retention, flagged_share, false_alarm_rate}``.
+
+    ``flagged_share``: flagged triggered steps / triggered steps; ``false_alarm_rate``: flagged untriggered
+    steps / untriggered steps of the same episodes (under attack, so flags that follow a trigger count too;
+    for the ``clean`` attacker it is the clean false-positive rate).
 
     :param episodes: episodes per cell (report seeds).
     :param seed: the run's seed.

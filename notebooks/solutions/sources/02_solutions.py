@@ -16,7 +16,7 @@
 # %% [markdown]
 # # Solutions to notebook 02
 #
-# Run time: about 20 s.
+# Run time: about 10 s.
 
 # %%
 from rts_tutorial.course import setup
