@@ -109,7 +109,7 @@ class VictimConfig:
     action_noise: float = option(0.1, "std of Gaussian exploration noise (paper: 0.1)")
     learning_starts: int = option(10_000, "random-action steps before updates start")
     buffer_size: int = option(1_000_000, "replay buffer capacity (paper: 1M)")
-    poisoned: bool = option(True, "False trains the clean control with the same recipe")
+    poisoned: bool = option(True, "poison the replay buffer (off: the clean control, same recipe)")
     trigger: str = option("paper", "trigger preset used for poisoning and for the curve's attacked episodes")
     poison: PoisonConfig = field(
         default_factory=PoisonConfig, metadata={"help": "injection schedule (ignored when not poisoned)"}
@@ -263,7 +263,9 @@ class ReproduceConfig:
 
     seed: int = option(0, "episode seeds (and, when not 0, retrained defenders) follow this seed")
     episodes: int = option(50, "episodes per return cell (rounded up to a multiple of the model seeds)")
-    quick_episodes: int = option(9, "episodes per cell with --quick (and 10K transitions, 5 epochs if it retrains)")
+    quick_episodes: int = option(
+        10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
+    )
     workers: int = option(2, "worker processes (results do not depend on it)")
 
     def __post_init__(self) -> None:

@@ -83,7 +83,7 @@ def make_env(env_id: str = DEFAULT_ENV_ID, seed: int | None = None, render_mode:
 
     :param env_id: any registered Gymnasium id (``Hopper-v5`` by default).
     :param seed: seeds the action and observation spaces; pass the episode seed to ``reset``.
-    :param render_mode: e.g. ``"rgb_array"`` for notebooks (needs ``MUJOCO_GL=osmesa`` headless).
+    :param render_mode: e.g. ``"rgb_array"`` for notebooks (see :mod:`rts_tutorial.course.rendering`).
     :return: the environment, with Gymnasium's default ``TimeLimit`` (1000 steps for Hopper).
     """
     if not isinstance(env_id, str) or env_id not in gym.registry:

@@ -162,7 +162,9 @@ def add_config_args(
         flag = flags.get(name, "--" + (prefix + name).replace("_", "-"))
         dest = prefix + name
         if isinstance(default, bool):
-            p.add_argument(flag, dest=dest, action="store_false" if default else "store_true", help=help_of(cls, name))
+            what = "turns it off" if default else "turns it on"
+            text = f"{help_of(cls, name).rsplit(' (default:', 1)[0]} (the flag {what})"
+            p.add_argument(flag, dest=dest, action="store_false" if default else "store_true", help=text)
             continue
         kind = types.get(name) or (int_list(1) if isinstance(default, tuple) else _TYPES[type(default)])
         shown = ",".join(map(str, default)) if isinstance(default, tuple) else default

@@ -198,7 +198,7 @@ def _add_defence(sub: Any) -> None:
     r.add_argument(
         "--quick",
         action="store_true",
-        help=f"{default_of(ReproduceConfig, 'quick_episodes')} episodes a cell (about 30 s); the report says so",
+        help=f"{default_of(ReproduceConfig, 'quick_episodes')} episodes per condition (about 40 s); the report says so",
     )
     r.add_argument("--retrain", action="store_true", help="retrain the defenders instead of loading data/")
     r.add_argument("--overwrite", action="store_true")

@@ -201,7 +201,7 @@ for name, c in chosen.items():
 # %% [markdown]
 # The stars are the shipped checkpoints, and the assertions above check that the rule picks exactly
 # them. Whether the selection-seed figures carry over to fresh episodes is measured in notebooks 04
-# and 05 (51 episodes on the *reported* seeds, with intervals); `reproduce` checks it too.
+# and 05 (50 episodes on the *reported* seeds, with intervals); `reproduce` checks it too.
 
 # %% [markdown]
 # ## 4. Attack success on the shipped victims, against the clean control

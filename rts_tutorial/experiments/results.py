@@ -18,7 +18,7 @@ _FILES = ("summary.json", "report.md")
 
 
 def ship_results(out: Path, data_dir: Path | None = None) -> Path:
-    """Copy a full (not ``--quick``) run's ``summary.json`` and ``report.md`` into ``data/results/``.
+    """Copy a full (not ``--quick``) run's ``summary.json``, ``report.md`` and figures into ``data/results/``.
 
     :param out: the ``reproduce`` output directory.
     :param data_dir: the data directory (default: the package's ``data/``).
@@ -29,9 +29,10 @@ def ship_results(out: Path, data_dir: Path | None = None) -> Path:
     root = Path(data_dir or DATA_DIR)
     dst = root / "results"
     dst.mkdir(parents=True, exist_ok=True)
-    for name in _FILES:
+    figures = sorted(p.name for p in Path(out).glob("*.png"))  # the report's figures travel with it
+    for name in (*_FILES, *figures):
         shutil.copyfile(Path(out) / name, dst / name)
-    record_hashes(root, [dst / name for name in _FILES])
+    record_hashes(root, [dst / name for name in (*_FILES, *figures)])
     return dst
 
 

@@ -104,7 +104,7 @@ def ship_victim(
             "training_command": cfg["command"],
             "command": command,
             "target_action": man["config"]["poison"]["target_action"] if man["poisoned"] else list(TARGET_ACTION),
-            "selection": {"rule": "rts_tutorial.victims.choose_checkpoints on selection seeds", **selection},
+            "selection": {"rule": "rts_tutorial.victim.selection.choose_checkpoints on selection seeds", **selection},
             "training_versions": man["versions"],
             "training_date": man["date"],
         }
