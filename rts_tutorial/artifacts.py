@@ -214,3 +214,35 @@ def seal_data(data_dir: Path | None = None) -> Path:
         raise ArtifactError(f"{root} holds no shipped artifacts to seal")
     (root / SUMS_NAME).unlink(missing_ok=True)
     return record_hashes(root, files)
+
+
+def ship_outputs(src: Path, names: list[str], dst: Path, command: str, seed: int, data_dir: Path | None = None) -> Path:
+    """Copy a command's output files into ``data_dir/dst`` with a ``manifest.json`` (command, seed, versions,
+    date, each file's SHA-256), and record them all in the hash list; returns the manifest's path.
+
+    :param src: the directory the command wrote.
+    :param names: the files to ship (plain names inside ``src``).
+    :param dst: the sub-directory of the data directory, e.g. ``results``.
+    :param command: the command that made the files.
+    :param seed: its seed.
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    import shutil
+
+    from rts_tutorial.integrity import record_hashes
+
+    root = Path(data_dir or DATA_DIR)
+    folder = root / dst
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        shutil.copyfile(Path(src) / name, folder / name)
+    manifest = {
+        "command": command,
+        "seed": seed,
+        "versions": package_versions(),
+        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "files": {name: {"sha256": sha256_file(folder / name)} for name in names},
+    }
+    write_json_new(folder / "manifest.json", manifest, overwrite=True)
+    record_hashes(root, [folder / "manifest.json", *(folder / name for name in names)])
+    return folder / "manifest.json"

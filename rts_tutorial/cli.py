@@ -204,7 +204,7 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     if a.ship:
         from rts_tutorial.experiments.results import ship_results
 
-        print(f"shipped to {ship_results(a.out)}")
+        print(f"shipped: {ship_results(a.out, 'python -m rts_tutorial ' + ' '.join(sys.argv[1:]))}")
     return 1 if a.strict and not all(s["checks"].values()) else 0
 
 

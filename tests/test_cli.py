@@ -95,3 +95,34 @@ def test_evaluate_json_has_the_documented_fields(fake_data, capsys):
     assert out["burst"] == 2 and len(out["returns"]) == 2 and out["ci95"][0] <= out["mean"] <= out["ci95"][1]
     assert main(["evaluate", "--agent", "late", "--episodes", "1", "--data-dir", str(fake_data), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["target_action_distance"] is None
+
+
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["ablate", "--episodes", "1"], "--episodes"),
+        (["ablate", "--workers", "0"], "--workers"),
+        (["ablate", "--seed", "-3"], "--seed"),
+        (["ablate", "--out", ""], "--out"),
+        (["bench", "--episodes", "3"], "unrecognized arguments"),
+        (["reproduce", "--quick", "--ship", "--out", "q"], "--ship=True"),
+        (["reproduce", "--workers", "65"], "--workers"),
+        (["evaluate", "--recipe", "ancient"], "--recipe: invalid choice"),
+        (["evaluate", "--operating-point", "fpr=0.5", "--defender", "dual"], "--operating-point: invalid choice"),
+        (["evaluate", "--operating-point", "fpr=0.001"], "--operating-point='fpr=0.001'"),
+        (
+            ["evaluate", "--defender", "dual", "--paper-threshold", "--operating-point", "fpr=0.001"],
+            "--operating-point",
+        ),
+        (["train-defenders", "--recipes", "paper,ancient"], "--recipes"),
+        (["train-defenders", "--recipes", ""], "--recipes"),
+        (["train-defenders", "--calibration-transitions", "5"], "--calibration-transitions"),
+        (["seal-data", "--data-dir", "no/such/dir"], "--data-dir='no/such/dir'"),
+    ],
+)
+def test_new_flags_refuse_bad_input(argv, needle, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == [], "nothing is written before the refusal"

@@ -12,3 +12,33 @@ from update_readme import render  # noqa: E402
 def test_readme_claims_table_is_the_generated_one():
     text = (ROOT / "README.md").read_text()
     assert render(text) == text, "README.md's claims table is stale: run python tools/update_readme.py"
+
+
+def test_readme_statements_hold_on_the_shipped_summary():
+    """Each qualitative statement of the README's "What it means" list, checked on data/results/summary.json."""
+    from rts_tutorial.experiments.results import load_results
+
+    s = load_results()["summary"]
+    rec = s["recipes"]
+    late_paper = rec["paper"]["agents"]["late"]["paper_threshold"]["two-step"]
+    # paper recipe at 110, late, two-step: single collapses, dual rescues (CI of the difference above 0)
+    assert late_paper["single_objective"]["retention"] <= 0.5 and late_paper["dual_objective"]["retention"] >= 0.85
+    assert late_paper["paired"]["dual_minus_single"]["ci95"][0] > 0
+    # paper recipe's dual model: more state error, less action error; the modern model is several times more accurate
+    for agent in ("early", "late"):
+        me, mo = rec["paper"]["agents"][agent]["model_error"], rec["modern"]["agents"][agent]["model_error"]
+        assert me["dual"]["state_l2"]["mean"] > me["single"]["state_l2"]["mean"]
+        assert me["dual"]["action_l2"]["mean"] < me["single"]["action_l2"]["mean"]
+        assert me["single"]["state_l2"]["mean"] > 2.5 * mo["single"]["state_l2"]["mean"]
+        modern = rec["modern"]["agents"][agent]["default"]
+        # modern recipe: both objectives keep about 100% under two-step attacks on late; clean costs nothing
+        assert modern["clean_defended"]["dual_objective"]["retention"] >= 0.99
+        assert modern["detection_dual_objective"]["tpr"] == 1.0 and modern["detection_dual_objective"]["auroc"] == 1.0
+        # early: no significant two-step difference with either recipe, at either operating point
+        if agent == "early":
+            for r in ("paper", "modern"):
+                for op in ("default", "paper_threshold"):
+                    lo, hi = rec[r]["agents"]["early"][op]["two-step"]["paired"]["dual_minus_single"]["ci95"]
+                    assert lo <= 0 <= hi
+    late_modern = rec["modern"]["agents"]["late"]["default"]["two-step"]
+    assert min(late_modern["single_objective"]["retention"], late_modern["dual_objective"]["retention"]) >= 0.95

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import multiprocessing as mp
-import shutil
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -23,11 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from rts_tutorial.artifacts import DATA_DIR, package_versions, write_json_new
+from rts_tutorial.artifacts import DATA_DIR, package_versions, ship_outputs, write_json_new
 from rts_tutorial.attack import AttackSchedule, in_range_trigger, paper_trigger
 from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, dynamics_recipe
 from rts_tutorial.experiments.cells import Cell, run_cells, select
-from rts_tutorial.integrity import record_hashes
 from rts_tutorial.victim.store import POISONED_AGENTS
 
 __all__ = [
@@ -219,11 +217,9 @@ def ablate(out: Path, episodes: int = 32, seed: int = 0, workers: int = 2, ship:
         w.writerows(rows)
     write_ablation_report(result, out)
     if ship:
-        dst = DATA_DIR / "ablation"
-        dst.mkdir(parents=True, exist_ok=True)
-        for name in ("ablation.json", "ablation_thresholds.csv"):
-            shutil.copyfile(out / name, dst / name)
-        record_hashes(DATA_DIR, [dst / "ablation.json", dst / "ablation_thresholds.csv"])
+        ship_outputs(
+            out, ["ablation.json", "ablation_thresholds.csv"], Path("ablation"), result["config"]["command"], seed
+        )
     return result
 
 
