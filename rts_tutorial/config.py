@@ -36,6 +36,7 @@ __all__ += [
     "DefenderConfig",
     "ReproduceConfig",
     "SelectionRule",
+    "VictimPool",
     "option",
     "default_of",
     "help_of",
@@ -362,3 +363,34 @@ class StressConfig:
         for r in (*self.one_shot_rules, self.tight_rule):
             if r not in rules:
                 raise bad_value("one_shot_rules / tight_rule", r, f"one of {rules}")
+
+
+@dataclass(frozen=True)
+class VictimPool:
+    """The victims of the victim-level study, fixed (and committed) before any of them trained.
+
+    Every run uses :class:`VictimConfig`'s defaults except ``total_steps`` and ``seed`` (and
+    ``poisoned`` for the clean controls), so poisoned and clean runs differ in poisoning only, and
+    all are trained exactly as long (``steps``): the length at which ``poisoned_s1`` gave today's
+    ``late`` victim. From each run one checkpoint is kept, by :class:`SelectionRule`'s ``late`` rule
+    (:func:`rts_tutorial.victim.selection.choose_checkpoints` on the selection seeds) among the
+    checkpoints up to ``steps``: for ``poisoned_s1`` (trained to 800K) that is its 400K checkpoint,
+    today's ``late``. Run names are ``poisoned_s{seed}`` and ``clean_s{seed}``.
+    """
+
+    poisoned_seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
+    """Training seeds of the poisoned victims (1 is today's ``late``; 0 never reached the rule)."""
+    clean_seeds: tuple[int, ...] = (1, 2)
+    """Training seeds of the clean controls (same recipe, no poisoning)."""
+    steps: int = 400_000
+    """Environment steps of every run, and the last checkpoint the rule may pick."""
+
+    def runs(self) -> list[tuple[str, int, bool]]:
+        """``(name, seed, poisoned)`` of every run, poisoned first.
+
+        >>> VictimPool().runs()[:2]
+        [('poisoned_s1', 1, True), ('poisoned_s2', 2, True)]
+        """
+        return [(f"poisoned_s{s}", s, True) for s in self.poisoned_seeds] + [
+            (f"clean_s{s}", s, False) for s in self.clean_seeds
+        ]
