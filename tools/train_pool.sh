@@ -16,7 +16,7 @@ for line in "${ALL[@]}"; do
   read -r name seed steps clean <<<"$line"
   if [ ${#want[@]} -gt 0 ] && [[ ! " ${want[*]} " =~ " $name " ]]; then continue; fi
   [ "$name" = poisoned_s1 ] && continue  # trained in an earlier release (800K steps, shipped)
-  jobs+=("$name $seed $steps $clean")
+  jobs+=("$(echo $name $seed $steps $clean)")  # no trailing blank: xargs -L would join lines
 done
 printf '%s\n' "${jobs[@]}" | xargs -P 2 -L 1 sh -c '
   name=$0; seed=$1; steps=$2; clean=${3:-}
