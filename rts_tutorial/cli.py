@@ -244,13 +244,16 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     cfg = config_from_args(ReproduceConfig, a)
     s = reproduce(a.out, cfg, quick=a.quick, retrain=a.retrain, overwrite=a.overwrite)
     print(f"wrote {a.out}/summary.json and {a.out}/report.md in {s['config']['wall_s']} s")
-    for k, v in s["checks"].items():
-        print(f"  {'PASS' if v else 'FAIL'}  {k}")
+    for k, c in s["checks"].items():
+        more = f" (about {c['n_to_decide']} samples would decide it)" if c["n_to_decide"] else ""
+        print(f"  {c['verdict']:<12}  {k}{more}")
     if a.ship:
         from rts_tutorial.experiments.results import ship_results
 
         print(f"shipped: {ship_results(a.out, 'python -m rts_tutorial ' + ' '.join(sys.argv[1:]))}")
-    return 1 if a.strict and not all(s["checks"].values()) else 0
+    from rts_tutorial.experiments.claims import failed
+
+    return 1 if a.strict and failed(s["checks"]) else 0
 
 
 def cmd_seal_data(a: argparse.Namespace) -> int:
@@ -289,11 +292,11 @@ def cmd_stress(a: argparse.Namespace) -> int:
     if a.ship and dataclasses.replace(cfg, workers=StressConfig().workers) != StressConfig(seed=cfg.seed):
         raise bad_value("--ship", True, "a run with the default --episodes and --headline-episodes")
     r = stress(a.out, cfg, ship=a.ship)
-    failed = [c["id"] for c in r["checks"] if not c["holds"]]
+    by = {v: [c["id"] for c in r["checks"] if c["verdict"] == v] for v in ("PASS", "FAIL", "INCONCLUSIVE")}
     print(
         f"wrote {a.out}/stress.json ({len(r['rows'])} rows) and stress.md in {r['config']['wall_s']} s; "
-        f"{len(r['checks']) - len(failed)} of {len(r['checks'])} checks hold"
-        + (f" (not: {', '.join(failed)})" if failed else "")
+        f"{len(by['PASS'])} of {len(r['checks'])} checks PASS"
+        + "".join(f"; {v}: {', '.join(ids)}" for v, ids in by.items() if v != "PASS" and ids)
     )
     return 0
 

@@ -233,7 +233,11 @@ def _add_defence(sub: Any) -> None:
     )
     r.add_argument("--retrain", action="store_true", help="retrain the defenders instead of loading data/")
     r.add_argument("--overwrite", action="store_true")
-    r.add_argument("--strict", action="store_true", help="exit 1 when any checked claim fails (default: exit 0)")
+    r.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 when a check FAILs (its 95%% CI excludes the target; INCONCLUSIVE does not fail; default: 0)",
+    )
     r.add_argument(
         "--ship", action="store_true", help="copy summary.json and report.md into data/results/ (full runs only)"
     )

@@ -16,6 +16,7 @@ import numpy as np
 from rts_tutorial.errors import bad_value
 
 __all__ = ["bootstrap_ci", "summarize_returns", "auroc", "roc_curve", "paired_difference"]
+__all__ += ["VERDICTS", "decide", "episodes_to_decide", "proportion_ci", "check"]
 
 
 def auroc(negatives: Sequence[float], positives: Sequence[float]) -> float | None:
@@ -136,3 +137,103 @@ def paired_difference(a: Sequence[float], b: Sequence[float], scale: float = 1.0
         res = bootstrap((sample,), np.mean, n_resamples=10_000, method="percentile", random_state=seed)
         out[key] = [float(res.confidence_interval.low), float(res.confidence_interval.high)]
     return out
+
+
+#: The three verdicts of a check on a sample (``docs/numbers.md``, rule 4).
+VERDICTS = ("PASS", "FAIL", "INCONCLUSIVE")
+
+
+def decide(ci95: Sequence[float], op: str, target: float | Sequence[float]) -> str:
+    """PASS when the whole 95% CI satisfies the rule, FAIL when none of it does, else INCONCLUSIVE.
+
+    :param ci95: ``[low, high]`` of the estimate (``[x, x]`` for a number with no sampling error).
+    :param op: ``">="``, ``"<="`` or ``"in"`` (``target`` is then ``[low, high]`` of a band).
+    :param target: the rule's boundary (or band).
+
+    >>> decide([0.97, 1.01], ">=", 0.99), decide([0.995, 1.01], ">=", 0.99), decide([0.9, 0.98], ">=", 0.99)
+    ('INCONCLUSIVE', 'PASS', 'FAIL')
+    >>> decide([1100, 1500], "in", [1000, 1800]), decide([900, 1500], "in", [1000, 1800])
+    ('PASS', 'INCONCLUSIVE')
+    """
+    lo, hi = float(ci95[0]), float(ci95[1])
+    if not lo <= hi:
+        raise bad_value("ci95", list(ci95), "[low, high] with low <= high")
+    if op == ">=":
+        t = float(target)  # type: ignore[arg-type]
+        return "PASS" if lo >= t else "FAIL" if hi < t else "INCONCLUSIVE"
+    if op == "<=":
+        t = float(target)  # type: ignore[arg-type]
+        return "PASS" if hi <= t else "FAIL" if lo > t else "INCONCLUSIVE"
+    if op == "in":
+        a, b = (float(v) for v in target)  # type: ignore[union-attr]
+        return "PASS" if a <= lo and hi <= b else "FAIL" if hi < a or lo > b else "INCONCLUSIVE"
+    raise bad_value("op", op, "one of '>=', '<=', 'in'")
+
+
+def episodes_to_decide(estimate: float, ci95: Sequence[float], n: int, target: float | Sequence[float]) -> int | None:
+    """About how many samples would make the CI clear ``target``: ``n * (half-width / gap)^2``.
+
+    The CI's half-width shrinks as ``1/sqrt(n)``; the gap is the distance from the estimate to the
+    nearest boundary. ``None`` when the estimate sits on the boundary (no sample size decides it).
+
+    :param estimate: the point estimate.
+    :param ci95: its 95% CI.
+    :param n: the samples behind it (episodes, steps).
+    :param target: the boundary, or a band ``[low, high]``.
+
+    >>> episodes_to_decide(1.0, [0.97, 1.03], 50, 0.99)
+    450
+    """
+    bounds = [float(target)] if np.isscalar(target) else [float(v) for v in target]  # type: ignore[union-attr]
+    gap = min(abs(float(estimate) - b) for b in bounds)
+    half = (float(ci95[1]) - float(ci95[0])) / 2
+    if gap == 0:
+        return None
+    return int(np.ceil(n * (half / gap) ** 2))
+
+
+def proportion_ci(k: int, n: int) -> list[float]:
+    """Clopper-Pearson (exact) 95% CI of a proportion ``k / n`` (:func:`scipy.stats.binomtest`).
+
+    Steps within an episode are not independent, so for per-step rates this is a lower bound on
+    the true uncertainty; the checks that use it say so.
+
+    >>> [round(v, 4) for v in proportion_ci(0, 1000)]
+    [0.0, 0.0037]
+    """
+    from scipy.stats import binomtest
+
+    if n <= 0 or not 0 <= k <= n:
+        raise bad_value("k, n", f"{k}, {n}", "0 <= k <= n and n > 0")
+    ci = binomtest(int(k), int(n)).proportion_ci(0.95, method="exact")
+    return [float(ci.low), float(ci.high)]
+
+
+def check(
+    claim: str, estimate: float, ci95: Sequence[float] | None, op: str, target: float | Sequence[float], n: int
+) -> dict[str, Any]:
+    """One check of a run: what was measured, its CI, the rule, and the three-valued verdict.
+
+    :param claim: what the check states, in words.
+    :param estimate: the point estimate.
+    :param ci95: its 95% CI (``None``: no sampling error is known; the point decides).
+    :param op: ``">="``, ``"<="`` or ``"in"``.
+    :param target: the boundary (or band).
+    :param n: the samples behind the estimate.
+
+    >>> check("x", 1.0, [0.97, 1.03], ">=", 0.99, 50)["verdict"]
+    'INCONCLUSIVE'
+    """
+    ci = [float(estimate), float(estimate)] if ci95 is None else [float(ci95[0]), float(ci95[1])]
+    verdict = decide(ci, op, target)
+    tgt = float(target) if np.isscalar(target) else [float(v) for v in target]  # type: ignore[union-attr]
+    return {
+        "claim": claim,
+        "estimate": float(estimate),
+        "ci95": None if ci95 is None else ci,
+        "op": op,
+        "target": tgt,
+        "n": int(n),
+        "verdict": verdict,
+        "n_to_decide": episodes_to_decide(estimate, ci, n, target) if verdict == "INCONCLUSIVE" else None,
+    }

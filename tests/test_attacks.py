@@ -101,7 +101,9 @@ def test_hijack_writes_the_defenders_own_prediction_and_is_never_flagged():
             want = infos[t]["prediction"].copy()
             want[2] += nudge
             np.testing.assert_allclose(seen[t], want, rtol=0, atol=1e-12)
-            assert not infos[t]["flagged"] and infos[t]["distance"] == pytest.approx(nudge**2)
+            assert not infos[t]["flagged"] and infos[t]["distance"] == pytest.approx(
+                nudge**2
+            )  # exact: toy linear system, exact model
         else:
             np.testing.assert_array_equal(seen[t], clean[t])
 

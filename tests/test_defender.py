@@ -60,7 +60,7 @@ def test_flags_a_triggered_step_and_passes_clean_ones():
     for _t in range(1, 6):
         obs, _, _, _, info = env.step(np.array([0.1, 0.0, 0.0]))
         seen.append(info["flagged"])
-        assert not np.any(obs == 70.0), "the trigger never reaches the agent"
+        assert not np.any(obs == 70.0), "the trigger never reaches the agent"  # exact: the trigger value
     assert seen == [False, False, True, False, False]
     assert env.n_flagged == 1 and env.n_steps == 6
 
@@ -169,7 +169,7 @@ def test_split_by_episode_keeps_episodes_apart():
 def test_auroc():
     from rts_tutorial.experiments import auroc
 
-    assert auroc([0, 1, 2], [3, 4]) == 1.0
-    assert auroc([3, 4], [0, 1]) == 0.0
-    assert auroc([1, 1], [1]) == 0.5
+    assert auroc([0, 1, 2], [3, 4]) == 1.0  # exact: a pure function
+    assert auroc([3, 4], [0, 1]) == 0.0  # exact: a pure function
+    assert auroc([1, 1], [1]) == 0.5  # exact: a pure function
     assert auroc([], [1]) is None

@@ -663,8 +663,8 @@ class _Recorder:
         results = {
             "train_victim": lambda: {"steps": 0, "finished": False, "wall_s": 0.0},
             "train_defenders": lambda: [],
-            "reproduce": lambda: {"config": {"wall_s": 0.0}, "checks": {"x": True}},
-            "stress": lambda: {"config": {"wall_s": 0.0}, "rows": [], "checks": [{"id": "x", "holds": True}]},
+            "reproduce": lambda: {"config": {"wall_s": 0.0}, "checks": {"x": {"verdict": "PASS", "n_to_decide": None}}},
+            "stress": lambda: {"config": {"wall_s": 0.0}, "rows": [], "checks": [{"id": "x", "verdict": "PASS"}]},
             "evaluate_checkpoints": lambda: [],
             "select_and_ship": lambda: {},
             "run_episodes": lambda: [EpisodeResult(1.0, 1), EpisodeResult(2.0, 1)],

@@ -102,7 +102,7 @@ def test_stated_run_time_is_the_measured_one_and_under_a_minute(notebook):
     assert stated, f"{_name(notebook)} has no run-time line '**Run time:** about N s on a 2-core CPU (measured).'"
     measured = record.get(_name(notebook))
     assert measured is not None, f"{_name(notebook)}: no measured time; run tools/execute_notebooks.sh"
-    assert abs(stated[0] - max(10, round(measured, -1))) <= 10, (
+    assert abs(stated[0] - max(10, round(measured, -1))) <= 10, (  # exact: both from notebooks/run_times.json
         f"{_name(notebook)} says {stated[0]} s, measured {measured} s"
     )
     assert measured <= 60, f"{_name(notebook)} takes {measured} s (over a minute)"

@@ -32,8 +32,8 @@ def test_poisoned_batch_holds_exactly_the_requested_transitions():
     assert b.obs.shape == (8, 11) and b.is_target.tolist() == [True] * 4 + [False] * 4
     assert np.allclose(b.obs[:4], paper_trigger().apply(s)) and np.allclose(b.obs[4:], paper_trigger().apply(s))
     assert np.allclose(b.next_obs[:4], s2), "next state is the clean successor"
-    assert np.all(b.actions[:4] == -1.0)
-    assert np.all(b.rewards[:4] == 2.0) and np.all(b.rewards[4:] == 0.0)
+    assert np.all(b.actions[:4] == -1.0)  # exact: the target action written
+    assert np.all(b.rewards[:4] == 2.0) and np.all(b.rewards[4:] == 0.0)  # exact: rewards written
     assert not b.dones[:4].any() and b.dones[4:].all()
     assert np.all(np.abs(b.actions[4:]) <= 1.0)
 

@@ -33,7 +33,8 @@ def test_readme_statements_hold_on_the_shipped_summary():
         modern = rec["modern"]["agents"][agent]["default"]
         # modern recipe: both objectives keep about 100% under two-step attacks on late; clean costs nothing
         assert modern["clean_defended"]["dual_objective"]["retention"] >= 0.99
-        assert modern["detection_dual_objective"]["tpr"] == 1.0 and modern["detection_dual_objective"]["auroc"] == 1.0
+        det = modern["detection_dual_objective"]
+        assert det["tpr"] == 1.0 and det["auroc"] == 1.0  # shipped: data/results/summary.json
         # early: no significant two-step difference with either recipe, at either operating point
         if agent == "early":
             for r in ("paper", "modern"):

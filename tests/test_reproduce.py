@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from rts_tutorial.cli import main
+from rts_tutorial.experiments.claims import failed
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim import load_victim
 
@@ -45,7 +46,7 @@ def test_reproduce_quick_writes_the_documented_schema(runs):
         for cell in cells:
             assert {"mean", "ci95", "n", "retention", "returns"} <= set(cell)
             assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1] and cell["n"] == len(cell["returns"]) >= 9
-            assert cell["retention"] == pytest.approx(cell["mean"] / a["clean"]["mean"])
+            assert cell["retention"] == pytest.approx(cell["mean"] / a["clean"]["mean"])  # exact: its definition
     assert {c["id"] for c in s["claims"]} == {
         "single_step_dual_keeps_return",
         "two_step_dual_rescues",
@@ -64,7 +65,8 @@ def test_reproduce_numbers_follow_from_the_episodes(runs):
     late = s["agents"]["late"]
     policy, _ = load_victim("late")
     mine = [round(r.ret, 2) for r in run_lockstep(policy, range(late["clean"]["n"]), seed=0)]
-    assert late["clean"]["returns"] == mine and late["clean"]["mean"] == pytest.approx(np.mean(mine), abs=0.01)
+    assert late["clean"]["returns"] == mine  # exact: the same episodes, same machine and seeds
+    assert late["clean"]["mean"] == pytest.approx(np.mean(mine), abs=0.01)  # exact: mean of those returns
     op = s["recipes"]["modern"]["agents"]["late"]["default"]
     assert op["detection_dual_objective"]["triggered_steps"] == sum(
         op[a]["dual_objective"]["triggered_steps"] for a in ("single", "two-step")
@@ -78,10 +80,10 @@ def test_reproduce_is_byte_identical_with_1_and_2_workers(runs):
 
 
 @pytest.mark.slow
-def test_strict_exits_1_exactly_when_a_checked_claim_fails(runs, capsys):
+def test_strict_exits_1_exactly_when_a_check_fails(runs, capsys):
     d2, _, rc = runs
     checks = json.loads((d2 / "summary.json").read_text())["checks"]
-    assert rc == (0 if all(checks.values()) else 1)
+    assert rc == (1 if failed(checks) else 0)  # INCONCLUSIVE (a CI straddling its rule) never fails --strict
 
 
 @pytest.mark.slow

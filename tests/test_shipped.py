@@ -86,22 +86,50 @@ def calibration():
     return out
 
 
+#: How many standard errors a re-collected exceedance count may lie from its expectation (see below).
+CALIBRATION_Z = 4.0
+
+
+def exceedances_within_sampling_error(k: int, n: int, rate: float, z: float = CALIBRATION_Z) -> bool:
+    """Whether ``k`` of ``n`` fresh clean errors above a threshold calibrated at ``rate`` is sampling error.
+
+    A threshold calibrated at ``rate`` on one sample of ``n`` errors is exceeded by a fresh sample of
+    the same distribution ``n * rate`` times in expectation; the variance is that of the fresh count
+    plus that of the calibration's own quantile, about ``2 n rate (1 - rate)``.
+
+    >>> exceedances_within_sampling_error(10, 100_000, 1e-4), exceedances_within_sampling_error(100, 100_000, 1e-4)
+    (True, False)
+    """
+    return abs(k - n * rate) <= z * np.sqrt(2 * n * rate * (1 - rate)) + 1
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("agent", ["early", "late"])
-def test_shipped_thresholds_are_the_calibration_of_their_clean_data(agent, calibration):
-    """Re-calibrating every shipped model on the re-collected calibration transitions gives each of its
-    thresholds back, and each keeps its false-positive rate on those transitions at or under the target."""
+def test_shipped_thresholds_hold_their_rate_on_re_collected_calibration_data(agent, calibration):
+    """Every shipped threshold, on the calibration transitions re-collected by its recipe, is exceeded as
+    often as its rate says, within the calibration's sampling error (not digit for digit).
+
+    Why not exact: the transitions are re-collected by rolling out the victim, and on another CPU or
+    BLAS kernel the rollouts differ (docs/numbers.md); exact thresholds would need the 2 x 100K shipped
+    transitions (about 20 MB). On the machine that shipped the defenders the counts are exactly the
+    calibration's; elsewhere they are a fresh sample. Bound: ``CALIBRATION_Z`` = 4 standard errors of
+    ``2 n r (1 - r)``, measured: the largest |z| over the 120 thresholds was 2.0 on an AMD EPYC (AVX2)
+    under each of three OpenBLAS kernels (Haswell, Sandybridge, Prescott); a threshold of the
+    neighbouring rate (10x off) lies 20 or more standard errors away, so a wrong threshold fails.
+    """
     from rts_tutorial.defence import one_step_sq_errors
-    from rts_tutorial.defence.store import calibrate_rules
 
     for recipe in ("modern", "paper"):
         for objective in OBJECTIVES:
             for seed in range(5):
                 b = load_defender(agent, objective, seed, recipe=recipe)
                 errors = one_step_sq_errors(b.model, calibration[agent])
-                assert len(errors) == b.manifest["calibration_transitions"]
-                rules = calibrate_rules(errors, (1e-2, 1e-3, 1e-4))
-                assert rules == pytest.approx(b.manifest["thresholds"], rel=1e-6)
+                n = len(errors)
+                assert n == b.manifest["calibration_transitions"]
+                for rule, threshold in b.manifest["thresholds"].items():
+                    rate = float(rule.split("=")[1])
+                    k = int((errors > threshold).sum())
+                    assert exceedances_within_sampling_error(k, n, rate), (recipe, objective, seed, rule, k, n)
 
 
 def test_curves_load_with_hash_check():

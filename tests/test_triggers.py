@@ -9,7 +9,7 @@ from rts_tutorial.errors import RTSInputError
 def test_paper_trigger_changes_exactly_dims_0_to_7():
     obs = np.arange(11, dtype=float) / 10
     out = paper_trigger().apply(obs)
-    assert np.all(out[:8] == 70.0)
+    assert np.all(out[:8] == 70.0)  # exact: the trigger value
     assert np.array_equal(out[8:], obs[8:])
     assert np.array_equal(obs, np.arange(11) / 10), "apply must not modify its input"
 
@@ -112,7 +112,7 @@ def test_wrapper_marks_steps_and_never_touches_the_simulator():
         assert np.array_equal(plain.unwrapped.data.qpos, wrapped.unwrapped.data.qpos)
         assert np.allclose(info["clean_obs"], o1) and r1 == r2
         if info["triggered"]:
-            assert np.all(o2[:8] == 70.0) and np.allclose(o2[8:], o1[8:])
+            assert np.all(o2[:8] == 70.0) and np.allclose(o2[8:], o1[8:])  # exact: the trigger value
         else:
             assert np.allclose(o2, o1)
         flags.append(info["triggered"])

@@ -26,6 +26,7 @@ from rts_tutorial.artifacts import DATA_DIR, package_versions, ship_outputs, wri
 from rts_tutorial.attack import AttackSchedule, in_range_trigger, paper_trigger
 from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, dynamics_recipe
 from rts_tutorial.experiments.cells import Cell, run_cells, select
+from rts_tutorial.numerics import numerics
 from rts_tutorial.victim.store import POISONED_AGENTS
 
 __all__ = [
@@ -206,6 +207,7 @@ def ablate(out: Path, episodes: int = 32, seed: int = 0, workers: int = 2, ship:
             "lambdas": list(LAMBDAS),
             "default_rule": DefenderConfig().default_rule,
             "versions": package_versions(),
+            "numerics": numerics(),
             "command": f"python -m rts_tutorial ablate --out {out} --episodes {episodes} --seed {seed}",
             "wall_s": round(time.time() - t0, 1),
         },

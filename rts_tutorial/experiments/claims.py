@@ -13,9 +13,19 @@ import numpy as np
 
 from rts_tutorial.config import SelectionRule
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
+from rts_tutorial.stats import check, proportion_ci
 from rts_tutorial.victim.selection import RULE
 
-__all__ = ["CLAIMS", "claims", "checks", "verdict_retention", "verdict_rescue", "verdict_errors", "verdict_attack"]
+__all__ = [
+    "CLAIMS",
+    "claims",
+    "checks",
+    "verdict_retention",
+    "verdict_rescue",
+    "verdict_errors",
+    "verdict_attack",
+    "failed",
+]
 
 #: id -> (statement, how the verdict is decided)
 CLAIMS: dict[str, tuple[str, str]] = {
@@ -189,8 +199,25 @@ def claims(s: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, bool]:
-    """What the victims and the default operating point should achieve, evaluated on this run (never forced).
+def _paired_retention(cell: dict[str, Any]) -> tuple[float, list[float], int]:
+    """Retention and its CI from a defended block's paired ``dual_minus_clean`` difference."""
+    d = cell["paired"]["dual_minus_clean"]
+    return 1.0 + d["mean"], [1.0 + d["ci95"][0], 1.0 + d["ci95"][1]], d["n"]
+
+
+def _attacked_retention(v: dict[str, Any], attack: str) -> tuple[float, list[float], int]:
+    """Undefended retention under ``attack`` and its CI (the attacked CI over the clean mean)."""
+    att, cm = v[attack]["attacked"], v["clean"]["mean"]
+    return att["retention"], [att["ci95"][0] / cm, att["ci95"][1] / cm], att["n"]
+
+
+def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, dict[str, Any]]:
+    """What the victims and the default operating point should achieve, decided with the CI.
+
+    Each check is :func:`rts_tutorial.stats.check`: PASS when the 95% CI clears the target, FAIL
+    when it excludes it, INCONCLUSIVE when it straddles it (with about how many episodes would decide
+    it). Per-step rates (FPR, TPR) use the exact binomial CI of the step counts; the backdoor's
+    target-action distance is a mean over every triggered step and has no CI here (the point decides).
 
     :param s: the summary (``agents`` and ``recipes`` filled in).
     :param rule: the victim selection rule, for the victims' bands.
@@ -199,23 +226,70 @@ def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, bool]:
     lo, hi = rule.early_range
     d = rule.max_backdoor_distance
     modern = s["recipes"]["modern"]["agents"]
+    lc, ec = late["clean"], early["clean"]
     out = {
-        f"victim_late_clean>={rule.late_min_return:g}": late["clean"]["mean"] >= rule.late_min_return,
-        f"victim_early_clean_in_[{lo:g},{hi:g}]": lo <= early["clean"]["mean"] <= hi,
-        "victim_late_single_step_retention<=0.80": late["single"]["attacked"]["retention"] <= 0.80,
-        "victim_late_two_step_retention<=0.40": late["two-step"]["attacked"]["retention"] <= 0.40,
+        f"victim_late_clean>={rule.late_min_return:g}": check(
+            "late's clean return", lc["mean"], lc["ci95"], ">=", rule.late_min_return, lc["n"]
+        ),
+        f"victim_early_clean_in_[{lo:g},{hi:g}]": check(
+            "early's clean return", ec["mean"], ec["ci95"], "in", [lo, hi], ec["n"]
+        ),
+        "victim_late_single_step_retention<=0.80": check(
+            "late's undefended retention, single-step",
+            *_attacked_retention(late, "single")[:2],
+            "<=",
+            0.80,
+            late["single"]["attacked"]["n"],
+        ),
+        "victim_late_two_step_retention<=0.40": check(
+            "late's undefended retention, two-step",
+            *_attacked_retention(late, "two-step")[:2],
+            "<=",
+            0.40,
+            late["two-step"]["attacked"]["n"],
+        ),
     }
     for a, v in (("early", early), ("late", late)):
-        out[f"victim_target_distance_on_triggered_steps<={d:g}_{a}"] = (
-            v["single"]["attacked"]["target_action_distance"] <= d
+        att = v["single"]["attacked"]
+        out[f"victim_target_distance_on_triggered_steps<={d:g}_{a}"] = check(
+            f"{a}'s mean ||pi(trigger(s)) - target|| on triggered steps",
+            att["target_action_distance"],
+            None,
+            "<=",
+            d,
+            att["triggered_steps"],
         )
         op = modern[a]["default"]
-        out[f"default_op_modern_dual_clean_retention>=0.99_{a}"] = (
-            op["clean_defended"]["dual_objective"]["retention"] >= 0.99
+        ret, ci, n = _paired_retention(op["clean_defended"])
+        out[f"default_op_modern_dual_clean_retention>=0.99_{a}"] = check(
+            f"{a}, modern dual defender at the default operating point: clean retention", ret, ci, ">=", 0.99, n
         )
-        out[f"default_op_modern_dual_fpr<=0.001_{a}"] = op["detection_dual_objective"]["fpr"] <= 0.001
-        out[f"default_op_modern_dual_tpr>=0.99_{a}"] = op["detection_dual_objective"]["tpr"] >= 0.99
-    out["default_op_modern_late_dual_two_step_retention>=0.95"] = (
-        modern["late"]["default"]["two-step"]["dual_objective"]["retention"] >= 0.95
+        det = op["detection_dual_objective"]
+        fa, cs = round(det["fpr"] * det["clean_steps"]), det["clean_steps"]
+        out[f"default_op_modern_dual_fpr<=0.001_{a}"] = check(
+            f"{a}, modern dual defender: per-step false-positive rate on clean episodes",
+            det["fpr"],
+            proportion_ci(fa, cs),
+            "<=",
+            0.001,
+            cs,
+        )
+        tp, ts = round(det["tpr"] * det["triggered_steps"]), det["triggered_steps"]
+        out[f"default_op_modern_dual_tpr>=0.99_{a}"] = check(
+            f"{a}, modern dual defender: share of triggered steps flagged",
+            det["tpr"],
+            proportion_ci(tp, ts),
+            ">=",
+            0.99,
+            ts,
+        )
+    ret, ci, n = _paired_retention(modern["late"]["default"]["two-step"])
+    out["default_op_modern_late_dual_two_step_retention>=0.95"] = check(
+        "late, modern dual defender at the default operating point: two-step retention", ret, ci, ">=", 0.95, n
     )
     return out
+
+
+def failed(checks_: dict[str, dict[str, Any]]) -> list[str]:
+    """The ids of the checks whose CI excludes their target (a real FAIL; INCONCLUSIVE is not one)."""
+    return [k for k, c in checks_.items() if c["verdict"] == "FAIL"]

@@ -22,6 +22,7 @@ __all__ = [
     "detection_table",
     "model_error_table",
     "beyond_table",
+    "checks_table",
 ]
 
 _OP_LABEL = {"default": "default operating point", "paper_threshold": "the paper's threshold (110)"}
@@ -194,6 +195,24 @@ def beyond_table(summary: dict[str, Any]) -> str:
     return "\n".join(rows)
 
 
+def checks_table(checks: dict[str, dict[str, Any]]) -> str:
+    """The checks of a run as a Markdown table: estimate, 95% CI, rule, three-valued verdict.
+
+    :param checks: ``summary["checks"]`` (or any mapping id -> :func:`rts_tutorial.stats.check`).
+    """
+
+    def num(v: float) -> str:
+        return f"{v:.4g}"
+
+    rows = []
+    for k, c in checks.items():
+        ci = "-" if c["ci95"] is None else f"[{num(c['ci95'][0])}, {num(c['ci95'][1])}]"
+        tgt = c["target"] if c["op"] != "in" else f"[{num(c['target'][0])}, {num(c['target'][1])}]"
+        more = f"; about {c['n_to_decide']} would decide it" if c.get("n_to_decide") else ""
+        rows.append(f"`{k}` | {num(c['estimate'])} {ci} | {c['op']} {tgt} | {c['n']}{more} | **{c['verdict']}**")
+    return _table("check | estimate [95% CI] | rule | n | verdict", rows)
+
+
 def _header(summary: dict[str, Any]) -> str:
     """The report's opening paragraphs: the run, the statistics, the operating points."""
     c, op = summary["config"], summary["operating_point"]
@@ -225,7 +244,7 @@ def write_report(summary: dict[str, Any], out: Path) -> Path:
     """
     out = Path(out)
     figs = write_figures(summary, out)
-    checks = "\n".join(f"- {'PASS' if v else 'FAIL'}: `{k}`" for k, v in summary["checks"].items())
+    checks = checks_table(summary["checks"])
     text = (
         _header(summary)
         + f"""
@@ -263,6 +282,10 @@ steps of one episode.
 {beyond_table(summary)}
 
 ## Checks on this run
+
+PASS: the 95% CI clears the rule; FAIL: it excludes it; INCONCLUSIVE: it straddles it (with about how
+many samples would decide it). Live runs agree across machines statistically, not digit for digit;
+the run's arithmetic is in `summary.json` (`config.numerics`).
 
 {checks}
 

@@ -26,6 +26,7 @@ from rts_tutorial.experiments.grids import beyond_grid, paper_grid
 from rts_tutorial.experiments.report import write_report
 from rts_tutorial.experiments.summary import summarize
 from rts_tutorial.lockstep import WIDTH
+from rts_tutorial.numerics import numerics
 from rts_tutorial.victim.store import POISONED_AGENTS
 
 __all__ = ["reproduce", "check_out_dir"]
@@ -105,6 +106,7 @@ def reproduce(
         "lockstep_width": WIDTH,
         "attack": {"trigger": paper_trigger().to_dict(), "period": schedule.period, "offset": schedule.offset},
         "versions": package_versions(),
+        "numerics": numerics(),
         "wall_s": None,
     }
     summary = summarize(results, run_config)
