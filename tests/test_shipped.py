@@ -87,20 +87,33 @@ def calibration():
 
 
 #: How many standard errors a re-collected exceedance count may lie from its expectation (see below).
-CALIBRATION_Z = 4.0
+CALIBRATION_Z = 3.5
 
 
-def exceedances_within_sampling_error(k: int, n: int, rate: float, z: float = CALIBRATION_Z) -> bool:
-    """Whether ``k`` of ``n`` fresh clean errors above a threshold calibrated at ``rate`` is sampling error.
+def exceedance_z(exceeds: np.ndarray, episode: np.ndarray, rate: float) -> float:
+    """How many standard errors the exceedance count of a threshold calibrated at ``rate`` lies from ``n * rate``.
 
-    A threshold calibrated at ``rate`` on one sample of ``n`` errors is exceeded by a fresh sample of
-    the same distribution ``n * rate`` times in expectation; the variance is that of the fresh count
-    plus that of the calibration's own quantile, about ``2 n rate (1 - rate)``.
+    The count is a sum over episodes, and a hard episode (a fall) exceeds on several steps, so the
+    variance is the episode-clustered one, ``E/(E-1) * sum_e (k_e - n_e p)^2`` (never below the
+    binomial one); the calibration sample that set the threshold had the same design, so the
+    difference of the two has about twice that variance.
 
-    >>> exceedances_within_sampling_error(10, 100_000, 1e-4), exceedances_within_sampling_error(100, 100_000, 1e-4)
-    (True, False)
+    :param exceeds: per transition, whether its clean squared error is above the threshold.
+    :param episode: per transition, its episode.
+    :param rate: the rate the threshold was calibrated for.
+
+    >>> ep = np.repeat(np.arange(100), 1000)
+    >>> round(exceedance_z(np.arange(100_000) % 1000 == 0, ep, 1e-3), 2)  # exactly n * rate
+    0.0
+    >>> exceedance_z(np.arange(100_000) % 100 == 0, ep, 1e-3) > 10  # a threshold of 10x the rate
+    True
     """
-    return abs(k - n * rate) <= z * np.sqrt(2 * n * rate * (1 - rate)) + 1
+    n, k = len(exceeds), float(np.sum(exceeds))
+    _, inv = np.unique(episode, return_inverse=True)
+    k_e, n_e = np.bincount(inv, weights=exceeds.astype(float)), np.bincount(inv)
+    p = max(k / n, rate)
+    var = max(len(k_e) / (len(k_e) - 1) * float(np.sum((k_e - n_e * p) ** 2)), n * rate * (1 - rate))
+    return float((k - n * rate) / np.sqrt(2 * var))
 
 
 @pytest.mark.slow
@@ -111,11 +124,13 @@ def test_shipped_thresholds_hold_their_rate_on_re_collected_calibration_data(age
 
     Why not exact: the transitions are re-collected by rolling out the victim, and on another CPU or
     BLAS kernel the rollouts differ (docs/numbers.md); exact thresholds would need the 2 x 100K shipped
-    transitions (about 20 MB). On the machine that shipped the defenders the counts are exactly the
-    calibration's; elsewhere they are a fresh sample. Bound: ``CALIBRATION_Z`` = 4 standard errors of
-    ``2 n r (1 - r)``, measured: the largest |z| over the 120 thresholds was 2.0 on an AMD EPYC (AVX2)
-    under each of three OpenBLAS kernels (Haswell, Sandybridge, Prescott); a threshold of the
-    neighbouring rate (10x off) lies 20 or more standard errors away, so a wrong threshold fails.
+    transitions (about 20 MB). So the test is statistical, with the episode-clustered standard error
+    of :func:`exceedance_z`. Measured on an AMD EPYC (AVX2), over the 120 thresholds: largest |z| 1.63
+    (OpenBLAS Haswell), 1.98 (Sandybridge), 1.57 (Prescott, torch default kernels); the bound is 3.5.
+    Power: a threshold 10x off in rate lies 4-12 standard errors away at 1e-2 and 1e-3 on the first
+    two kernels; at 1e-4, with about 100 episodes and 10 expected exceedances, it can be as close as
+    0.9: the calibration cannot tell 1e-4 from 1e-3 on every sample, which is the uncertainty of the
+    default operating point itself.
     """
     from rts_tutorial.defence import one_step_sq_errors
 
@@ -124,12 +139,10 @@ def test_shipped_thresholds_hold_their_rate_on_re_collected_calibration_data(age
             for seed in range(5):
                 b = load_defender(agent, objective, seed, recipe=recipe)
                 errors = one_step_sq_errors(b.model, calibration[agent])
-                n = len(errors)
-                assert n == b.manifest["calibration_transitions"]
+                assert len(errors) == b.manifest["calibration_transitions"]
                 for rule, threshold in b.manifest["thresholds"].items():
-                    rate = float(rule.split("=")[1])
-                    k = int((errors > threshold).sum())
-                    assert exceedances_within_sampling_error(k, n, rate), (recipe, objective, seed, rule, k, n)
+                    z = exceedance_z(errors > threshold, calibration[agent].episode, float(rule.split("=")[1]))
+                    assert abs(z) <= CALIBRATION_Z, (recipe, objective, seed, rule, z)
 
 
 def test_curves_load_with_hash_check():

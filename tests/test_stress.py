@@ -64,8 +64,9 @@ def test_a_small_run_writes_json_report_and_figures(tmp_path: Path):
     assert all(c["claim"] in text for c in r["checks"])
     # the lock-out at the tight operating point, and resync undoing it, on these few episodes too
     shot = {c: row_of(r["rows"], "one_shot", "+0.5", c, "fpr=0.01")["retention"] for c in ("dual/paper", "dual/resync")}
-    # live: direction, with margins from the measured spread (2 episodes; over 3 BLAS kernels dual/paper
-    # kept 0.017-0.018, dual/resync 0.90-1.02): the paper's rule is locked out, resync is not
+    # live: direction, with margins from the measured spread (2 episodes; on an AMD EPYC under OpenBLAS
+    # Haswell / Sandybridge / Prescott+torch default: dual/paper 0.016 / 0.016 / 0.016, dual/resync 1.00 /
+    # 1.05 / 0.99; a reviewer's other CPU gave resync 0.90): the paper's rule is locked out, resync is not
     assert shot["dual/paper"] < 0.3 and shot["dual/resync"] > 0.7
     assert all(row["n"] == 2 for row in rows_of(r, "bursts"))
 
