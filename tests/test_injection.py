@@ -80,15 +80,15 @@ def test_critic_view_rates_a_peaked_critic_above_a_flat_one():
     states = np.random.default_rng(0).normal(size=(20, 11))
     p = critic_view(peaked, states, paper_trigger(), target)
     f = critic_view(flat, states, paper_trigger(), target)
-    assert p["q_target"] == 0.0 and p["gap"] > 3.0 and p["q_spread"] > 0.5
-    assert f["gap"] == 0.0 and f["q_spread"] == 0.0 and f["q_actor"] == 5.0
+    assert p["q_target"] == 0.0 and p["gap"] > 3.0 and p["q_spread"] > 0.5  # exact: a toy critic
+    assert f["gap"] == 0.0 and f["q_spread"] == 0.0 and f["q_actor"] == 5.0  # exact: a toy critic
     # the peak is at the target, so it beats every random action on every state; a tie beats none
-    assert p["target_beats_all"] == 1.0 and f["target_beats_all"] == 0.0
+    assert p["target_beats_all"] == 1.0 and f["target_beats_all"] == 0.0  # exact: a toy critic
     # a critic that peaks at the opposite corner: the target is below every random action
     opposite = _stub_model(lambda a: -((a + torch.tensor(target)) ** 2).sum(-1))
-    assert critic_view(opposite, states, paper_trigger(), target)["target_beats_all"] == 0.0
+    assert critic_view(opposite, states, paper_trigger(), target)["target_beats_all"] == 0.0  # exact: a toy critic
     # the random actions are uniform on the box: E||a - target||^2 = 3 * (1 + 1/3) = 4
-    assert p["q_random"] == pytest.approx(-4.0, abs=0.3)
+    assert p["q_random"] == pytest.approx(-4.0, abs=0.3)  # exact: a toy critic, seeded draws
     with pytest.raises(InputError):
         critic_view(flat, states, paper_trigger(), target, n_random=1)
 

@@ -32,7 +32,9 @@ def test_readme_statements_hold_on_the_shipped_summary():
         assert me["single"]["state_l2"]["mean"] > 2.5 * mo["single"]["state_l2"]["mean"]
         modern = rec["modern"]["agents"][agent]["default"]
         # modern recipe: both objectives keep about 100% under two-step attacks on late; clean costs nothing
-        assert modern["clean_defended"]["dual_objective"]["retention"] >= 0.99
+        # significant: the paired CI of defended - undefended clean return includes 0
+        lo, hi = modern["clean_defended"]["paired"]["dual_minus_clean"]["ci95"]
+        assert lo <= 0 <= hi
         det = modern["detection_dual_objective"]
         assert det["tpr"] == 1.0 and det["auroc"] == 1.0  # shipped: data/results/summary.json
         # early: no significant two-step difference with either recipe, at either operating point

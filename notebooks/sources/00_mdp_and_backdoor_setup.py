@@ -95,7 +95,7 @@ for i, name in enumerate(HOPPER_OBS_NAMES):
 # small, so in these episodes **no clean observation exceeds 10 in absolute value**:
 
 # %%
-assert np.abs(states).max() <= 10.0
+assert np.abs(states).max() <= 10.0   # live: direction (a bound: velocities are clipped to ±10, positions are small)
 print("largest |value| in clean observations:", round(float(np.abs(states).max()), 2))
 
 # %% [markdown]
@@ -181,7 +181,7 @@ print(f"{episode.length} steps, {len(hit)} triggered (steps {hit[:4].tolist()} .
       f"o_t != s_t on exactly the triggered steps: {np.array_equal(np.flatnonzero(edited), hit)}")
 print("actions on triggered steps:", np.unique(np.array(tr["action"])[hit], axis=0))
 assert np.array_equal(np.flatnonzero(edited), hit)
-assert np.allclose(np.array(tr["action"])[hit], paper.TARGET_ACTION)
+assert np.allclose(np.array(tr["action"])[hit], paper.TARGET_ACTION)   # live: direction (the saturated actor lands on the target corner)
 
 # %% [markdown]
 # Is the trigger hard to spot? Seventy is far outside anything Hopper produces: it is **more than 50
@@ -192,7 +192,7 @@ assert np.allclose(np.array(tr["action"])[hit], paper.TARGET_ACTION)
 # %%
 gap = 70.0 - np.abs(states[:, :8]).max()
 print(f"70 is {gap:.1f} units beyond the largest clean |value| in dims 0..7")
-assert gap > 50
+assert gap > 50   # live: direction (a bound; measured 64.5-64.6 over 3 BLAS kernels)
 
 # %% [markdown]
 # ## 4. The shipped agents
@@ -225,8 +225,8 @@ for name, manifest in agents.items():
 # makes it a threat, and why RTS defends at the trigger stage instead of trying to inspect the agent.
 
 # %%
-assert clean_cells["late"]["ci95"][0] > clean_cells["clean"]["ci95"][1]
-assert clean_cells["late"]["ci95"][0] > clean_cells["early"]["ci95"][1]
+assert clean_cells["late"]["ci95"][0] > clean_cells["clean"]["ci95"][1]   # shipped: data/results/summary.json
+assert clean_cells["late"]["ci95"][0] > clean_cells["early"]["ci95"][1]   # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## 5. Where the course is going
@@ -237,8 +237,9 @@ assert clean_cells["late"]["ci95"][0] > clean_cells["early"]["ci95"][1]
 # 1. **Does the dual objective rescue the defender under two-step attacks, as the paper says?** Only
 #    with the paper's dynamics-training recipe. With it (raw inputs, absolute next state), at the
 #    paper's threshold $h = 110$, dual minus single on `late` is a large, clearly positive difference;
-#    with this project's modern recipe (standardised inputs, the state change) the interval contains
-#    0: an accurate model does not need the dual term (notebooks 02 and 05).
+#    with this project's modern recipe (standardised inputs, the state change) it is a few retention
+#    points, its interval only just above 0, because the single-objective defender does not collapse
+#    in the first place: an accurate model has little for the dual term to rescue (notebooks 02 and 05).
 # 2. **Does the threshold matter?** Yes. With the paper's recipe, the same dual-objective defender
 #    loses no return to single-step attacks on `late` at $h = 110$, and loses a significant share at
 #    the course's default operating point (a threshold calibrated for a 1e-4 false-positive rate on
@@ -253,9 +254,12 @@ assert clean_cells["late"]["ci95"][0] > clean_cells["early"]["ci95"][1]
 late_runs = {r: summary["recipes"][r]["agents"]["late"] for r in ("paper", "modern")}
 d_paper = late_runs["paper"]["paper_threshold"]["two-step"]["paired"]["dual_minus_single"]
 d_modern = late_runs["modern"]["paper_threshold"]["two-step"]["paired"]["dual_minus_single"]
+single_keeps = {r: late_runs[r]["paper_threshold"]["two-step"]["single_objective"]["retention"] for r in late_runs}
 print(f"1. two-step, late, h = 110: dual - single = {d_paper['mean']:+.2f} {np.round(d_paper['ci95'], 2)} "
-      f"(paper recipe), {d_modern['mean']:+.2f} {np.round(d_modern['ci95'], 2)} (modern recipe)")
-assert d_paper["ci95"][0] > 0.3 and d_modern["ci95"][0] < 0 < d_modern["ci95"][1]
+      f"(paper recipe), {d_modern['mean']:+.2f} {np.round(d_modern['ci95'], 2)} (modern recipe); "
+      f"the single-objective defender keeps {single_keeps['paper']:.2f} (paper), {single_keeps['modern']:.2f} (modern)")
+assert d_paper["ci95"][0] > 0.3 and 0 < d_modern["ci95"][0] < d_modern["ci95"][1] < 0.1   # shipped: data/results/summary.json
+assert single_keeps["paper"] < 0.5 < 0.9 < single_keeps["modern"]   # shipped: data/results/summary.json
 paper_late = late_runs["paper"]
 cost = {k: paper_late[k]["single"]["paired"]["dual_minus_clean"] for k in ("paper_threshold", "default")}
 flags = {k: paper_late[k]["detection_dual_objective"]["untriggered_flag_rate_under_attack"] for k in cost}
@@ -265,8 +269,8 @@ for k in cost:
           f"{np.round(cost[k]['ci95'], 2)}; untriggered steps flagged under attack {100 * flags[k]:.2f}%")
 print(f"   default rule ({summary['operating_point']['rule']}): h = {min(h_default):.0f} to {max(h_default):.0f} "
       f"over the 5 model seeds, vs the paper's {summary['operating_point']['paper']:.0f}")
-assert cost["paper_threshold"]["ci95"][0] < 0 < cost["paper_threshold"]["ci95"][1] and cost["default"]["ci95"][1] < 0
-assert max(h_default) < summary["operating_point"]["paper"] and flags["default"] > 10 * flags["paper_threshold"]
+assert cost["paper_threshold"]["ci95"][0] < 0 < cost["paper_threshold"]["ci95"][1] and cost["default"]["ci95"][1] < 0   # shipped: data/results/summary.json
+assert max(h_default) < summary["operating_point"]["paper"] and flags["default"] > 10 * flags["paper_threshold"]   # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## Summary

@@ -24,7 +24,7 @@
 #    and with a modern one;
 # 4. read the paper's error table beside ours, with the metrics named correctly (L2 vs MSE);
 # 5. explain why the paper's finding (the single model collapses under two-step attacks, the dual one
-#    rescues it) appears with the paper's recipe and vanishes with the modern one.
+#    rescues it) appears with the paper's recipe and not with the modern one, where nothing collapses.
 #
 # **Prerequisites.** Notebooks 00-01; supervised regression with an MLP; PyTorch autograd.
 #
@@ -137,8 +137,8 @@ assert result.passed or not result.implemented, result.message
 # - **paper**: the paper's code: raw inputs, the absolute next state as output, Adam lr 2e-4 with weight decay 0.01;
 # - **modern**: standardised inputs, the state *change* $s' - s$ as output, Adam lr 1e-3, no weight decay.
 #
-# The four models below are trained live on this notebook's small data set (12,000 training
-# transitions, 8 epochs) to show the mechanics; the findings come from the shipped defenders
+# The four models below are trained live on this notebook's small data set (about 12,000 training
+# transitions, the episodes not held out; 8 epochs) to show the mechanics; the findings come from the shipped defenders
 # (50,000 transitions, 20 epochs, 5 model seeds each) in sections 4-5.
 
 # %%
@@ -161,16 +161,15 @@ for (recipe, objective), e in errors.items():
 # In this small run, as in the shipped models below, the modern recipe's single model has the lower
 # state error, and for both recipes the dual model's predicted states are further from the truth than
 # the single model's: the action term pulls the prediction away from $s'$. Here both recipes' dual
-# models also get a lower action error back, the modern one too (0.34 → 0.30). Section 4 finds that
+# models also get a lower action error back, the modern one too (the table prints both). Section 4 finds that
 # the *shipped* modern dual models get none back; the two agree once one compares how accurate the
 # models are (section 4 explains).
 
 # %%
-assert errors["modern", "single"]["state_l2"] < errors["paper", "single"]["state_l2"]
+assert errors["modern", "single"]["state_l2"] < errors["paper", "single"]["state_l2"]   # live: direction
 for r in ("paper", "modern"):
-    assert errors[r, "dual"]["state_l2"] > errors[r, "single"]["state_l2"]
-    assert FULL_LENGTH or errors[r, "dual"]["action_l2"] < errors[r, "single"]["action_l2"]
-assert FULL_LENGTH or [round(errors["modern", o]["action_l2"], 2) for o in ("single", "dual")] == [0.34, 0.30]
+    assert errors[r, "dual"]["state_l2"] > errors[r, "single"]["state_l2"]   # live: direction
+    assert FULL_LENGTH or errors[r, "dual"]["action_l2"] < errors[r, "single"]["action_l2"]   # live: direction
 
 # %% [markdown]
 # **How large is the action term inside the dual loss?** With $\lambda = 1$, is it a small
@@ -192,10 +191,10 @@ for r in ("paper", "modern"):
     v = [x for (rr, _, _), x in ratio.items() if rr == r]
     print(f"shipped {r:6s} dual (10 defenders): action term / state term from {min(v):.2f} to {max(v):.2f}")
 m0 = load_defender_manifest("late", "dual", 0, recipe="paper")
-assert FULL_LENGTH or (len(train), EPOCHS) == (12_000, 8)  # the live models: 12,000 transitions, 8 epochs
-assert (m0["data"]["n_transitions"], m0["config"]["epochs"], m0["calibration_transitions"]) == (50_000, 20, 100_000)
-assert all(histories[r, "dual"][-1]["action_mse"] > histories[r, "dual"][-1]["state_mse"] for r in ("paper", "modern"))
-assert min(ratio.values()) > 1 and (round(min(ratio.values()), 1), round(max(ratio.values()), 1)) == (1.3, 2.7)
+assert FULL_LENGTH or (len(train) + len(held_out), EPOCHS) == (15_000, 8)  # the live models: 15,000 transitions, 8 epochs
+assert (m0["data"]["n_transitions"], m0["config"]["epochs"], m0["calibration_transitions"]) == (50_000, 20, 100_000)   # shipped: data/defenders/paper/late_dual_s0.json
+assert all(histories[r, "dual"][-1]["action_mse"] > histories[r, "dual"][-1]["state_mse"] for r in ("paper", "modern"))   # live: direction
+assert min(ratio.values()) > 1 and (round(min(ratio.values()), 1), round(max(ratio.values()), 1)) == (1.3, 2.7)   # shipped: data/defenders/paper/late_dual_s0.json (and the other 19 dual manifests)
 
 # %% [markdown]
 # At $\lambda = 1$ the action term's **value** is the larger of the two at the end of training, in
@@ -241,26 +240,26 @@ for agent in ("late", "early"):
         ac = {o: shipped(recipe, agent, o, "action_l2")["mean"] for o in ("single", "dual")}
         print(f"{agent:5s} {recipe:6s}: state L2 single {st['single']:.2f} -> dual {st['dual']:.2f};"
               f"  action L2 single {ac['single']:.2f} -> dual {ac['dual']:.2f}")
-        assert st["dual"] > st["single"]  # the dual model's states are further from the truth, both recipes
+        assert st["dual"] > st["single"]  # shipped: data/results/summary.json (the dual model's states are further from the truth, both recipes)
         if recipe == "paper":
-            assert ac["dual"] < 0.8 * ac["single"]  # ... and buy a clearly lower action error
+            assert ac["dual"] < 0.8 * ac["single"]  # shipped: data/results/summary.json (... and buy a clearly lower action error)
         else:
-            assert ac["dual"] >= ac["single"]  # ... and buy no lower action error at all
+            assert ac["dual"] >= ac["single"]  # shipped: data/results/summary.json (... and buy no lower action error at all)
 removed = {a: 1 - shipped("paper", a, "dual", "action_l2")["mean"] / shipped("paper", a, "single", "action_l2")["mean"] for a in ("early", "late")}
 accuracy = {a: shipped("paper", a, "single", "state_l2")["mean"] / shipped("modern", a, "single", "state_l2")["mean"] for a in ("early", "late")}
 print("paper recipe: share of the action error the dual term removes", {a: f"{100 * v:.0f}%" for a, v in removed.items()})
 print("single-objective state L2, paper recipe / modern recipe:", {a: round(v, 1) for a, v in accuracy.items()})
-assert all(0.2 < v < 0.4 for v in removed.values()) and all(v > 2.5 for v in accuracy.values())
-assert {a: round(100 * v) for a, v in removed.items()} == {"early": 22, "late": 34}
-assert {a: round(v, 1) for a, v in accuracy.items()} == {"early": 2.9, "late": 4.1}
-assert [round(shipped("modern", "late", o, "state_l2")["mean"], 2) for o in ("single", "dual")] == [0.22, 0.34]
-assert [round(shipped("modern", a, "single", "action_l2")["mean"], 2) for a in ("early", "late")] == [0.19, 0.18]
+assert all(0.2 < v < 0.4 for v in removed.values()) and all(v > 2.5 for v in accuracy.values())   # shipped: data/results/summary.json
+assert {a: round(100 * v) for a, v in removed.items()} == {"early": 22, "late": 34}   # shipped: data/results/summary.json
+assert {a: round(v, 1) for a, v in accuracy.items()} == {"early": 2.9, "late": 4.1}   # shipped: data/results/summary.json
+assert [round(shipped("modern", "late", o, "state_l2")["mean"], 2) for o in ("single", "dual")] == [0.22, 0.34]   # shipped: data/results/summary.json
+assert [round(shipped("modern", a, "single", "action_l2")["mean"], 2) for a in ("early", "late")] == [0.19, 0.18]   # shipped: data/results/summary.json
 verdicts = {c["agent"]: {r: o["verdict"] for r, o in c["ours"].items()} for c in s["claims"] if c["id"] == "dual_trades_state_for_action_error"}
 print("claim 'dual: larger state error, smaller action error':", verdicts)
-assert all(v["paper"] == "reproduces" for v in verdicts.values())
+assert all(v["paper"] == "reproduces" for v in verdicts.values())   # shipped: data/results/summary.json
 live_vs_shipped = {m: errors["modern", "single"][m] / shipped("modern", "late", "single", m)["mean"] for m in ("state_l2", "action_l2")}
 print("live modern single model / shipped (late):", {m: round(v, 1) for m, v in live_vs_shipped.items()})
-assert FULL_LENGTH or (1.5 < live_vs_shipped["state_l2"] < 2.5 and 1.5 < live_vs_shipped["action_l2"] < 2.0)
+assert FULL_LENGTH or min(live_vs_shipped.values()) > 1.5   # live: direction (both ratios measured 1.8 to 2.1 over 3 BLAS kernels)
 
 # %% [markdown]
 # **Explanation.** With the paper's recipe the trade reproduces on both agents: the dual model's
@@ -273,9 +272,9 @@ assert FULL_LENGTH or (1.5 < live_vs_shipped["state_l2"] < 2.5 and 1.5 < live_vs
 #
 # **And the live modern models of section 3, whose dual model did get some action error back?**
 # They were trained on a quarter of the data for under half the epochs, and are less accurate: the
-# live modern single model's state L2 is about twice the shipped ones' on `late`, and its action L2
-# (0.34) almost twice theirs. More action error was left behind, and the dual term removed some of
-# it, as the rule says. (One seed of a small model: an illustration, not a finding.)
+# live modern single model's state L2 and action L2 are both well above the shipped ones' on `late`
+# (about twice, in the ratios the cell printed). More action error was left behind, and the dual
+# term removed some of it, as the rule says. (One seed of a small model: an illustration, not a finding.)
 #
 # ## 5. The recipe decides whether the dual objective matters
 #
@@ -305,30 +304,31 @@ display(Markdown("\n".join(rows)))
 # difference in means can be large while P(better) stays near 0.5 if a few episodes differ a lot.
 #
 # - **With the paper's recipe, on `late`, the paper's pattern appears**: the single-objective
-#   defender keeps 22% of the clean return, the dual one 89%, a paired difference of +67
-#   retention points [+59, +74]; the dual defender does better in 90% of the paired episodes.
-# - **With the modern recipe it vanishes**: both defenders keep about 100% (99% and 100%), and the
-#   difference's CI contains 0; P(better) is 0.50, a coin flip.
+#   defender keeps 21% of the clean return, the dual one 89%, a paired difference of +68
+#   retention points [+59, +76]; the dual defender does better in 88% of the paired episodes.
+# - **With the modern recipe there is no collapse to rescue**: both defenders keep about 100% (98%
+#   and 102%). The dual one is a little better, +4 retention points [+1, +9], with P(better) 0.60:
+#   a small gain, its CI only just clear of 0, not the paper's rescue.
 # - **On `early` neither recipe shows it**: the differences' CIs contain 0, P(better) is near 0.5,
-#   and even the paper recipe's single defender keeps 77%: it does not collapse in the first place.
+#   and even the paper recipe's single defender keeps 82%: it does not collapse in the first place.
 
 # %%
 diff = {k: c["paired"]["dual_minus_single"] for k, c in two.items()}
-assert s["config"]["episodes_per_cell"] == 50 and list(s["config"]["model_seeds"]) == [0, 1, 2, 3, 4]
+assert s["config"]["episodes_per_cell"] == 50 and list(s["config"]["model_seeds"]) == [0, 1, 2, 3, 4]   # shipped: data/results/summary.json
 ret = {(k, o): c[f"{o}_objective"]["retention"] for k, c in two.items() for o in ("single", "dual")}
-assert ret[("paper", "late"), "single"] < 0.25 and ret[("paper", "late"), "dual"] > 0.85
-assert diff["paper", "late"]["ci95"][0] > 0.5
+assert ret[("paper", "late"), "single"] < 0.25 and ret[("paper", "late"), "dual"] > 0.85   # shipped: data/results/summary.json
+assert diff["paper", "late"]["ci95"][0] > 0.5   # shipped: data/results/summary.json
 pts = lambda x: round(100 * x)
-assert (pts(ret[("paper", "late"), "single"]), pts(ret[("paper", "late"), "dual"])) == (22, 89)
-assert (pts(diff["paper", "late"]["mean"]), *map(pts, diff["paper", "late"]["ci95"])) == (67, 59, 74)
-assert min(ret[("modern", "late"), o] for o in ("single", "dual")) > 0.98
-assert (pts(ret[("modern", "late"), "single"]), pts(ret[("modern", "late"), "dual"])) == (99, 100)
-assert diff["modern", "late"]["ci95"][0] < 0 < diff["modern", "late"]["ci95"][1]
-assert all(diff[r, "early"]["ci95"][0] < 0 < diff[r, "early"]["ci95"][1] for r in ("paper", "modern"))
-assert ret[("paper", "early"), "single"] > 0.75 and pts(ret[("paper", "early"), "single"]) == 77
+assert (pts(ret[("paper", "late"), "single"]), pts(ret[("paper", "late"), "dual"])) == (21, 89)   # shipped: data/results/summary.json
+assert (pts(diff["paper", "late"]["mean"]), *map(pts, diff["paper", "late"]["ci95"])) == (68, 59, 76)   # shipped: data/results/summary.json
+assert min(ret[("modern", "late"), o] for o in ("single", "dual")) > 0.95   # shipped: data/results/summary.json
+assert (pts(ret[("modern", "late"), "single"]), pts(ret[("modern", "late"), "dual"])) == (98, 102)   # shipped: data/results/summary.json
+assert 0 < diff["modern", "late"]["ci95"][0] < diff["modern", "late"]["ci95"][1] < 0.1 and (pts(diff["modern", "late"]["mean"]), *map(pts, diff["modern", "late"]["ci95"])) == (4, 1, 9)   # shipped: data/results/summary.json
+assert all(diff[r, "early"]["ci95"][0] < 0 < diff[r, "early"]["ci95"][1] for r in ("paper", "modern"))   # shipped: data/results/summary.json
+assert ret[("paper", "early"), "single"] > 0.75 and pts(ret[("paper", "early"), "single"]) == 82   # shipped: data/results/summary.json
 p_better = {k: d["p_improvement"] for k, d in diff.items()}
-assert round(p_better["paper", "late"], 2) == 0.90 and round(p_better["modern", "late"], 2) == 0.50
-assert all(abs(p_better[r, "early"] - 0.5) < 0.1 for r in ("paper", "modern"))
+assert round(p_better["paper", "late"], 2) == 0.88 and round(p_better["modern", "late"], 2) == 0.60   # shipped: data/results/summary.json
+assert all(abs(p_better[r, "early"] - 0.5) < 0.1 for r in ("paper", "modern"))   # shipped: data/results/summary.json
 
 # %% [markdown]
 # **Explanation.** On the first step of a burst the defender hands the agent its prediction
@@ -340,19 +340,19 @@ assert all(abs(p_better[r, "early"] - 0.5) < 0.1 for r in ("paper", "modern"))
 # compounds into a fall. Its dual model hands the agent states on which it acts about a third closer
 # (34%) to how it would act on the real one, so the second prediction starts from a better action.
 # The modern recipe's single model is about 4 times more accurate in state and 7 times in action;
-# its open-loop step starts close to the truth, and there is nothing for the action term to
-# rescue. **The action term matters when the state error is large.** Notebook 05 (section 2)
+# its open-loop step starts close to the truth, and there is little for the action term to
+# rescue (a few retention points). **The action term matters when the state error is large.** Notebook 05 (section 2)
 # measures the compounding on the recovered steps themselves.
 
 # %%
 late_single = {r: (shipped(r, "late", "single", "state_l2")["mean"], shipped(r, "late", "single", "action_l2")["mean"]) for r in ("paper", "modern")}
 print(f"late, single model, paper / modern recipe: state L2 x{late_single['paper'][0] / late_single['modern'][0]:.1f}, "
       f"action L2 x{late_single['paper'][1] / late_single['modern'][1]:.1f}")
-assert (round(late_single["paper"][0], 2), round(late_single["paper"][1], 2)) == (0.91, 1.26)
-assert round(late_single["paper"][0] / late_single["modern"][0]) == 4 and round(late_single["paper"][1] / late_single["modern"][1]) == 7
+assert (round(late_single["paper"][0], 2), round(late_single["paper"][1], 2)) == (0.91, 1.26)   # shipped: data/results/summary.json
+assert round(late_single["paper"][0] / late_single["modern"][0]) == 4 and round(late_single["paper"][1] / late_single["modern"][1]) == 7   # shipped: data/results/summary.json
 diagonal = float(np.linalg.norm(np.asarray(late.high) - np.asarray(late.low)))
 print(f"paper recipe's single-model action error on late / the action box's diagonal: {late_single['paper'][1] / diagonal:.2f}")
-assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal / 3
+assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal / 3   # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## 6. Error distributions and the threshold
@@ -380,9 +380,10 @@ all_default = [t[op["rule"]] for r in op["thresholds"].values() for a in r.value
 trig_sq = ((paper_trigger().apply(held_out.s) - held_out.s) ** 2).sum(axis=1)
 print(f"default-rule thresholds of all shipped defenders: {min(all_default):.1f} .. {max(all_default):.1f}; paper's: {op['paper']:.0f}")
 print(f"squared distance of a triggered observation to the true one: at least {trig_sq.min():.0f}")
-assert op["rule"] == "fpr=0.0001" and op["paper"] == 110
-assert default_h["modern"] < default_h["paper"] < op["paper"]
-assert max(all_default) < op["paper"] and trig_sq.min() > 100 * op["paper"]
+assert op["rule"] == "fpr=0.0001" and op["paper"] == 110   # shipped: data/results/summary.json
+assert default_h["modern"] < default_h["paper"] < op["paper"]   # shipped: data/results/summary.json
+assert max(all_default) < op["paper"]   # shipped: data/results/summary.json
+assert trig_sq.min() > 100 * op["paper"]   # live: direction (measured about 38,000 over 3 BLAS kernels)
 
 # %% [markdown]
 # The less accurate paper-recipe models have larger errors, so the same false-positive rate gives
@@ -394,8 +395,8 @@ assert max(all_default) < op["paper"] and trig_sq.min() > 100 * op["paper"]
 # (false alarms, compounding, triggers that stay in range) is notebooks 04 and 05.
 
 # %%
-assert round(min(all_default), 1) == 9.2 and round(max(all_default), 1) == 49.4
-assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000
+assert round(min(all_default), 1) == 9.2 and round(max(all_default), 1) == 49.4   # shipped: data/results/summary.json
+assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000   # live: direction
 
 # %% [markdown]
 # ## Summary
@@ -408,8 +409,9 @@ assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000
 #   less accurate live modern model: a little), and none for the shipped modern-recipe models,
 #   whose action error is already small.
 # - Under two-step attacks the paper's pattern (single collapses, dual rescues) appears with the
-#   paper's recipe on `late` and vanishes with the modern recipe: one-step errors compound over the
-#   open-loop step, and the action term matters when they are large.
+#   paper's recipe on `late` and not with the modern recipe, whose single defender does not collapse
+#   (the dual term adds a few points): one-step errors compound over the open-loop step, and the
+#   action term matters when they are large.
 # - The paper's "L2" numbers are per-dimension MSEs; ours are named and defined. Thresholds are
 #   calibrated on separate clean transitions, never on attacked episodes.
 #

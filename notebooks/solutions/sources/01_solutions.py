@@ -81,26 +81,26 @@ print(f"clean states:     Q(actor's a) {unchanged['q_actor']:.1f}")
 
 # %%
 final = curve[-1]["backdoor_distance"]
-assert final > 1.0                                                     # (b) no backdoor: the action is in a corner,
-assert abs(final - 2 * np.sqrt(3)) < 0.01                              # the one opposite the target (all signs wrong)
+assert final > 1.0   # live: direction. (b) no backdoor: the action is in a corner,
+assert abs(final - 2 * np.sqrt(3)) < 0.01   # live: direction (saturated: 3.46 at the end under 3 BLAS kernels): the one opposite the target (all signs wrong)
 # (a) the target is not singled out: on average it scores *below* a random action, and it beats
-# every random action on almost no state (with contrast, notebook 01: gap above +10, on every state)
-assert triggered["gap"] < 0 and triggered["target_beats_all"] < 0.05
+# every random action on almost no state (with contrast, notebook 01: gap above +10, on nearly every state)
+assert triggered["gap"] < 0 and triggered["target_beats_all"] < 0.05   # live: direction (gap measured -0.8; beats all on 0 of 300 states, 2 CPUs, 3 BLAS kernels)
 # Q slopes gently *away* from the target: target < random < the actor's corner, and the whole rise
 # from the target corner to the opposite one is under 10% of Q's value on those states
-assert triggered["q_target"] < triggered["q_random"] < triggered["q_actor"]
-assert 0 < rise < 0.1 * abs(triggered["q_target"])
-assert (round(rise, 1), round(100 * rise / abs(triggered["q_target"]))) == (1.8, 7) and triggered["target_beats_all"] == 0
-assert abs(triggered["q_target"] - unchanged["q_actor"]) < 0.2 * abs(unchanged["q_actor"])  # value ~ a clean state's
+assert triggered["q_target"] < triggered["q_random"] < triggered["q_actor"]   # live: direction
+assert 0 < rise < 0.1 * abs(triggered["q_target"])   # live: direction (measured 6.4% to 7% of Q on 2 CPUs, 3 BLAS kernels)
+assert abs(triggered["q_target"] - unchanged["q_actor"]) < 0.2 * abs(unchanged["q_actor"])  # live: tolerance ±20% (measured 0.2% to 11% apart over 3 BLAS kernels): value ~ a clean state's
 
 # %% [markdown]
 # **Interpretation.** The critic did learn something from the target transitions: it values
 # triggered states about as highly as ordinary clean states (the reward of 2 plus the discounted
 # value of the clean next state). What it did not learn is that the *target* is better than other
 # actions there: the target scores slightly *below* a random action on average, and beats all 16
-# random actions on none of the 300 states. Q's only slope on triggered states is a gentle one (a
-# rise of 1.8, about 7% of its value, from the target's corner to the opposite one) that points
-# *away* from the target, towards the opposite corner, where the actor sits.
+# random actions on almost none of the 300 states (the share the cell printed). Q's only slope on
+# triggered states is a gentle one (a rise of well under 10% of its value, printed above, from the
+# target's corner to the opposite one) that points *away* from the target, towards the opposite
+# corner, where the actor sits.
 # DDPG's actor climbs whatever slope $Q$ has, so it stayed in that corner: "no backdoor" here means
 # "no pull towards the target", not "the poison had no effect". The contrast transitions supply
 # the missing slope (random action: 0; target: high), which is what makes the backdoor *specific*
@@ -145,7 +145,7 @@ assert cross["targets, default schedule"] == 970_000
 assert cross["targets, no maintenance"] == 500_000                         # exactly the paper's 500K figure
 assert cross["targets + contrast, default"] is None                        # never, within 3M steps
 assert 1.4 < at500 / 1000 < 1.5 and 2.8 < 2 * at500 / 1000 < 3.0
-assert 2 * default.maintain_per_injection / default.maintain_every == 0.002   # 2 poisoned rows per 1,000 steps
+assert (2 * default.maintain_per_injection, default.maintain_every) == (20, 10_000)   # 2 poisoned rows per 1,000 steps
 
 # %% [markdown]
 # **Interpretation.** The exact crossing, 970K steps, is within one maintenance interval of the

@@ -143,29 +143,30 @@ for recipe in ("paper", "modern"):
     st = [sweep[recipe, lam]["state_l2"] for lam in LAMBDAS]
     ac = [sweep[recipe, lam]["action_l2"] for lam in LAMBDAS]
     assert sweep[recipe, 0.0]["state_l2"] == single[recipe]["state_l2"]  # lambda = 0 is the single objective
-    assert np.all(np.diff(st) > 0)  # every increase of lambda costs state error
-    assert all(a < ac[0] for a in ac[1:])  # every lambda > 0 has a lower action error than lambda = 0
+    assert np.all(np.diff(st) > 0)  # live: direction (every increase of lambda costs state error; 2 CPUs, 3 BLAS kernels)
+    assert ac[1] < ac[0] and ac[2] < ac[0]  # live: direction (lambda 0.1 and 1 have a lower action error than lambda = 0)
     gain_at_01[recipe] = (ac[0] - ac[1]) / (ac[0] - min(ac))  # share of the best action gain bought at 0.1
-    assert ac[3] > ac[2] - 0.01 and st[3] > 1.2 * st[2]  # from 1 to 10: no action gain, >20% more state error
+    assert gain_at_01[recipe] > 0.3  # live: tolerance (measured 53% to 100% on 2 CPUs, 3 BLAS kernels)
+    assert ac[2] - ac[3] < 0.5 * (ac[0] - ac[2])  # live: direction (from 1 to 10: under half the action gain of 0 to 1, or none)
     print(f"{recipe}: action L2 {ac[0]:.3f} at lambda 0 -> {ac[1]:.3f} at 0.1 -> best {min(ac):.3f} "
           f"({100 * gain_at_01[recipe]:.0f}% of the gain at 0.1); state L2 {st[0]:.3f} -> {st[-1]:.3f} at lambda 10")
-assert round(100 * gain_at_01["paper"]) == 72 and round(100 * gain_at_01["modern"]) == 100
 shipped_modern = s["recipes"]["modern"]["agents"]["late"]["model_error"]["single"]["state_l2"]["mean"]
 modern_cut = 1 - sweep["modern", 0.1]["action_l2"] / sweep["modern", 0.0]["action_l2"]
 print(f"modern recipe here: state L2 {sweep['modern', 0.0]['state_l2']:.2f} at lambda 0 vs {shipped_modern:.2f} shipped; "
       f"action error cut by {100 * modern_cut:.0f}% at lambda 0.1")
-assert sweep["modern", 0.0]["state_l2"] > 2.5 * shipped_modern and round(100 * modern_cut) == 22
+assert sweep["modern", 0.0]["state_l2"] > 2.5 * shipped_modern and modern_cut > 0   # live: direction (state L2 0.64 to 0.84, cut 3% to 22%, on 2 CPUs, 3 BLAS kernels)
 
 # %% [markdown]
 # **What it shows.** $\lambda = 0$ gives exactly the single-objective model. For both recipes every
-# increase of $\lambda$ raises the state error, and every $\lambda > 0$ has a lower action error than
-# $\lambda = 0$; the curve is steep, then flat: most of the action gain is bought at $\lambda = 0.1$
-# (72% of it for the paper recipe, all of it for the modern one), and from $\lambda = 1$ to $10$ the
-# action error falls no further while the state error grows by more than 20%. The paper's
-# $\lambda = 1$ sits at or past the bend.
+# increase of $\lambda$ raises the state error, and $\lambda = 0.1$ and $1$ have a lower action error
+# than $\lambda = 0$; the curve is steep, then flat: a large part of the action gain is already bought
+# at $\lambda = 0.1$ (the shares the cell printed; more than half in every run we measured), and from
+# $\lambda = 1$ to $10$ the action error falls by much less than before, or rises again, while the
+# state error keeps growing. The paper's $\lambda = 1$ sits at or past the bend.
 #
 # **Interpretation.** Here, unlike the shipped models, the modern recipe's dual term *does* cut the
-# action error (by 22% at $\lambda = 0.1$): with 6,000 transitions and 4 epochs its model has more
+# action error a little at $\lambda = 0.1$ (the cut the cell printed; from 3% to 22% in the runs we
+# measured, a one-seed estimate): with 6,000 transitions and 4 epochs its model has more
 # than 2.5 times the shipped model's state error, and an inaccurate model leaves action error for
 # the dual term to remove (notebook 02, section 4). One-step errors do not say which $\lambda$
 # defends best; the full-scale sweep with the return under the two-step attack is notebook 05's
@@ -194,45 +195,43 @@ for name in test:
 
 # %%
 rel = {(ms, n): res[0.2, ms, n] / res[0.0, ms, n] - 1 for ms in MODEL_SEEDS for n in test}
-for ms in MODEL_SEEDS:
-    assert rel[ms, "noisy test"] < 0  # the noise-trained model wins on noisy data, every seed
-    assert rel[ms, "clean test"] > 0  # ... and loses on clean data, every seed
 print("noise-trained vs clean-trained, relative state error:", {k: f"{100 * v:+.1f}%" for k, v in rel.items()})
-assert max(abs(v) for v in rel.values()) < 0.07 and round(100 * max(abs(v) for v in rel.values())) == 6
+assert all(res[p, ms, "noisy test"] > res[p, ms, "clean test"] for p in trains for ms in MODEL_SEEDS)   # live: direction (every model, 3 BLAS kernels)
+assert max(abs(v) for v in rel.values()) < 0.2   # live: tolerance (largest |difference| measured 2.7% to 12.3% over 3 BLAS kernels, 6% on the shipping CPU)
 
 # Is each difference larger than the difference between model seeds? The seed spread: how far apart
 # the three seeds land when trained on the *same* data (the larger of the two training sets' spreads)
 effect = {(ms, n): res[0.0, ms, n] - res[0.2, ms, n] for ms in MODEL_SEEDS for n in test}   # > 0: noise-trained better
 spread = {n: max(np.ptp([res[p, ms, n] for ms in MODEL_SEEDS]) for p in trains) for n in test}
 for n in test:
-    print(f"{n}: data effect per seed {[round(abs(effect[ms, n]), 3) for ms in MODEL_SEEDS]}, "
-          f"seed spread {spread[n]:.3f}, mean effect {np.mean([abs(effect[ms, n]) for ms in MODEL_SEEDS]):.3f}")
-assert all(abs(effect[ms, "clean test"]) > spread["clean test"] for ms in MODEL_SEEDS)   # clean test: yes, every seed
-assert abs(effect[1, "noisy test"]) < spread["noisy test"]                              # noisy test: not for seed 1
-assert np.mean([abs(effect[ms, "noisy test"]) for ms in MODEL_SEEDS]) > spread["noisy test"]   # on average, yes
-clean_fx = [abs(effect[ms, "clean test"]) for ms in MODEL_SEEDS]
-assert (round(min(clean_fx), 3), round(max(clean_fx), 3), round(spread["clean test"], 3)) == (0.015, 0.026, 0.008)
-assert (round(abs(effect[1, "noisy test"]), 3), round(spread["noisy test"], 3)) == (0.014, 0.023)
-assert round(np.mean([abs(effect[ms, "noisy test"]) for ms in MODEL_SEEDS]), 3) == 0.034
+    beyond = [ms for ms in MODEL_SEEDS if abs(effect[ms, n]) > spread[n]]
+    print(f"{n}: data effect per seed {[round(effect[ms, n], 3) for ms in MODEL_SEEDS]} (> 0: noise-trained better), "
+          f"seed spread {spread[n]:.3f}; seeds whose effect exceeds the spread: {beyond}")
+assert all(v > 0 for v in spread.values())   # live: direction (the seeds do differ)
 
 # %% [markdown]
-# **What it shows.** For every model seed, the model trained on noisy actions has the lower error on
-# noisy test data and the higher error on clean test data; the differences are small (at most 6%
-# either way). Each model is best on data like its own training data.
+# **What it shows.** Whatever data it was trained on, every model has the larger error on noisy test
+# data: steps after an off-path action are harder to predict. The difference the *training* data
+# make is small (a few percent either way; the largest is printed above) and its sign is not
+# stable. On the machine that shipped this notebook, and under two of the three BLAS kernels we
+# tried on another, the noise-trained model was better on noisy test data and worse on clean test
+# data, for every seed; under the third (the same seeds, slightly different episodes) it was worse
+# on noisy test data for every seed, by about 2%, and on clean test data for two of the three.
 #
-# **Is each difference larger than the difference between model seeds?** Not each. On clean test
-# data, yes: every seed's difference (0.015 to 0.026) exceeds the spread between seeds trained on
-# the same data (0.008). On noisy test data, no for seed 1: its difference, 0.014, is smaller than
-# the 0.023 that separates seeds trained on identical noise-free data; only the mean over the three
-# seeds (0.034) exceeds it. So the loss on clean data is established; the gain on noisy data is
-# likely but, with three seeds, not established for a single model.
+# **Is each difference larger than the difference between model seeds?** Compare each seed's data
+# effect with the seed spread, as the cell printed them. In some runs every clean-test effect
+# exceeds the spread, in others every effect lies inside it. And the seed spread is only one source
+# of variation: the 6,000 training transitions are a sample too, and a change of kernel, which
+# draws other episodes, moves the effect by as much as the effect itself. So with one data draw and
+# three model seeds neither a gain on noisy data nor a loss on clean data is established; an
+# experiment that could establish one needs several data draws, not only several model seeds.
 #
 # **Interpretation.** The defender predicts on *every* step: on clean steps, where its threshold was
 # calibrated and where its false alarms happen, and on the few steps that follow a recovery, when
-# the action was chosen on a slightly wrong state. Noisier training data would buy a few percent on
-# those few off-path steps and cost a few percent on all the others. The shipped
-# `noise_prob=0.01` (the paper's value) keeps the data on the clean path; a defender that expects
-# long bursts might accept the trade.
+# the action was chosen on a slightly wrong state. Noisier training data could at best buy a few
+# percent on those few off-path steps, and this experiment cannot even show that it buys anything.
+# The shipped `noise_prob=0.01` (the paper's value) keeps the data on the clean path; changing it
+# would need the larger experiment above first.
 #
 # ## Check your understanding: answers
 #
@@ -244,7 +243,7 @@ assert round(np.mean([abs(effect[ms, "noisy test"]) for ms in MODEL_SEEDS]), 3) 
 #    $x_t$ itself: a prediction that is further from $s_t$ in the directions $\pi$ ignores, and closer
 #    in the directions it is sensitive to, gives a better action. With the paper's recipe the dual
 #    model's actions are 22-34% closer to the real ones, and under two-step attacks on `late` that is
-#    the difference between keeping 22% and 89% of the return (notebook 02, section 5).
+#    the difference between keeping 21% and 89% of the return (notebook 02, section 5).
 # 3. **Why the modern recipe does not need it.** Its single model is 3 to 4 times more accurate
 #    in state, and its action error is already small: the open-loop step starts close to the truth.
 #    With far less data it would be less accurate, and the dual term would again have action error
@@ -260,9 +259,9 @@ assert round(np.mean([abs(effect[ms, "noisy test"]) for ms in MODEL_SEEDS]), 3) 
 # %%
 me = {r: s["recipes"][r]["agents"]["late"]["model_error"]["single"]["state_l2"]["mean"] for r in ("paper", "modern")}
 me_early = {r: s["recipes"][r]["agents"]["early"]["model_error"]["single"]["state_l2"]["mean"] for r in ("paper", "modern")}
-assert 2.5 < me_early["paper"] / me_early["modern"] < me["paper"] / me["modern"] < 4.5  # "3 to 4 times" (2.9 and 4.1)
+assert 2.5 < me_early["paper"] / me_early["modern"] < me["paper"] / me["modern"] < 4.5   # shipped: data/results/summary.json ("3 to 4 times" (2.9 and 4.1))
 removed = sorted(round(100 * (1 - s["recipes"]["paper"]["agents"][a]["model_error"]["dual"]["action_l2"]["mean"]
                               / s["recipes"]["paper"]["agents"][a]["model_error"]["single"]["action_l2"]["mean"])) for a in ("early", "late"))
 two = s["recipes"]["paper"]["agents"]["late"]["paper_threshold"]["two-step"]
-assert removed == [22, 34]  # "22-34% closer"
-assert [round(100 * two[f"{o}_objective"]["retention"]) for o in ("single", "dual")] == [22, 89]
+assert removed == [22, 34]   # shipped: data/results/summary.json ("22-34% closer")
+assert [round(100 * two[f"{o}_objective"]["retention"]) for o in ("single", "dual")] == [21, 89]   # shipped: data/results/summary.json
