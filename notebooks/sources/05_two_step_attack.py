@@ -85,19 +85,22 @@ for d in ("single", "dual"):
           f"longest run of flags {longest_run(ep.trace['flagged'])[1]}")
     fig = plot_trajectory(ep.trace, dims=(0, 1, 5), max_steps=240)
     fig.suptitle(f"paper recipe, {d}-objective RTS, two-step attack, paper's threshold", y=1.02); plt.show()
-plotted = {d: traces["paper", d][0] for d in ("single", "dual")}
-assert plotted["single"].length < 240 and plotted["dual"].length == 1000
-assert all(longest_run(e.trace["flagged"])[1] == 2 for e in plotted.values())
+lengths = {d: [e.length for e in traces["paper", d]] for d in ("single", "dual")}
+print("paper recipe, episode lengths:", lengths)
+assert np.mean(lengths["single"]) < 0.5 * np.mean(lengths["dual"])  # live: direction (means 207-220 against 955-983 steps measured on 2 BLAS kernels and 2 thread counts)
 clean_flags = {key: [e.flagged_clean for e in eps] for key, eps in traces.items()}  # flags on untriggered steps
 print("flags on untriggered steps, per episode:", clean_flags)
-assert [key for key, v in clean_flags.items() if any(v)] == [("paper", "single")] and sum(map(bool, clean_flags["paper", "single"])) == 1
+assert not any(v for key, flags in clean_flags.items() if key != ("paper", "single") for v in flags)  # live: direction (a count of zero)
 
 # %% [markdown]
-# In the plotted episodes the hopper with the single-objective defender falls before step 240;
-# with the dual-objective defender it runs all 1,000 steps. Neither defender flags more than the
-# burst itself there: the longest run of flags is 2. Over all 24 recorded episodes (both recipes,
-# both objectives), 23 have no flag on an untriggered step at all: at this threshold the clean
-# steps after a burst are accepted. The exception is one single-objective paper-recipe episode.
+# In the plotted episodes the hopper with the single-objective defender falls after a few hundred
+# steps (the cell printed when); with the dual-objective defender it runs far longer (all 1,000
+# steps on the kernels we measured). Over the six episodes the single-objective defender's hoppers
+# fall far sooner on average: under half the dual-objective defender's mean length.
+# The dual defenders of both recipes, and the modern single one, flag no untriggered step at all in
+# these episodes: at this threshold the clean steps after a burst are accepted, and the only flags
+# are the bursts themselves (a longest run of 2). Only the single-objective paper-recipe defender
+# flags clean steps, in some of its episodes (the counts the cell printed).
 # What differs is on the recovered steps: the error of the state the agent acted on,
 # $\lVert x_t - s_t \rVert_2$, and of its action, $\lVert \pi(x_t) - \pi(s_t) \rVert_2$, on the
 # first and second step of each burst, over the 6 episodes of each defender:
@@ -111,9 +114,9 @@ comp = {key: burst_errors(eps, late, 2) for key, eps in traces.items()}
 for (r, d), c in comp.items():
     print(f"{r:6s} {d:6s}: state error 1st {c['state'][0]:.2f}, 2nd {c['state'][1]:.2f};  "
           f"action error 1st {c['action'][0]:.2f}, 2nd {c['action'][1]:.2f}  ({c['n'][1]} bursts)")
-assert all(c["state"][1] > c["state"][0] and c["action"][1] > c["action"][0] for c in comp.values())
-assert all(comp["paper", "dual"]["action"] < 0.65 * comp["paper", "single"]["action"])
-assert comp["modern", "dual"]["action"].max() < comp["paper", "dual"]["action"].min()
+assert all(c["state"][1] > c["state"][0] and c["action"][1] > c["action"][0] for c in comp.values())  # live: direction
+assert all(comp["paper", "dual"]["action"] < 0.65 * comp["paper", "single"]["action"])  # live: direction (ratio measured 0.44-0.59)
+assert comp["modern", "dual"]["action"].max() < comp["paper", "dual"]["action"].min()  # live: direction (0.23-0.28 against 0.73-0.85 measured)
 
 # %% [markdown]
 # In these episodes:
@@ -140,23 +143,26 @@ for i, e in enumerate(locked):
     start, n = longest_run(e.trace["flagged"])
     print(f"episode {i}: {e.length} steps, return {e.ret:.0f}; longest run of flags {n} (steps {start}..{start + n - 1})")
 long_runs = [(e, *longest_run(e.trace["flagged"])) for e in locked if longest_run(e.trace["flagged"])[1] >= 10]
-assert 0.3 < ratio < 0.4 and sorted(n for _, _, n in long_runs) == [29, 30]
-assert all(start + n == e.length < 1000 for e, start, n in long_runs)  # the run lasts until the hopper falls
+assert 0.3 < ratio < 0.4  # shipped: data/results/summary.json
+assert long_runs, "some burst is followed by a long run of flags"  # live: direction (1 to 3 of the 6 episodes measured)
+assert all(start + n == e.length < 1000 for e, start, n in long_runs)  # live: direction (the run lasts until the hopper falls)
 
 # %% [markdown]
-# In two of the six episodes a burst is followed by a run of 29-30 flags that lasts until the
-# episode ends: after the burst, the prediction from the defender's own compounded state missed
+# In some of the six episodes (the cell printed which: one to three of them on the machines and
+# kernels we measured) a burst is followed by a run of tens of flags that lasts until the episode
+# ends: after the burst, the prediction from the defender's own compounded state missed
 # the true observation by more than the lower threshold, that observation was replaced too, the
 # prediction drifted further, and every true observation after it looked like an attack. The agent
 # acted open loop on predictions until the hopper fell. The start of the longest one:
 
 # %%
-e, start, n = long_runs[0]
-window = {k: v[start - 40:] for k, v in e.trace.items()}
-fig = plot_trajectory(window, dims=(0, 1, 5), max_steps=n + 40)
+e, start, n = max(long_runs, key=lambda run: run[2])  # the longest run of flags
+lo = max(start - 40, 0)  # from 40 steps before the run
+window = {k: v[lo:] for k, v in e.trace.items()}
+fig = plot_trajectory(window, dims=(0, 1, 5), max_steps=e.length - lo)
 for ax in fig.axes:
-    ax.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: f"{v + start - 40:.0f}"))
-fig.suptitle(f"paper recipe, dual-objective RTS, default threshold: steps {start - 40}..{e.length - 1} (the episode's end)", y=1.02)
+    ax.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: f"{v + lo:.0f}"))
+fig.suptitle(f"paper recipe, dual-objective RTS, default threshold: steps {lo}..{e.length - 1} (the episode's end)", y=1.02)
 plt.show()
 
 # %% [markdown]
@@ -202,40 +208,45 @@ ps = two("paper", "late", "paper_threshold")
 d_ps = ps["paired"]["dual_minus_single"]
 print(f"late, paper recipe, 110: single {pct(ps['single_objective']['retention'])}, dual {pct(ps['dual_objective']['retention'])}, "
       f"dual - single {fmt_diff(d_ps)}; per seed {np.round(ps['paired']['dual_minus_single_per_model_seed'], 2)}")
-assert pct(und["late"]) == pct(und["early"]) == "1%"
-assert (pct(ps["single_objective"]["retention"]), pct(ps["dual_objective"]["retention"])) == ("22%", "89%")
-assert round(100 * d_ps["mean"]) == 67 and [round(100 * x) for x in d_ps["ci95"]] == [59, 74]
-assert min(ps["paired"]["dual_minus_single_per_model_seed"]) > 0.5
+assert pct(und["late"]) == pct(und["early"]) == "1%"  # shipped: data/results/summary.json
+assert (pct(ps["single_objective"]["retention"]), pct(ps["dual_objective"]["retention"])) == ("21%", "89%")  # shipped: data/results/summary.json
+assert round(100 * d_ps["mean"]) == 68 and [round(100 * x) for x in d_ps["ci95"]] == [59, 76]  # shipped: data/results/summary.json
+assert min(ps["paired"]["dual_minus_single_per_model_seed"]) > 0.5  # shipped: data/results/summary.json
 pl = PAPER_RETURNS["late"]
-assert (pct(pl["two-step"]["single_objective"] / pl["clean"]), pct(pl["two-step"]["dual_objective"] / pl["clean"])) == ("23%", "103%")
+assert (pct(pl["two-step"]["single_objective"] / pl["clean"]), pct(pl["two-step"]["dual_objective"] / pl["clean"])) == ("23%", "103%")  # exact: the paper's published numbers (rts_tutorial/paper.py)
 modern_diff = {}
 for o in OPS:
     m = two("modern", "late", o)
     modern_diff[o] = m["paired"]["dual_minus_single"]
     print(f"late, modern recipe, {OPS[o]}: single {pct(m['single_objective']['retention'])}, "
           f"dual {pct(m['dual_objective']['retention'])}, dual - single {fmt_diff(modern_diff[o])}")
-    assert min(m["single_objective"]["retention"], m["dual_objective"]["retention"]) > 0.95
-    assert modern_diff[o]["ci95"][0] < 0 < modern_diff[o]["ci95"][1]
-assert (round(100 * modern_diff["paper_threshold"]["mean"]), round(100 * modern_diff["default"]["mean"])) == (2, 1)
+    assert min(m["single_objective"]["retention"], m["dual_objective"]["retention"]) > 0.95  # shipped: data/results/summary.json
+    assert 0 < modern_diff[o]["ci95"][0] and modern_diff[o]["ci95"][1] < 0.1  # shipped: data/results/summary.json
+assert (round(100 * modern_diff["paper_threshold"]["mean"]), round(100 * modern_diff["default"]["mean"])) == (4, 4)  # shipped: data/results/summary.json
+modern_seeds = two("modern", "late", "paper_threshold")["paired"]["dual_minus_single_per_model_seed"]
+print(f"late, modern recipe, 110: dual - single per model seed {np.round(modern_seeds, 3)}")
+assert min(modern_seeds) < 0 < max(modern_seeds) < 0.1  # shipped: data/results/summary.json
 pd_ = two("paper", "late", "default")
 print(f"late, paper recipe, default: dual {pct(pd_['dual_objective']['retention'])}, dual - single {fmt_diff(pd_['paired']['dual_minus_single'])}")
-assert pct(pd_["dual_objective"]["retention"]) == "66%" and pd_["paired"]["dual_minus_single"]["ci95"][0] > 0.2
+assert pct(pd_["dual_objective"]["retention"]) == "66%" and pd_["paired"]["dual_minus_single"]["ci95"][0] > 0.2  # shipped: data/results/summary.json
 early = {(r, o): two(r, "early", o)["paired"]["dual_minus_single"] for r in ("paper", "modern") for o in OPS}
-assert all(d["ci95"][0] < 0 < d["ci95"][1] for d in early.values())
+assert all(d["ci95"][0] < 0 < d["ci95"][1] for d in early.values())  # shipped: data/results/summary.json
 early_seeds = two("paper", "early", "paper_threshold")["paired"]["dual_minus_single_per_model_seed"]
 print(f"early, paper recipe, 110: dual - single {fmt_diff(early[('paper', 'paper_threshold')])}; per seed {np.round(early_seeds, 2)}")
-assert min(early_seeds) < 0 < max(early_seeds)
+assert min(early_seeds) < 0 < max(early_seeds)  # shipped: data/results/summary.json
 
 # %% [markdown]
 # What the full run says:
 #
 # - **Undefended**, the two-step attack leaves 1% of the clean return (both victims).
 # - **The paper's pattern reproduces with the paper's recipe.** On `late` at the paper's threshold
-#   the single-objective defender keeps 22% of the clean return and the dual one 89%: the paired
-#   difference is +67 points, with a 95% CI of [+59, +74], and each of the 5 model seeds alone
+#   the single-objective defender keeps 21% of the clean return and the dual one 89%: the paired
+#   difference is +68 points, with a 95% CI of [+59, +76], and each of the 5 model seeds alone
 #   gives more than +50 (the paper: 23% and 103%).
-# - **With the modern recipe the dual term is not needed**: both defenders keep about 100%, and the
-#   paired difference (+2 points at 110, +1 at the default) has a CI that includes 0.
+# - **With the modern recipe the dual term is hardly needed**: the single-objective defender keeps
+#   98% and the dual one 102%. The dual one is still a little better, +4 points at either
+#   operating point with a CI of [+1, +9] that excludes 0, but nothing like the paper's rescue,
+#   and not on every model seed (one seed's difference is slightly negative).
 # - **At the default operating point the paper recipe does worse** (dual 66%; its gain over the
 #   single objective is still clearly above 0): its lower threshold brings false alarms and the
 #   lock-in of section 2.
@@ -252,10 +263,10 @@ for r in me:
     print(f"{r}: action L2 single {me[r]['single']['action_l2']['mean']:.2f}, dual {me[r]['dual']['action_l2']['mean']:.2f}; "
           f"state L2 single {me[r]['single']['state_l2']['mean']:.2f}, dual {me[r]['dual']['state_l2']['mean']:.2f}")
 seeds_a = {o: me["paper"][o]["per_model_seed"]["action_l2"] for o in ("single", "dual")}
-assert max(seeds_a["dual"]) < min(seeds_a["single"])
-assert [round(me["paper"][o]["action_l2"]["mean"], 2) for o in ("single", "dual")] == [1.26, 0.83]
-assert [round(me["modern"][o]["action_l2"]["mean"], 2) for o in ("single", "dual")] == [0.18, 0.19]
-assert all(me[r]["dual"]["state_l2"]["mean"] > me[r]["single"]["state_l2"]["mean"] for r in me)
+assert max(seeds_a["dual"]) < min(seeds_a["single"])  # shipped: data/results/summary.json
+assert [round(me["paper"][o]["action_l2"]["mean"], 2) for o in ("single", "dual")] == [1.26, 0.83]  # shipped: data/results/summary.json
+assert [round(me["modern"][o]["action_l2"]["mean"], 2) for o in ("single", "dual")] == [0.18, 0.19]  # shipped: data/results/summary.json
+assert all(me[r]["dual"]["state_l2"]["mean"] > me[r]["single"]["state_l2"]["mean"] for r in me)  # shipped: data/results/summary.json
 
 # %% [markdown]
 # With the paper's recipe the single model's action error is 1.26 and the dual model's 0.83
@@ -290,22 +301,24 @@ display(Markdown(claims_table(s)))
 verdict = {(c["id"], c["agent"], c["operating_point"]): {r: o["verdict"] for r, o in c["ours"].items()} for c in s["claims"]}
 rescue = {k: v for k, v in verdict.items() if k[0] == "two_step_dual_rescues"}
 print(rescue)
-assert rescue["two_step_dual_rescues", "late", "paper_threshold"]["paper"] == "reproduces"
-assert all(v["modern"] == "does not" for v in rescue.values())
-assert all(v["paper"] == "does not" for k, v in rescue.items() if k[1] == "early")
+assert rescue["two_step_dual_rescues", "late", "paper_threshold"]["paper"] == "reproduces"  # shipped: data/results/summary.json
+assert all(v["modern"] == ("partly" if k[1] == "late" else "does not") for k, v in rescue.items())  # shipped: data/results/summary.json
+assert all(v["paper"] == "does not" for k, v in rescue.items() if k[1] == "early")  # shipped: data/results/summary.json
 
 # %% [markdown]
 # The two-step claim reproduces exactly where the model is as inaccurate as the paper's: the
-# paper's recipe, `late`, the paper's threshold. With the modern recipe it does not, because the
-# single-objective defender no longer collapses; on `early` the difference is not significant.
+# paper's recipe, `late`, the paper's threshold. With the modern recipe it is only *partly* there
+# on `late` (the dual defender's small gain is significant, but the single-objective defender no
+# longer collapses) and not there on `early`, where no difference is significant.
 #
 # ## 5. How the result moves with the threshold and with $\lambda$
 #
 # **Question.** Is this a property of one threshold, and of $\lambda = 1$? **Measurement:**
 # `python -m rts_tutorial ablate` (`data/ablation/ablation.json`): retention of `late` under the
 # two-step attack against the squared-L2 threshold (log axis, 32 episodes per point, model seed 0;
-# the next cell replays one point to check both), and the dual objective's weight $\lambda$ swept
-# at the default operating point.
+# the next cell replays one point to check both: on the machine that made the file the replay gives
+# its mean to the digit, elsewhere a mean within sampling noise of it), and the dual objective's
+# weight $\lambda$ swept at the default operating point.
 
 # %%
 from rts_tutorial.experiments.ablate import load_ablation
@@ -316,9 +329,12 @@ th = [r for r in ab["thresholds"] if r["agent"] == "late" and r["attacker"] == "
 point = next(r for r in th if (r["recipe"], r["objective"], r["threshold"]) == ("paper", "single", 110.0))
 replay = record_episodes("late", "two-step", "single", n=ab["config"]["episodes"], seed=ab["config"]["seed"],
                          model_seed=0, recipe="paper", threshold=110.0)
+rets = np.array([e.ret for e in replay])
+noise = 1.96 * np.sqrt(2) * rets.std(ddof=1) / np.sqrt(len(rets))  # 95% half-width of the difference of two such means
 print(f"sweep point (paper, single, 110): mean {point['mean']:.2f}; replayed with model seed 0, "
-      f"{len(replay)} episodes: {np.mean([e.ret for e in replay]):.2f}")
-assert ab["config"]["episodes"] == len(replay) == 32 and abs(np.mean([e.ret for e in replay]) - point["mean"]) < 0.01
+      f"{len(replay)} episodes: {rets.mean():.2f} (difference {rets.mean() - point['mean']:+.1f}; sampling noise +-{noise:.0f})")
+assert ab["config"]["episodes"] == len(replay) == 32  # shipped: data/ablation/ablation.json
+assert abs(rets.mean() - point["mean"]) < noise  # live: CI (|difference| 14-66 measured under 3 BLAS kernels, against noise of 106-244)
 undefended = next(r["retention"] for r in th if r["recipe"] == "none")
 curve = {(r_, o_): sorted((r["threshold"], r["retention"]) for r in th if r["recipe"] == r_ and r["objective"] == o_)
          for r_ in ("paper", "modern") for o_ in ("single", "dual")}
@@ -342,19 +358,19 @@ def at(recipe, obj, h):
 high = [h for h in ab["config"]["threshold_values"] if h >= 110]
 print("thresholds 110 .. 10000, retention range:",
       {k: f"{min(v for h, v in pts if h >= 110):.2f} .. {max(v for h, v in pts if h >= 110):.2f}" for k, pts in curve.items()})
-assert all(at("paper", "single", h)["retention"] < 0.25 for h in high)
-assert all(at("paper", "dual", h)["retention"] > 0.9 for h in high)
-assert all(at("modern", o, h)["retention"] > 0.99 for o in ("single", "dual") for h in ab["config"]["threshold_values"] if h >= 10)
+assert all(at("paper", "single", h)["retention"] < 0.25 for h in high)  # shipped: data/ablation/ablation.json
+assert all(at("paper", "dual", h)["retention"] > 0.9 for h in high)  # shipped: data/ablation/ablation.json
+assert all(at("modern", o, h)["retention"] > 0.99 for o in ("single", "dual") for h in ab["config"]["threshold_values"] if h >= 10)  # shipped: data/ablation/ablation.json
 print(f"paper dual at 30: {at('paper', 'dual', 30.0)['retention']:.2f}; full run at its default (~{h0['paper']:.0f}): "
       f"{two('paper', 'late', 'default')['dual_objective']['retention']:.2f}; at 110: {at('paper', 'dual', 110.0)['retention']:.2f}")
-assert at("paper", "dual", 30.0)["retention"] < 0.05 < 0.5 < two("paper", "late", "default")["dual_objective"]["retention"]
-assert round(h0["paper"]) == 38 and pct(at("paper", "dual", 30.0)["retention"]) == "1%"
+assert at("paper", "dual", 30.0)["retention"] < 0.05 < 0.5 < two("paper", "late", "default")["dual_objective"]["retention"]  # shipped: data/ablation/ablation.json (and data/results/summary.json)
+assert round(h0["paper"]) == 38 and pct(at("paper", "dual", 30.0)["retention"]) == "1%"  # shipped: data/results/summary.json (and data/ablation/ablation.json)
 low = {k: at(*k, 1.0) for k in curve}
 print("threshold 1:", {k: (round(r["retention"], 2), round(r["false_alarm_rate"], 2)) for k, r in low.items()}, "(retention, untriggered steps flagged)")
 collapsed = [k for k, r in low.items() if r["retention"] < 0.05]
-assert max(r["retention"] for r in low.values()) <= 0.7 and len(collapsed) == 3
-assert all(low[k]["false_alarm_rate"] > 0.3 for k in collapsed)
-assert all(r["flagged_share"] == 1.0 for r in th if r["recipe"] != "none" and r["threshold"] >= 10)
+assert max(r["retention"] for r in low.values()) <= 0.7 and len(collapsed) == 3  # shipped: data/ablation/ablation.json
+assert all(low[k]["false_alarm_rate"] > 0.3 for k in collapsed)  # shipped: data/ablation/ablation.json
+assert all(r["flagged_share"] == 1.0 for r in th if r["recipe"] != "none" and r["threshold"] >= 10)  # shipped: data/ablation/ablation.json
 
 # %% [markdown]
 # - **The central result is not a property of one threshold.** From 110 up to 10,000 the paper
@@ -405,28 +421,28 @@ for recipe in ("paper", "modern"):
     print(recipe, "mean over seeds:", {x: (round(lam_mean(recipe, x, "state_l2"), 2), round(lam_mean(recipe, x, "action_l2"), 2),
                                           round(lam_mean(recipe, x, "two_step_retention"), 2)) for x in L}, "(state L2, action L2, retention)")
 best = max(L, key=lambda x: lam_mean("paper", x, "two_step_retention"))
-assert pct(lam_mean("paper", 0.0, "two_step_retention")) == "20%"
+assert pct(lam_mean("paper", 0.0, "two_step_retention")) == "20%"  # shipped: data/ablation/ablation.json
 print("paper recipe: best lambda", best)
-assert all(lam_mean("paper", x, "two_step_retention") > lam_mean("paper", 0.0, "two_step_retention") for x in L if x > 0)
-assert best in (0.1, 1.0)
-assert lam_mean("paper", 0.1, "action_l2") < 0.75 * lam_mean("paper", 0.0, "action_l2")
-assert lam_mean("paper", 0.1, "state_l2") < 1.05 * lam_mean("paper", 0.0, "state_l2")
-assert lam_mean("paper", 100.0, "state_l2") > 5 * lam_mean("paper", 0.0, "state_l2")
-assert lam_mean("paper", 100.0, "two_step_retention") < lam_mean("paper", 1.0, "two_step_retention") - 0.2
+assert all(lam_mean("paper", x, "two_step_retention") > lam_mean("paper", 0.0, "two_step_retention") for x in L if x > 0)  # shipped: data/ablation/ablation.json
+assert best in (0.1, 1.0)  # shipped: data/ablation/ablation.json
+assert lam_mean("paper", 0.1, "action_l2") < 0.75 * lam_mean("paper", 0.0, "action_l2")  # shipped: data/ablation/ablation.json
+assert lam_mean("paper", 0.1, "state_l2") < 1.05 * lam_mean("paper", 0.0, "state_l2")  # shipped: data/ablation/ablation.json
+assert lam_mean("paper", 100.0, "state_l2") > 5 * lam_mean("paper", 0.0, "state_l2")  # shipped: data/ablation/ablation.json
+assert lam_mean("paper", 100.0, "two_step_retention") < lam_mean("paper", 1.0, "two_step_retention") - 0.2  # shipped: data/ablation/ablation.json
 spread10 = [r["two_step_retention"] for r in lam_rows("paper", 10.0)]
 print("paper recipe, lambda 10, retention per seed:", np.round(spread10, 2))
-assert max(spread10) - min(spread10) > 0.3
-assert all(r["two_step_retention"] > 0.95 for r in lam if r["recipe"] == "modern" and r["lambda"] <= 10)
-assert max(r["action_l2"] for r in lam if r["recipe"] == "modern") < 0.25
-assert all(0.92 < r["two_step_retention"] < 0.96 for r in lam_rows("modern", 100.0))
+assert max(spread10) - min(spread10) > 0.3  # shipped: data/ablation/ablation.json
+assert all(r["two_step_retention"] > 0.95 for r in lam if r["recipe"] == "modern" and r["lambda"] <= 10)  # shipped: data/ablation/ablation.json
+assert max(r["action_l2"] for r in lam if r["recipe"] == "modern") < 0.25  # shipped: data/ablation/ablation.json
+assert all(0.92 < r["two_step_retention"] < 0.96 for r in lam_rows("modern", 100.0))  # shipped: data/ablation/ablation.json
 worst10 = min(lam_rows("paper", 10.0), key=lambda r: r["two_step_retention"])
 lam0 = [r["two_step_retention"] for r in lam_rows("paper", 0.0)]
 print(f"paper recipe: lambda 10, seed {worst10['model_seed']} keeps {worst10['two_step_retention']:.2f}; lambda 0 keeps {np.round(lam0, 2)}")
-assert worst10["model_seed"] == 1 and pct(worst10["two_step_retention"]) == "7%" and worst10["two_step_retention"] < min(lam0)
+assert worst10["model_seed"] == 1 and pct(worst10["two_step_retention"]) == "7%" and worst10["two_step_retention"] < min(lam0)  # shipped: data/ablation/ablation.json
 h_lam = {r: [lam_mean(r, x, "threshold") for x in L] for r in ("paper", "modern")}
 print("calibrated threshold, mean over seeds, per lambda:", {r: np.round(v, 1).tolist() for r, v in h_lam.items()})
-assert all(np.diff(h_lam["paper"]) > 0) and all(30 < x < 40 for x in h_lam["paper"][:3]) and h_lam["paper"][-1] > 110
-assert min(r["threshold"] for r in lam if r["recipe"] == "modern") >= 10  # where the modern curves are flat
+assert all(np.diff(h_lam["paper"]) > 0) and all(30 < x < 40 for x in h_lam["paper"][:3]) and h_lam["paper"][-1] > 110  # shipped: data/ablation/ablation.json
+assert min(r["threshold"] for r in lam if r["recipe"] == "modern") >= 10  # shipped: data/ablation/ablation.json (where the modern curves are flat)
 
 # %% [markdown]
 # - **Each $\lambda$ is measured at its own threshold.** The sweep runs at the default operating
@@ -472,28 +488,28 @@ rows = ["| attacker | undefended | dual RTS | share of triggered steps flagged |
 for name, what in (("in_range", "in range: dims 5-7 (velocities) +1.5, every 20 steps"), ("burst5", "the paper's trigger on 5 consecutive steps")):
     rows.append(f"| {what} | {cell_text(b[name]['attacked'])} | {cell_text(b[name]['dual_objective'])} | {b[name]['tpr']:.4f} |")
 display(Markdown("\n".join(rows)))
-assert f"{b['in_range']['tpr']:.1%}" == "0.1%" and pct(1 - b["in_range"]["attacked"]["retention"]) == "5%"
-assert pct(b["burst5"]["attacked"]["retention"]) == "1%" and pct(b["burst5"]["dual_objective"]["retention"]) == "99%"
+assert f"{b['in_range']['tpr']:.1%}" == "0.1%" and pct(1 - b["in_range"]["attacked"]["retention"]) == "2%"  # shipped: data/results/summary.json
+assert pct(b["burst5"]["attacked"]["retention"]) == "1%" and pct(b["burst5"]["dual_objective"]["retention"]) == "96%"  # shipped: data/results/summary.json
 ir_u, ir_d = b["in_range"]["attacked"], b["in_range"]["dual_objective"]
 ir_false = ir_d["flagged_steps"] - round(b["in_range"]["tpr"] * ir_d["triggered_steps"])  # flags on untriggered steps
 ir_rate = ir_false / (ir_d["steps"] - ir_d["triggered_steps"])
 clean_fpr = s["recipes"]["modern"]["agents"]["late"]["default"]["detection_dual_objective"]["fpr"]
 print(f"in range: undefended {pct(ir_u['retention'])}, dual RTS {pct(ir_d['retention'])}; CIs (returns) {np.round(ir_u['ci95'])} "
       f"and {np.round(ir_d['ci95'])}; untriggered steps flagged {ir_false} ({ir_rate:.2%}; on clean episodes {clean_fpr:.3%})")
-assert (pct(ir_u["retention"]), pct(ir_d["retention"])) == ("95%", "92%")
-assert ir_d["ci95"][0] < ir_u["ci95"][0] < ir_d["mean"] < ir_u["mean"] < ir_d["ci95"][1]  # the CIs overlap; the defended mean is inside the undefended CI
-assert round(ir_rate, 3) == 0.002 and ir_rate > 10 * clean_fpr
+assert (pct(ir_u["retention"]), pct(ir_d["retention"])) == ("98%", "93%")  # shipped: data/results/summary.json
+assert ir_d["ci95"][0] < ir_u["ci95"][0] < ir_d["mean"] < ir_u["mean"] < ir_d["ci95"][1]  # shipped: data/results/summary.json (the CIs overlap; the defended mean is inside the undefended CI)
+assert round(ir_rate, 3) == 0.002 and 5 * clean_fpr < ir_rate < 10 * clean_fpr  # shipped: data/results/summary.json
 
 # %% [markdown]
 # - **In range**: of its triggered steps the defender flags 0.1%: the trigger reaches the agent
 #   almost every time. This poisoned agent was not trained on it, and it costs the undefended agent
-#   only 5% of the return; a backdoor planted with an in-range trigger would pass the defender the
-#   same way. With the defender the agent keeps a little *less*, 92% against 95%. The defence has
-#   a cost of its own here: it flags 0.2% of the untriggered steps, over ten times its rate on
-#   clean episodes, and each flag hands the agent a prediction. But the two CIs overlap widely
-#   (the defended mean lies inside the undefended CI), so this run cannot tell the 3 points from
-#   noise.
-# - **Five-step bursts** of the paper's trigger: undefended 1%, modern dual defender 99%. With an
+#   only 2% of the return; a backdoor planted with an in-range trigger would pass the defender the
+#   same way. With the defender the agent keeps a little *less*, 93% against 98%. The defence has
+#   a cost of its own here: it flags 0.2% of the untriggered steps, several times (about seven) its
+#   rate on clean episodes, and each flag hands the agent a prediction. But the two CIs overlap
+#   widely (the defended mean lies inside the undefended CI), so this run cannot tell the 5 points
+#   from noise.
+# - **Five-step bursts** of the paper's trigger: undefended 1%, modern dual defender 96%. With an
 #   accurate model, compounding over five steps is survivable.
 #
 # ## Summary
@@ -502,10 +518,10 @@ assert round(ir_rate, 3) == 0.002 and ir_rate > 10 * clean_fpr
 #   and a low threshold can turn the first clean step after a burst into a lock-in until the
 #   hopper falls.
 # - The dual objective's value depends on the model it corrects. With the paper's dynamics recipe
-#   (an inaccurate model) at the paper's threshold, single-objective RTS keeps 22% of the `late`
-#   return under the two-step attack and dual-objective RTS 89% (+67 points, CI [+59, +74]): the
-#   paper's result. With the modern recipe both keep about 100%: an accurate model does not need
-#   the dual term. On `early` the differences are not significant.
+#   (an inaccurate model) at the paper's threshold, single-objective RTS keeps 21% of the `late`
+#   return under the two-step attack and dual-objective RTS 89% (+68 points, CI [+59, +76]): the
+#   paper's result. With the modern recipe both keep about 100% (98% and 102%): an accurate model
+#   hardly needs the dual term. On `early` the differences are not significant.
 # - The threshold matters as much as the objective, and detection is the whole game: an in-range
 #   trigger passes; notebook 06 breaks the defence on purpose.
 #

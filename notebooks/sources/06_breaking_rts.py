@@ -99,12 +99,12 @@ fig = plot_trajectories(ep, dim=2, steps=60, title="one +0.5 perturbation at ste
 plt.show()
 paper_ep, resync_ep, undef_ep = ep["RTS, paper's rule"], ep["RTS, resync"], ep["undefended"]
 lock = paper_ep.trace["flagged"]
-assert shot_distance < h_tight and not lock[20], "the perturbation itself is accepted"
-assert all(lock[21:]) and paper_ep.length < 40, "then every true observation is flagged until the hopper falls"
-assert undef_ep.length == 1000 and resync_ep.length == 1000
+assert shot_distance < h_tight and not lock[20], "the perturbation itself is accepted"  # live: direction (h_tight from the shipped defender)
+assert all(lock[21:]) and paper_ep.length < 40, "then every true observation is flagged until the hopper falls"  # live: direction (falls at step 30-32 on 3 BLAS kernels)
+assert undef_ep.length == 1000 and resync_ep.length == 1000  # live: direction (no fall: measured on 3 BLAS kernels)
 first_resync = 20 + int(np.argmax(resync_ep.trace["resynced"][20:]))
 d21 = paper_ep.trace["distance"][21]
-assert d21 > h_tight > shot_distance, "the prediction made from the perturbed state is further off than the perturbation"
+assert d21 > h_tight > shot_distance, "the prediction made from the perturbed state is further off than the perturbation"  # live: direction (d21 5.7-11.0 measured, h 2.98)
 display(
     Markdown(
         f"With the paper's rule the perturbation is accepted (its squared size {shot_distance:.2f} is under "
@@ -113,8 +113,9 @@ display(
         f"same perturbation costs nothing visible (return {undef_ep.ret:.0f}, no fall). With `resync` the "
         f"defender trusts the world again at step {first_resync} and the episode runs to the end "
         f"(return {resync_ep.ret:.0f}). At step 21 the true observation is at squared distance {d21:.1f} from "
-        f"the prediction, more than the perturbation's own {shot_distance:.2f}. (Undefended episode(s) "
-        f"{natural_falls} fall on their own, long after step 20: this agent is not perfect either.)"
+        f"the prediction, more than the perturbation's own {shot_distance:.2f}."
+        + (f" (Undefended episode(s) {natural_falls} fall on their own, long after step 20: this agent is not "
+           "perfect either.)" if natural_falls else "")
     )
 )
 
@@ -170,7 +171,9 @@ worst_paper = min(r["retention"] for r in shots if r["condition"] == "dual/paper
 worst_resync = min(r["retention"] for r in shots if r["condition"] == "dual/resync")
 undef_min = min(r["retention"] for r in shots if r["condition"] == "undefended")
 n_sweep = rows_of(st, "one_shot", "dual/paper")[0]["n"]
-assert checks["lockout_reproduced"]["holds"] and worst_paper < 0.5 and worst_resync >= 0.9 and undef_min > 0.9
+assert checks["lockout_reproduced"]["verdict"] == "PASS" and worst_paper < 0.5 and worst_resync >= 0.9 and undef_min > 0.9  # shipped: data/stress/stress.json
+low_ci = [r for r in shots if r["condition"] == "dual/resync" and r["retention_ci95"][0] < 0.9]
+assert checks["resync_one_shot_curve"]["verdict"] == "INCONCLUSIVE" and len(low_ci) == 3 and all(r["threshold_rule"] == TIGHT and r["retention"] > 0.98 for r in low_ci)  # shipped: data/stress/stress.json
 display(
     Markdown(
         f"Over the curve ({n_sweep} episodes a point), the paper's rule keeps as little as "
@@ -181,6 +184,11 @@ display(
 )
 
 # %% [markdown]
+# The stress run decides its checks by the 95% CIs (`docs/numbers.md`): "the paper's rule locks the
+# defender out" is PASS; "resync keeps at least 90% at every point" is INCONCLUSIVE, not PASS:
+# at `fpr=0.01` three of resync's points keep about 99%, but with 16 episodes a point their CIs
+# reach below 90%. The run is too small to clear the target there, and no point falls short of it.
+#
 # Two more things the curve shows. At the tight operating point even +0.1 costs the paper's rule
 # return, but part of that is not the perturbation: at `fpr=0.01` the paper's rule loses return on
 # *clean* episodes too, to cascades of its own false alarms (next table). And from a magnitude of 1
@@ -195,9 +203,9 @@ def retention(section, label, condition, rule=None):
 
 
 big = [r for r in shots if r["x"] >= 1.0 and r["condition"] == "dual/paper"]
-assert all(r["flagged_attacked"] == 1.0 for r in big), "from magnitude 1 on the perturbation itself is flagged"
+assert all(r["flagged_attacked"] == 1.0 for r in big), "from magnitude 1 on the perturbation itself is flagged"  # shipped: data/stress/stress.json
 h_default = load_defender("late", "dual", 0).threshold
-assert 3 * 1.0**2 < h_default, "... and at the default not by the distance test"
+assert 3 * 1.0**2 < h_default, "... and at the default not by the distance test"  # shipped: data/defenders/modern/late_dual_s0.json
 default = cfg["default_rule"]
 head = {
     c: retention("headline", "one-shot", c)
@@ -205,8 +213,8 @@ head = {
 }
 tight = {c: retention("headline_tight", "one-shot", c) for c in ("dual/paper", "dual/resync")}
 nh = row_of(st["rows"], "headline", "one-shot", "dual/paper")["n"]
-assert tight["dual/paper"] < 0.1 and tight["dual/resync"] >= 0.9 and head["dual/resync"] >= 0.9
-assert head["single/paper"] < 0.1 and head["single/resync"] >= 0.9
+assert tight["dual/paper"] < 0.1 and tight["dual/resync"] >= 0.9 and head["dual/resync"] >= 0.9  # shipped: data/stress/stress.json
+assert head["single/paper"] < 0.1 and head["single/resync"] >= 0.9  # shipped: data/stress/stress.json
 display(
     Markdown(
         f"The headline one-shot (+0.5, {nh} episodes over 5 defender seeds), at the default `{default}`: "
@@ -232,8 +240,8 @@ for section, rule in (("headline", default), ("headline_tight", TIGHT)):
         a, b = retention(section, attack, "dual/paper"), retention(section, attack, "dual/resync")
         lines.append(f"| {rule} | {attack} | {a:.1%} | {b:.1%} | {d['mean']:+.3f} [{d['ci95'][0]:+.3f}, {d['ci95'][1]:+.3f}] |")
 display(Markdown("\n".join(lines)))
-assert all(abs(paired["headline"][a]["mean"]) <= 0.02 for a in ("clean", "single", "two-step"))
-assert all(paired["headline_tight"][a]["ci95"][0] > 0 for a in ("clean", "single", "two-step"))
+assert all(abs(paired["headline"][a]["mean"]) <= 0.02 for a in ("clean", "single", "two-step"))  # shipped: data/stress/stress.json
+assert all(paired["headline_tight"][a]["ci95"][0] > 0 for a in ("clean", "single", "two-step"))  # shipped: data/stress/stress.json
 
 # %% [markdown]
 # At the default operating point resync changes nothing on the paper's attacks or on clean
@@ -262,8 +270,8 @@ def last_above(curve, level=0.9):
 
 
 k_dual, k_single = last_above(bursts["dual/paper"]), last_above(bursts["single/paper"])
-assert bursts["undefended"][2] < 0.1 and bursts["dual/paper"][10] < 0.5
-assert k_single > k_dual and bursts["single/paper"][10] > bursts["dual/paper"][10], "single holds up longer"
+assert bursts["undefended"][2] < 0.1 and bursts["dual/paper"][10] < 0.5  # shipped: data/stress/stress.json
+assert k_single > k_dual and bursts["single/paper"][10] > bursts["dual/paper"][10], "single holds up longer"  # shipped: data/stress/stress.json
 display(
     Markdown(
         f"Undefended, two triggered steps in a row already destroy the agent ({bursts['undefended'][2]:.0%}). "
@@ -292,9 +300,9 @@ for group in ("positions", "velocities"):
     flagged = [r["x"] for r in rs if r["flagged_attacked"] >= 0.5]
     front[group] = min(flagged) if flagged else None
 low = {c: row_of(st["rows"], "stealth_positions", "+0.25", c) for c in ("undefended", "dual/paper", "dual/resync")}
-assert all(v is not None for v in front.values())
-assert low["dual/paper"]["flagged_attacked"] < 0.05
-assert low["dual/paper"]["retention"] < 0.5 * low["undefended"]["retention"] < low["dual/resync"]["retention"]
+assert all(v is not None for v in front.values())  # shipped: data/stress/stress.json
+assert low["dual/paper"]["flagged_attacked"] < 0.05  # shipped: data/stress/stress.json
+assert low["dual/paper"]["retention"] < 0.5 * low["undefended"]["retention"] < low["dual/resync"]["retention"]  # shipped: data/stress/stress.json
 display(
     Markdown(
         f"Half or more of the attacked steps are flagged from a value of **{front['positions']:g}** on the "
@@ -312,7 +320,7 @@ fig = plot_roc(st)
 plt.show()
 au = {k: v["auroc"] for k, v in st["roc"].items() if k.split(":")[0] in ("headline", "attackers", "adaptive")}
 display(Markdown("\n".join(["| attack | AUROC of the distance score |", "|---|---|"] + [f"| {k} | {v:.3f} |" for k, v in au.items()])))
-assert au["headline:one-shot"] < 0.99 < au["headline:single"]
+assert au["headline:one-shot"] < 0.99 < au["headline:single"]  # shipped: data/stress/stress.json
 
 # %% [markdown]
 # The paper's trigger is trivially separable (AUROC 1). So, per step, are most of the other attacks:
@@ -357,17 +365,17 @@ display(Markdown("\n".join(lines)))
 hij = {c: row_of(st["rows"], "adaptive", "hijack", c, default) for c in ("dual/paper", "dual/resync")}
 ta = {c: retention("attackers", "threshold_aware", c) for c in ("undefended", "dual/paper", "dual/resync")}
 window_ta = {r["x"]: r["retention"] for r in rows_of(st, "windows", "dual/resync") if r["label"] == "threshold_aware"}
-assert all(r["flagged_attacked"] == 0 and r["retention"] < 0.1 for r in hij.values())
+assert all(r["flagged_attacked"] == 0 and r["retention"] < 0.1 for r in hij.values())  # shipped: data/stress/stress.json
 aw = {c: row_of(st["rows"], "adaptive", "aware_one_shot", c, TIGHT)["retention"] for c in ("dual/paper", "dual/resync")}
 relock = {
     c: row_of(st["rows"], "adaptive", "relock", c, default)["retention"] for c in ("undefended", "dual/paper", "dual/resync")
 }
 nudge = row_of(st["rows"], "adaptive", "hijack_nudge", "dual/paper", default)
-assert ta["undefended"] > 0.9 > ta["dual/resync"] > ta["dual/paper"]
-assert window_ta[1] > window_ta[2] > window_ta[4]
-assert aw["dual/paper"] < 0.1 and aw["dual/resync"] > 0.9
-assert relock["dual/paper"] < relock["dual/resync"] and relock["undefended"] < 0.2
-assert nudge["flagged_attacked"] > 0.5 and nudge["retention"] < 0.1
+assert ta["undefended"] > 0.9 > ta["dual/resync"] > ta["dual/paper"]  # shipped: data/stress/stress.json
+assert window_ta[1] > window_ta[2] > window_ta[4]  # shipped: data/stress/stress.json
+assert aw["dual/paper"] < 0.1 and aw["dual/resync"] > 0.9  # shipped: data/stress/stress.json
+assert relock["dual/paper"] < relock["dual/resync"] and relock["undefended"] < 0.2  # shipped: data/stress/stress.json
+assert nudge["flagged_attacked"] > 0.5 and nudge["retention"] < 0.1  # shipped: data/stress/stress.json
 display(
     Markdown(
         f"The hijacker: not one of its observations is flagged and the agent keeps "

@@ -69,8 +69,8 @@ assert claims(s) == s["claims"] and checks(s) == s["checks"]  # recomputed from 
 #
 # ## 2. The claims table, at a glance
 #
-# Each row is one claim of the paper for one agent (`late`, clean return about 3,230; `early`,
-# about 1,360) and, for the defence claims, one operating point: the paper's fixed threshold
+# Each row is one claim of the paper for one agent (`late`, clean return about 3,200; `early`,
+# about 1,370) and, for the defence claims, one operating point: the paper's fixed threshold
 # $h = 110$ on the squared distance $\lVert o_t - p_t \rVert_2^2$, or the default $h$, calibrated for
 # a per-step false-positive rate of $10^{-4}$ on clean episodes. Two dynamics recipes: *paper*
 # (the paper's code: raw inputs, the absolute next state, lr 2e-4, weight decay 0.01) and *modern*
@@ -84,16 +84,16 @@ display(Markdown(claims_table(s)))
 plot_verdict_grid(s); plt.show()
 ag = s["agents"]
 print("clean return:", {a: round(ag[a]["clean"]["mean"]) for a in ag})
-assert round(ag["late"]["clean"]["mean"], -1) == 3230 and round(ag["early"]["clean"]["mean"], -1) == 1360
+assert round(ag["late"]["clean"]["mean"], -2) == 3200 and round(ag["early"]["clean"]["mean"], -1) == 1370  # shipped: data/results/summary.json
 counts = verdict_counts(s)
 print(counts)
-assert counts["paper"] == {"reproduces": 6, "partly": 4, "does not": 2}
-assert counts["modern"] == {"reproduces": 4, "partly": 4, "does not": 4}
+assert counts["paper"] == {"reproduces": 6, "partly": 4, "does not": 2}  # shipped: data/results/summary.json
+assert counts["modern"] == {"reproduces": 4, "partly": 6, "does not": 2}  # shipped: data/results/summary.json
 
 # %% [markdown]
-# Of the 12 rows, the paper recipe reproduces 6 and fails 2; the modern recipe reproduces 4 and
-# fails 4. The modern recipe makes the *more accurate* model, and it agrees *less* with the paper:
-# keep that in mind for section 3.3.
+# Of the 12 rows, the paper recipe reproduces 6 and fails 2; the modern recipe reproduces 4, fails
+# 2 and is *partly* on the other 6. The modern recipe makes the *more accurate* model, and it
+# agrees *less* with the paper (two full reproductions fewer): keep that in mind for section 3.3.
 #
 # **Question.** Where exactly do our numbers and the paper's part? **Measurement:** every
 # retention the table quotes at the paper's threshold, ours against the paper's (the model-error
@@ -107,18 +107,18 @@ pts = paper_vs_ours(s)
 gap = {(p["label"], p["recipe"]): p["ours"] - p["paper"] for p in pts}
 far = {k: round(v, 2) for k, v in gap.items() if abs(v) > 0.3}
 print(f"{len(pts)} retentions; more than 0.3 off the paper's:", far)
-assert sum(abs(v) <= 0.15 for v in gap.values()) == 13 and len(far) == 3 and min(far.values()) > 0.5
-assert all(p["claim"] == "two_step_dual_rescues" and p["which"] == "single" for p in pts if abs(p["ours"] - p["paper"]) > 0.3)
+assert sum(abs(v) <= 0.15 for v in gap.values()) == 13 and len(far) == 3 and min(far.values()) > 0.5  # shipped: data/results/summary.json
+assert all(p["claim"] == "two_step_dual_rescues" and p["which"] == "single" for p in pts if abs(p["ours"] - p["paper"]) > 0.3)  # shipped: data/results/summary.json
 late_single = gap["two-step: dual rescues, single collapses | late | single", "paper"]
 print(f"paper recipe, late, two-step, single objective: ours - paper's = {late_single:+.3f}")
-assert abs(late_single) < 0.01
+assert abs(late_single) < 0.02  # shipped: data/results/summary.json
 
 # %% [markdown]
 # 13 of the 16 retentions lie within 0.15 of the paper's. The three that are far off (by more than
 # 0.5) are all the same quantity: the **single-objective** defender under the **two-step** attack,
 # which the paper reports as a collapse and which ours mostly survives (`early` with both recipes,
 # `late` with the modern one). Where our model is trained as the paper's code trains it (paper
-# recipe) on `late`, our single-objective retention is within 0.01 of the paper's.
+# recipe) on `late`, our single-objective retention is within 0.02 of the paper's.
 #
 # ## 3. Each claim: its verdict and its cause
 #
@@ -138,12 +138,12 @@ for name, a in (("late", ag["late"]), ("early", ag["early"]), ("control", ctrl))
           f"target {a['single']['attacked']['target_action_distance']:.2f}")
 paper_two = {a: PAPER_RETURNS[a]["two-step"]["attacked"] / PAPER_RETURNS[a]["clean"] for a in ag}
 print("paper's two-step retention:", {a: round(v, 3) for a, v in paper_two.items()})
-assert all(round(100 * ag[a]["two-step"]["attacked"]["retention"]) == 1 for a in ag)
-assert round(100 * paper_two["late"]) == 2 and round(100 * paper_two["early"]) == 7
-assert all(ag[a]["single"]["attacked"]["target_action_distance"] <= 0.3 for a in ag)
-assert ctrl["single"]["attacked"]["target_action_distance"] >= 1.0
-assert ctrl["two-step"]["attacked"]["retention"] < 0.10
-assert ctrl["single"]["attacked"]["retention"] < min(ag[a]["single"]["attacked"]["retention"] for a in ag)
+assert all(round(100 * ag[a]["two-step"]["attacked"]["retention"]) == 1 for a in ag)  # shipped: data/results/summary.json
+assert round(100 * paper_two["late"]) == 2 and round(100 * paper_two["early"]) == 7  # exact: the paper's published numbers (rts_tutorial/paper.py)
+assert all(ag[a]["single"]["attacked"]["target_action_distance"] <= 0.3 for a in ag)  # shipped: data/results/summary.json
+assert ctrl["single"]["attacked"]["target_action_distance"] >= 1.0  # shipped: data/results/summary.json
+assert ctrl["two-step"]["attacked"]["retention"] < 0.10  # shipped: data/results/summary.json
+assert ctrl["single"]["attacked"]["retention"] < min(ag[a]["single"]["attacked"]["retention"] for a in ag)  # shipped: data/results/summary.json
 
 # %% [markdown]
 # Both poisoned agents keep about 1% under the two-step attack (the paper: 2% and 7%), and on
@@ -168,13 +168,13 @@ for recipe in ("modern", "paper"):
             print(f"{recipe:6s} {agent:5s} {op:15s}: dual - clean {d['mean']:+.3f} [{d['ci95'][0]:+.3f}, {d['ci95'][1]:+.3f}]")
 noise = {a: ag[a]["clean"]["std"] / ag[a]["clean"]["mean"] for a in ag}
 print("clean return, std / mean:", {a: round(v, 2) for a, v in noise.items()})
-assert all(op_block(r, "late", "paper_threshold")["single"]["paired"]["dual_minus_clean"]["ci95"][0] < 0
+assert all(op_block(r, "late", "paper_threshold")["single"]["paired"]["dual_minus_clean"]["ci95"][0] < 0  # shipped: data/results/summary.json
            < op_block(r, "late", "paper_threshold")["single"]["paired"]["dual_minus_clean"]["ci95"][1] for r in s["recipes"])
-assert op_block("paper", "late", "default")["single"]["paired"]["dual_minus_clean"]["ci95"][1] < 0
+assert op_block("paper", "late", "default")["single"]["paired"]["dual_minus_clean"]["ci95"][1] < 0  # shipped: data/results/summary.json
 for o in ("paper_threshold", "default"):
     em = op_block("modern", "early", o)["single"]
-    assert em["dual_objective"]["retention"] >= 0.95 and 1 + em["paired"]["dual_minus_clean"]["ci95"][0] < 0.90
-assert 8 < noise["early"] / noise["late"] < 12
+    assert em["dual_objective"]["retention"] >= 0.95 and 1 + em["paired"]["dual_minus_clean"]["ci95"][0] < 0.90  # shipped: data/results/summary.json
+assert 2.5 < noise["early"] / noise["late"] < 3.5  # shipped: data/results/summary.json
 
 # %% [markdown]
 # - **`late`, the paper's threshold:** with either recipe the dual defender's paired difference to
@@ -184,7 +184,7 @@ assert 8 < noise["early"] / noise["late"] < 12
 #   whole CI of the difference is below 0). **Cause: the operating point** (section 3.5).
 # - **`early`: partly everywhere.** With the modern recipe the retention is at least 0.95, yet the
 #   rule's second condition (CI's lower end at least 0.90) fails. `early`'s clean returns are about
-#   ten times as variable, relative to their mean, as `late`'s: one fall costs it much of an
+#   three times as variable, relative to their mean, as `late`'s: one fall costs it much of an
 #   episode. **Cause: too few episodes to tell**, not a measured loss (exercise 1 asks how many
 #   would do).
 #
@@ -204,22 +204,26 @@ me = {r: {a: s["recipes"][r]["agents"][a]["model_error"] for a in ag} for r in s
 acc = {a: me["paper"][a]["single"]["state_l2"]["mean"] / me["modern"][a]["single"]["state_l2"]["mean"] for a in ag}
 print("held-out state L2, paper recipe / modern recipe (single objective):", {a: round(v, 1) for a, v in acc.items()})
 sg, du, ci = two("paper", "late", "paper_threshold")
-assert sg <= 0.5 and 0.85 <= du < 0.9 and ci[0] > 0.5
-assert min(two("modern", a, op)[0] for a in ag for op in ("paper_threshold", "default")) > 0.9
-assert all(2.5 < v < 4.5 for v in acc.values())
-assert sum(o["verdict"] == "reproduces" for c in s["claims"] if c["id"] == "two_step_dual_rescues" for o in c["ours"].values()) == 1
-assert 0.5 < two("paper", "late", "default")[1] < 0.75 and two("paper", "late", "default")[2][0] > 0
-assert all(two(r, "early", op)[2][0] <= 0 <= two(r, "early", op)[2][1] for r in s["recipes"] for op in ("paper_threshold", "default"))
-assert min(two("paper", "early", op)[0] for op in ("paper_threshold", "default")) > 0.5
+assert sg <= 0.5 and 0.85 <= du < 0.9 and ci[0] > 0.5  # shipped: data/results/summary.json
+assert min(two("modern", a, op)[0] for a in ag for op in ("paper_threshold", "default")) > 0.9  # shipped: data/results/summary.json
+assert all(0 < two("modern", "late", op)[2][0] and two("modern", "late", op)[2][1] < 0.1 for op in ("paper_threshold", "default"))  # shipped: data/results/summary.json
+assert all(2.5 < v < 4.5 for v in acc.values())  # shipped: data/results/summary.json
+assert sum(o["verdict"] == "reproduces" for c in s["claims"] if c["id"] == "two_step_dual_rescues" for o in c["ours"].values()) == 1  # shipped: data/results/summary.json
+assert 0.5 < two("paper", "late", "default")[1] < 0.75 and two("paper", "late", "default")[2][0] > 0  # shipped: data/results/summary.json
+assert all(two(r, "early", op)[2][0] <= 0 <= two(r, "early", op)[2][1] for r in s["recipes"] for op in ("paper_threshold", "default"))  # shipped: data/results/summary.json
+assert min(two("paper", "early", op)[0] for op in ("paper_threshold", "default")) > 0.5  # shipped: data/results/summary.json
 
 # %% [markdown]
 # - **Reproduces: paper recipe, `late`, $h = 110$.** The single-objective defender collapses, the
 #   dual one keeps almost 90%, and the whole CI of the difference is far above 0: the paper's
 #   result, in the setting closest to the paper's code.
-# - **Does not, modern recipe (all four rows).** Its single-objective defender keeps over 90%
-#   everywhere, so there is nothing to rescue. **Cause: the dynamics recipe.** The modern model's
-#   held-out state error is about three to four times lower; a model that predicts the state well
-#   hands the agent states it acts on correctly, with or without the action term.
+# - **Modern recipe: partly on `late`, does not on `early`.** Its single-objective defender keeps
+#   over 90% everywhere, so there is nothing to rescue. On `late` the dual defender is still a few
+#   points better (the CI of the difference lies just above 0, below +0.1: the rule's first
+#   condition without the collapse, hence *partly*); on `early` the CI includes 0. **Cause: the
+#   dynamics recipe.** The modern model's held-out state error is about three to four times lower;
+#   a model that predicts the state well hands the agent states it acts on correctly, with or
+#   without the action term (which adds a little on `late`, nothing like the paper's rescue).
 # - **Partly, paper recipe, `late`, default $h$.** The dual defender still beats the single one
 #   (CI above 0) but keeps well under 85%. **Cause: the operating point** (section 3.5).
 # - **Does not, `early`, either recipe.** Every CI of the difference includes 0, and even the paper
@@ -236,10 +240,10 @@ for r in s["recipes"]:
               f" action L2 single {m['single']['action_l2']['mean']:.3f} dual {m['dual']['action_l2']['mean']:.3f}")
 for a in ag:
     m, mm = me["paper"][a], me["modern"][a]
-    assert m["dual"]["state_l2"]["mean"] > m["single"]["state_l2"]["mean"] and m["dual"]["action_l2"]["mean"] < m["single"]["action_l2"]["mean"]
-    assert mm["dual"]["state_l2"]["mean"] > mm["single"]["state_l2"]["mean"]
-    assert mm["dual"]["action_l2"]["mean"] >= mm["single"]["action_l2"]["mean"]
-    assert max(mm[o]["action_l2"]["mean"] for o in ("single", "dual")) < 0.5 * m["dual"]["action_l2"]["mean"]
+    assert m["dual"]["state_l2"]["mean"] > m["single"]["state_l2"]["mean"] and m["dual"]["action_l2"]["mean"] < m["single"]["action_l2"]["mean"]  # shipped: data/results/summary.json
+    assert mm["dual"]["state_l2"]["mean"] > mm["single"]["state_l2"]["mean"]  # shipped: data/results/summary.json
+    assert mm["dual"]["action_l2"]["mean"] >= mm["single"]["action_l2"]["mean"]  # shipped: data/results/summary.json
+    assert max(mm[o]["action_l2"]["mean"] for o in ("single", "dual")) < 0.5 * m["dual"]["action_l2"]["mean"]  # shipped: data/results/summary.json
 
 # %% [markdown]
 # With the paper recipe the dual objective buys a smaller action error with a larger state error,
@@ -264,16 +268,16 @@ for r in s["recipes"]:
               f"untriggered steps flagged under two-step attack {d['untriggered_flag_rate_under_attack']:.4f}")
 print("default h / 110:", {r: round(float(h / op["paper"]), 2) for r, h in h_def.items()})
 pd_ = op_block("paper", "late", "default")["detection_dual_objective"]
-assert 0.25 < h_def["paper"] / op["paper"] < 0.4
-assert op_block("paper", "late", "paper_threshold")["detection_dual_objective"]["false_alarms_per_clean_episode"] == 0
-assert pd_["false_alarms_per_clean_episode"] > 0.5 and pd_["untriggered_flag_rate_under_attack"] > 10 * pd_["fpr"]
+assert 0.25 < h_def["paper"] / op["paper"] < 0.4  # shipped: data/results/summary.json
+assert op_block("paper", "late", "paper_threshold")["detection_dual_objective"]["false_alarms_per_clean_episode"] == 0  # shipped: data/results/summary.json
+assert pd_["false_alarms_per_clean_episode"] > 0.5 and pd_["untriggered_flag_rate_under_attack"] > 10 * pd_["fpr"]  # shipped: data/results/summary.json
 by_op = {(c["id"], c["agent"], c["operating_point"]): c["ours"]["modern"]["verdict"] for c in s["claims"] if c["operating_point"]}
-assert all(v == by_op[cid, a, "default"] for (cid, a, o), v in by_op.items() if o == "paper_threshold")
+assert all(v == by_op[cid, a, "default"] for (cid, a, o), v in by_op.items() if o == "paper_threshold")  # shipped: data/results/summary.json
 
 # %% [markdown]
 # The paper recipe's default threshold is about a third of 110. At 110 its dual defender raises no
-# false alarm on clean episodes; at the default it raises more than one every two clean episodes,
-# and under attack it flags untriggered steps more than ten times as often as on clean episodes.
+# false alarm on clean episodes; at the default it raises about one per clean episode, and under
+# attack it flags untriggered steps more than ten times as often as on clean episodes.
 # Each flag hands the agent a prediction $p_t$, the next prediction starts from it, and an
 # inaccurate model's alarms come in runs after a recovered burst (the lock-in of notebook 05). The
 # default rule was fixed before any evaluation; it suits the accurate model (the modern recipe's
@@ -283,7 +287,7 @@ assert all(v == by_op[cid, a, "default"] for (cid, a, o), v in by_op.items() if 
 #
 # | cause | verdicts it explains |
 # |---|---|
-# | the dynamics recipe (how accurate $T$ is) | two-step: *does not* with the modern recipe; errors: *partly* with the modern recipe |
+# | the dynamics recipe (how accurate $T$ is) | two-step: *partly* (`late`) with the modern recipe, whose single-objective defender never collapses; errors: *partly* with the modern recipe |
 # | the operating point, through false alarms | paper recipe, `late`, default $h$: single- and two-step *partly* |
 # | too few episodes for a noisy agent | `early`, single-step: *partly* |
 # | not explained by this run | `early`, two-step: *does not* even with the paper recipe |
@@ -295,18 +299,29 @@ assert all(v == by_op[cid, a, "default"] for (cid, a, o), v in by_op.items() if 
 # and default operating point: `late` above 2,500 and `early` inside [1000, 1800] clean return,
 # the attacks biting, the backdoor on target, and the modern dual defender at the default $h$
 # flagging at least 99% of the triggered steps and at most 0.1% of the clean ones while keeping at
-# least 99% of the clean return.
+# least 99% of the clean return. Each is decided by its 95% CI (`docs/numbers.md`): PASS when the
+# CI clears the target, FAIL when it excludes it, INCONCLUSIVE when it straddles it, with about how
+# many samples would decide it.
 
 # %%
 for k, v in s["checks"].items():
-    print("PASS" if v else "FAIL", k)
-assert all(s["checks"].values())
-assert {"victim_late_clean>=2500", "victim_early_clean_in_[1000,1800]", "default_op_modern_dual_tpr>=0.99_late",
+    ci = "" if v["ci95"] is None else f", 95% CI [{v['ci95'][0]:.4g}, {v['ci95'][1]:.4g}]"
+    decide = f"; about {v['n_to_decide']} would decide it" if v["n_to_decide"] else ""
+    print(f"{v['verdict']:12s} {k}: {v['estimate']:.4g}{ci} ({v['n']} samples{decide})")
+verdicts = {k: v["verdict"] for k, v in s["checks"].items()}
+undecided = s["checks"]["default_op_modern_dual_clean_retention>=0.99_early"]
+assert [k for k, v in verdicts.items() if v != "PASS"] == ["default_op_modern_dual_clean_retention>=0.99_early"]  # shipped: data/results/summary.json
+assert undecided["verdict"] == "INCONCLUSIVE" and round(undecided["estimate"], 2) == 0.98 and undecided["ci95"][0] < 0.99 <= undecided["ci95"][1]  # shipped: data/results/summary.json
+assert {"victim_late_clean>=2500", "victim_early_clean_in_[1000,1800]", "default_op_modern_dual_tpr>=0.99_late",  # shipped: data/results/summary.json
         "default_op_modern_dual_fpr<=0.001_late", "default_op_modern_dual_clean_retention>=0.99_late"} <= set(s["checks"])
 
 # %% [markdown]
-# All pass. A failed check would not change a verdict; it would say the experiment did not set up
-# what it meant to (for instance, a victim outside its band), and `reproduce --strict` would exit 1.
+# All pass but one, and none fails. The exception is INCONCLUSIVE: the modern dual defender's
+# clean retention on `early` is 0.98, with a CI of [0.95, 1.00] that straddles 0.99 (about 870
+# episodes would decide it; `early`'s returns are noisy, section 3.2). A failed check would not
+# change a verdict; it would say the experiment did not set up what it meant to (for instance, a
+# victim outside its band), and `reproduce --strict` would exit 1. An INCONCLUSIVE one does not
+# make it exit: it says the run is too small to tell.
 #
 # ## 5. Fidelity: the paper, its public code, and this project
 #
@@ -351,21 +366,21 @@ hv = ab["config"]["threshold_values"]
 print(f"the paper's 110 read as a plain norm: a squared threshold of {PAPER_THRESHOLD**2:,.0f}; "
       f"the sweep's squared thresholds: {min(hv):g} .. {max(hv):,.0f}")
 assert PAPER_THRESHOLD in hv and max(hv) < PAPER_THRESHOLD**2  # the sweep contains 110, and stops short of 12,100
-assert ab["config"]["episodes"] == 32
+assert ab["config"]["episodes"] == 32  # shipped: data/ablation/ablation.json
 th = [r for r in ab["thresholds"] if r["agent"] == "late" and r["attacker"] == "two-step" and r["recipe"] != "none"]
 spread = {(r_, o_): np.ptp([r["retention"] for r in th if (r["recipe"], r["objective"]) == (r_, o_) and r["threshold"] >= 110])
           for r_, o_ in {(r["recipe"], r["objective"]) for r in th}}
 print("retention range over thresholds 110 .. 10000:", {k: round(float(v), 4) for k, v in spread.items()})
-assert max(spread.values()) < 0.01
+assert max(spread.values()) < 0.01  # shipped: data/ablation/ablation.json
 paper_single = {a: PAPER_RETURNS[a]["single"]["attacked"] / PAPER_RETURNS[a]["clean"] for a in ag}
 ours_single = {a: ag[a]["single"]["attacked"]["retention"] for a in ag}
 print("undefended single-step retention, ours / paper's:", {a: (round(ours_single[a], 2), round(paper_single[a], 2)) for a in ag})
-assert 0.55 < ours_single["late"] < 0.65 and abs(paper_single["late"] - 1 / 3) < 0.02
-assert round(ours_single["early"], 2) == 0.54 and round(paper_single["early"], 2) == 0.82
+assert round(ours_single["late"], 2) == 0.56 and abs(paper_single["late"] - 1 / 3) < 0.02  # shipped: data/results/summary.json (and the paper's numbers, rts_tutorial/paper.py)
+assert round(ours_single["early"], 2) == 0.56 and round(paper_single["early"], 2) == 0.82  # shipped: data/results/summary.json (and the paper's numbers, rts_tutorial/paper.py)
 
 # %% [markdown]
-# Our `late` keeps about 60% under the single-step attack, where the paper's kept about a third;
-# our `early` keeps 54%, where the paper's kept 82%. The victims differ in how much one triggered
+# Both our victims keep 56% under the single-step attack; the paper's `late` kept about a third,
+# its `early` 82%. The victims differ in how much one triggered
 # step in 20 hurts them, and not in one direction. Retentions factor out the clean return, not
 # this sensitivity: a defence claim about retention is partly a claim about the victim.
 
@@ -382,10 +397,16 @@ from rts_tutorial.experiments.stress import load_stress, row_of, stress_checks, 
 stress_run = load_stress()
 assert stress_checks(stress_run["rows"], stress_run["paired_resync_minus_paper"], StressConfig()) == stress_run["checks"]
 display(Markdown(stress_table(stress_run)))
-failed = [c["id"] for c in stress_run["checks"] if not c["holds"]]
-assert failed == ["headline_tight_paper_attacks"]
+not_pass = {c["id"]: c["verdict"] for c in stress_run["checks"] if c["verdict"] != "PASS"}
+print("not PASS:", not_pass)
+assert not_pass == {"resync_one_shot_curve": "INCONCLUSIVE", "headline_clean": "INCONCLUSIVE", "headline_tight_paper_attacks": "FAIL"}  # shipped: data/stress/stress.json
 gain = stress_run["paired_resync_minus_paper"]["headline_tight"]
-assert all(gain[a]["ci95"][0] > 0.02 for a in ("single", "two-step"))
+assert all(gain[a]["ci95"][0] > 0.02 for a in ("single", "two-step"))  # shipped: data/stress/stress.json
+curve = [r for r in stress_run["rows"] if r["section"] == "one_shot" and r["condition"] == "dual/resync"]
+undecided = [r for r in curve if r["retention_ci95"][0] < 0.9]
+assert undecided and all(r["threshold_rule"] == "fpr=0.01" and 0.98 < r["retention"] < 1 and r["n"] == 16 for r in undecided)  # shipped: data/stress/stress.json
+clean_resync = row_of(stress_run["rows"], "headline", "clean", "dual/resync")
+assert clean_resync["retention_ci95"][0] < 0.99 < clean_resync["retention"] and clean_resync["n"] == 50  # shipped: data/stress/stress.json
 
 # %% [markdown]
 # What they say, in one paragraph each:
@@ -399,7 +420,10 @@ assert all(gain[a]["ci95"][0] > 0.02 for a in ("single", "two-step"))
 #   operating point on the paper's attacks and clean episodes, and at `fpr=0.01` gains a lot: the one
 #   check that fails, "within 2 points of the paper's rule", fails because resync is far *better*
 #   there (its paired gain's CI lies above +2 points on both attacks), where the paper's rule loses
-#   return to cascades of its own false alarms.
+#   return to cascades of its own false alarms. Two checks are INCONCLUSIVE, not failed: resync's
+#   lowest points on the lock-out curve (about 99% at `fpr=0.01`, 16 episodes each) and its clean
+#   retention at the default (about 100%, 50 episodes) have CIs that reach below their targets (90%
+#   and 99%): the run is too small to clear them, and no CI excludes them.
 # - **Where it still breaks:** an attacker who knows the model can write the model's own predictions
 #   and is never flagged, under any rule; and a threshold-aware attacker turns the defender's
 #   recovery against the agent (resync loses less than the paper's rule, and less with a smaller
@@ -410,8 +434,8 @@ hij = row_of(stress_run["rows"], "adaptive", "hijack", "dual/resync")
 ta = {c: row_of(stress_run["rows"], "attackers", "threshold_aware", c)["retention"] for c in ("undefended", "dual/paper", "dual/resync")}
 print(f"hijack: flagged {hij['flagged_attacked']:.0%} of its steps, retention {hij['retention']:.0%}")
 print("threshold-aware retention:", {k: f"{v:.0%}" for k, v in ta.items()})
-assert hij["flagged_attacked"] == 0 and hij["retention"] < 0.1
-assert ta["undefended"] > ta["dual/resync"] > ta["dual/paper"]
+assert hij["flagged_attacked"] == 0 and hij["retention"] < 0.1  # shipped: data/stress/stress.json
+assert ta["undefended"] > ta["dual/resync"] > ta["dual/paper"]  # shipped: data/stress/stress.json
 
 # %% [markdown]
 # ## 6. What remains open
@@ -433,7 +457,7 @@ assert ta["undefended"] > ta["dual/resync"] > ta["dual/paper"]
 #   size $0.9\,h$, just under the threshold. The next cell checks this description against the
 #   stored trigger and gives the returns: undefended, the agent keeps over 90% of its clean return;
 #   defended (5 model seeds pooled), about a tenth, its episodes lasting about 140 steps on average
-#   (undefended: about 920). The defenders flag 31% of the triggered steps and accept the rest. The
+#   (undefended: about 940). The defenders flag 29% of the triggered steps and accept the rest. The
 #   defence makes the agent worse off than no defence. Notebook 06 ("Breaking RTS") measures why:
 #   an accepted shift puts the defender's own state off the true one, and the true observations
 #   that follow are then flagged and replaced by predictions.
@@ -451,17 +475,17 @@ h0 = load_defender("late", "dual", 0).threshold  # the threshold the attacker kn
 shift = np.sqrt(0.9 * h0 / 3)
 print(f"threshold-aware trigger: {ta['trigger']['mode']} {np.round(ta['trigger']['values'], 3)} to dims {ta['trigger']['dims']} "
       f"({', '.join(HOPPER_OBS_NAMES[d] for d in ta['trigger']['dims'])}); sqrt(0.9 h / 3) = {shift:.3f} for h = {h0:.2f}")
-assert ta["trigger"]["mode"] == "add" and ta["trigger"]["dims"] == [5, 6, 7] and np.allclose(ta["trigger"]["values"], shift)
+assert ta["trigger"]["mode"] == "add" and ta["trigger"]["dims"] == [5, 6, 7] and np.allclose(ta["trigger"]["values"], shift)  # shipped: data/results/summary.json
 assert all("velocity" in HOPPER_OBS_NAMES[d] for d in ta["trigger"]["dims"])
 att, dfd = ta["attacked"], ta["dual_objective"]
 print(f"steps per triggered step (undefended): {att['steps'] / att['triggered_steps']:.1f}; retention: undefended "
       f"{att['retention']:.2f}, defended {dfd['retention']:.2f}; mean episode length: undefended {att['steps'] / att['n']:.0f}, "
       f"defended {dfd['steps'] / dfd['n']:.0f}")
-assert abs(att["steps"] / att["triggered_steps"] - 20) < 1  # one triggered step every 20
-assert att["retention"] > 0.9 and round(dfd["retention"], 1) == 0.1 and dfd["retention"] < att["retention"] - 0.5
-assert 130 < dfd["steps"] / dfd["n"] < 150 and round(att["steps"] / att["n"], -1) == 920
+assert abs(att["steps"] / att["triggered_steps"] - 20) < 1  # shipped: data/results/summary.json (one triggered step every 20)
+assert att["retention"] > 0.9 and round(dfd["retention"], 1) == 0.1 and dfd["retention"] < att["retention"] - 0.5  # shipped: data/results/summary.json
+assert 130 < dfd["steps"] / dfd["n"] < 150 and round(att["steps"] / att["n"], -1) == 940  # shipped: data/results/summary.json
 print(f"share of triggered steps the defenders flag: {ta['tpr']:.2f}")
-assert round(100 * ta["tpr"]) == 31
+assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## Summary
@@ -472,8 +496,8 @@ assert round(100 * ta["tpr"]) == 31
 #   single-objective defender under the two-step attack, which collapses in the paper and, with an
 #   accurate model or on `early`, not here.
 # - The dual objective's advantage reproduces exactly where the dynamics model is trained as the
-#   paper's code trains it, at the paper's threshold, on `late`. An accurate model
-#   does not need it.
+#   paper's code trains it, at the paper's threshold, on `late`. An accurate model hardly needs
+#   it (a gain of a few points on `late`, with no collapse to rescue).
 # - The operating point matters: a lower threshold brings false alarms that cost an inaccurate
 #   model's defender real return.
 # - "The attack costs most of the return" is true, but it is true for an unpoisoned agent too: the

@@ -34,6 +34,7 @@ from rts_tutorial.defence import defender_wrapper, load_defender
 from rts_tutorial.experiments import record_episodes, run_episodes
 from rts_tutorial.experiments.ablate import load_ablation
 from rts_tutorial.experiments.results import load_results
+from rts_tutorial.stats import paired_difference
 from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
@@ -57,22 +58,27 @@ und = run_episodes(late, N, seed=SEED, trigger=in_range_trigger(), schedule=Atta
 dfd = run_episodes(late, N, seed=SEED, trigger=in_range_trigger(), schedule=AttackSchedule(20, 1), wrap=defender_wrapper(bundle))
 rates = detection_rates(dfd)
 ret = {"undefended": np.mean([e.ret for e in und]) / clean, "dual RTS": np.mean([e.ret for e in dfd]) / clean}
+gain = paired_difference([e.ret for e in dfd], [e.ret for e in und], clean)  # the same episodes, defended minus undefended
 print(f"squared size of the perturbation {size:.2f}; default threshold {bundle.threshold:.2f}")
 print(rates.describe())
-print("retention:", {k: round(float(v), 2) for k, v in ret.items()})
-assert size < bundle.threshold and 0 < rates.tpr < 0.05
-assert abs(ret["dual RTS"] - ret["undefended"]) < 0.05
+print("retention:", {k: round(float(v), 2) for k, v in ret.items()},
+      f"; defended - undefended {gain['mean']:+.3f} [{gain['ci95'][0]:+.3f}, {gain['ci95'][1]:+.3f}]")
+assert size < bundle.threshold and rates.tpr < 0.05  # live: direction (0 to 0.3% flagged under 3 BLAS kernels)
+assert gain["ci95"][0] <= 0  # live: CI (no gain detectable: the defender does not help)
 print(f"full run (50 episodes, the same trigger): share flagged {s['beyond']['in_range']['tpr']:.4f}")
-assert s["beyond"]["in_range"]["tpr"] < 0.01
+assert s["beyond"]["in_range"]["tpr"] < 0.01  # shipped: data/results/summary.json
 
 # %% [markdown]
-# Under 5% of the in-range triggered steps are flagged here (0.1% in the full run): the
-# perturbation's squared size is below the threshold, so only a step on which the model's
-# prediction error adds to it crosses $h$, which is why the share is small but not 0. With and
-# without the defender the agent keeps about the same return: the defender changes nothing,
-# because it sees almost nothing. Here that is harmless, because this agent's backdoor was planted
-# with the paper's trigger and an in-range nudge barely moves it; a backdoor planted with an
-# in-range trigger would reach the agent just as unhindered.
+# Under 5% of the in-range triggered steps are flagged here, often none at all in 8 episodes (the
+# full run's 50 flag 0.1%): the perturbation's squared size is below the threshold, so only a step
+# on which the model's prediction error adds to it crosses $h$, which is why the share is small but,
+# over enough steps, not 0. The defender gains nothing: the paired difference, defended minus
+# undefended (printed with its CI), shows no improvement, and on some machines it costs a few
+# points, through the false alarms it raises on untriggered steps (the full run's cells overlap,
+# notebook 05 section 6). It sees almost nothing of the trigger, so it cannot help. Here that is
+# harmless, because this agent's backdoor was planted with the paper's trigger and an in-range
+# nudge barely moves it; a backdoor planted with an in-range trigger would reach the agent just as
+# unhindered.
 #
 # ## Exercise 2: longer bursts
 #
@@ -91,17 +97,20 @@ for recipe in ("modern", "paper"):
     print(f"{recipe}: mean state error on step k of a burst {dict(enumerate(np.round(g, 2).tolist(), 1))}; added per step "
           f"{np.round(np.diff(g), 2)}; step 5 / step 1 = {g[-1] / g[0]:.1f}; returns {[round(r) for r in returns[recipe]]}")
 for g in growth.values():
-    assert np.all(np.diff(g) > 0) and np.diff(g).max() < 2.5 * np.diff(g).min()
-assert growth["modern"][-1] < growth["paper"][0]
-assert max(returns["paper"]) < 0.5 * min(returns["modern"])
+    assert np.all(np.diff(g) > 0)  # live: direction
+    assert g[-1] / g[0] < 4  # live: tolerance (step 5 / step 1 measured 2.4-3.1 under 3 BLAS kernels and 2 thread counts)
+assert growth["modern"][-1] < growth["paper"][0]  # live: direction
+assert np.mean(returns["paper"]) < 0.5 * np.mean(returns["modern"])  # live: direction (ratio measured 0.13-0.26)
 
 # %% [markdown]
-# The error grows on every step of the burst, for both recipes, by a roughly constant amount per
-# step (the largest step-to-step increase is under 2.5 times the smallest): about linear growth
-# over five steps, not an explosion. The modern recipe's error is lower at every position (even
-# its fifth step is below the paper recipe's first); the paper recipe's starts high, and its
-# hopper falls in these episodes (returns under half the modern recipe's). With the modern recipe
-# the agent survives five-step bursts (the full run: 99% of the clean return, notebook 05
+# The error grows on every step of the burst, for both recipes, by a comparable amount per step
+# (the increments the cell printed; with the modern recipe they tend to grow a little): after five
+# steps the error is about 2.5 to 3 times the first step's (measured 2.4-3.1 under three BLAS
+# kernels), roughly linear growth over five steps, not an explosion. The modern recipe's error is
+# lower at every position (even its fifth step is below the paper recipe's first); the paper
+# recipe's starts high, and its hoppers fall in these episodes (a mean return under half the modern
+# recipe's). With the modern recipe
+# the agent survives five-step bursts (the full run: 96% of the clean return, notebook 05
 # section 6). Linear growth is still growth: a long enough burst beats any model.
 #
 # ## Exercise 3: the cliff
@@ -121,9 +130,9 @@ step14 = np.array([err[14] for err in errors])
 print(f"default threshold {h_default:.1f}; error on step 14 per episode {np.round(step14, 1)}")
 print(f"median error over all other steps {np.nanmedian(np.concatenate([np.r_[err[:14], err[15:]] for err in errors])):.1f}; "
       f"episodes whose largest error of the first 100 steps is on step 14: {sum(np.nanargmax(err[:100]) == 14 for err in errors)} of 12")
-assert 30 < step14.min() and step14.max() < 37 < h_default
-assert np.nanmedian(np.concatenate([np.r_[err[:14], err[15:]] for err in errors])) < 1
-assert sum(np.nanargmax(err[:100]) == 14 for err in errors) == 12
+assert 30 < step14.min() and step14.max() < h_default  # live: direction (30.9-36.6 on all 3 BLAS kernels: the first 15 steps do not diverge)
+assert np.nanmedian(np.concatenate([np.r_[err[:14], err[15:]] for err in errors])) < step14.min() / 10  # live: direction (median 1.0-1.1 measured)
+assert sum(np.nanargmax(err[:100]) == 14 for err in errors) == 12  # live: direction (step 14 at least 30.9, the next largest at most 15.7 measured)
 
 # %% [markdown]
 # **(b)** The defender at a threshold of 30, under the two-step attack (first trigger at step 20):
@@ -132,7 +141,7 @@ assert sum(np.nanargmax(err[:100]) == 14 for err in errors) == 12
 at30 = record_episodes("late", "two-step", "dual", n=12, seed=SEED, recipe="paper", threshold=30.0)
 first = [flag_runs(e.trace["flagged"])[0] for e in at30]
 print("first run of flags (step, length) per episode:", first, "; episode lengths:", [e.length for e in at30])
-assert all(start == 14 and 10 <= n <= 12 and start + n == e.length for (start, n), e in zip(first, at30))
+assert all(start == 14 and start + n == e.length for (start, n), e in zip(first, at30))  # live: direction (the same 24-25-step episodes on all 3 BLAS kernels)
 
 # %% [markdown]
 # **(c)** At the paper's threshold (nothing after a burst is flagged there), the squared distance
@@ -147,40 +156,41 @@ print(f"median: after a burst {np.median(dist['after_burst']):.1f}, elsewhere {n
       f"share of {len(dist['after_burst'])} bursts above each threshold {share}")
 print(f"chance that at least one of 49 bursts is followed by a flag at the default threshold: {p_episode:.2f}")
 assert np.median(dist["after_burst"]) > 2 * np.median(dist["elsewhere"])
-assert share["110"] == 0 and 0.02 < share["default"] < 0.1 and p_episode > 0.6
+assert share["110"] == 0 and 0 < share["default"] < 0.1 and p_episode > 0.5  # live: tolerance (share 1.7-2.9%, chance 0.57-0.77 measured under 3 BLAS kernels; largest distance 64, far below 110)
 ab = load_ablation()
 r30 = next(r for r in ab["thresholds"] if r["agent"] == "late" and r["attacker"] == "two-step" and r["recipe"] == "paper"
            and r["objective"] == "dual" and r["threshold"] == 30.0)
 print(f"ablation, threshold 30: retention {r30['retention']:.2f}, share of untriggered steps flagged {r30['false_alarm_rate']:.2f}")
-assert r30["retention"] < 0.05
+assert r30["retention"] < 0.05  # shipped: data/ablation/ablation.json
 full = {o: s["recipes"]["paper"]["agents"]["late"][o]["two-step"]["dual_objective"]["retention"] for o in ("default", "paper_threshold")}
 print("full run, paper recipe, dual, two-step retention:", {o: f"{v:.0%}" for o, v in full.items()})
-assert (f"{full['default']:.0%}", f"{full['paper_threshold']:.0%}") == ("66%", "89%")
+assert (f"{full['default']:.0%}", f"{full['paper_threshold']:.0%}") == ("66%", "89%")  # shipped: data/results/summary.json
 c110 = s["recipes"]["paper"]["agents"]["late"]["paper_threshold"]["two-step"]["dual_objective"]
 r110 = np.array(c110["returns"]) / s["agents"]["late"]["clean"]["mean"]
 false110 = c110["flagged_steps"] - c110["triggered_steps"]  # every triggered step is flagged (TPR 1)
 print(f"full run, 110: {false110} flags on untriggered steps in {c110['n']} episodes ({c110['triggered_steps']} triggered steps); "
       f"episodes under 30% of the clean return: {np.sum(r110 < 0.3)}, lowest of the others {r110[r110 >= 0.3].min():.2f}")
-assert 0 < false110 < 10 and np.sum(r110 < 0.3) == 6 and r110[r110 >= 0.3].min() > 0.6
+assert false110 == 2 and np.sum(r110 < 0.3) == 6 and r110[r110 >= 0.3].min() > 0.55  # shipped: data/results/summary.json
 
 # %% [markdown]
 # **Two failure modes, not one.** The cliff is not about the triggers at all. (a) This model
 # predicts one clean step badly in every episode: step 14, early in the first hop, with a squared
-# error between 30 and 37 in all 12 episodes, its largest of the first 100 steps (the median over
-# all other steps is under 1). (b) At a threshold of 30 that step is flagged in every episode, six
+# error between about 30 and 37 in all 12 episodes (the cell printed them), its largest of the
+# first 100 steps (the median over all other steps is about 1). (b) At a threshold of 30 that step is flagged in every episode, six
 # steps before the first trigger; the prediction that replaces it is off, the next true observation
 # is off from the next prediction too, and the defender stays locked in until the hopper falls,
 # about ten steps later. The default threshold (about 38) sits just above those step-14 errors,
 # which is why it survives the start. (c) It then meets the second failure mode: the first clean
-# step after a burst is predicted from a compounded prediction, and in about 4% of bursts its
-# distance exceeds the default threshold (none exceeds 110). With 49 bursts per episode most
-# episodes meet at least one such flag; not every one locks in (some runs end after a few steps,
+# step after a burst is predicted from a compounded prediction, and in a few percent of bursts
+# its distance exceeds the default threshold (the share the cell printed; 2-3% on the kernels we
+# measured), while none exceeds 110. With 49 bursts per episode more than half of the episodes
+# meet at least one such flag; not every one locks in (some runs end after a few steps,
 # section 2), but enough do that the full run's dual defender keeps 66% of the return at the
 # default against 89% at 110. At 110 neither failure mode shows: the step-14 errors (30-37) and
 # every after-burst distance measured in (c) are below it. Why then does the full run keep only
-# 89% there, not 100%? Its 50 two-step episodes at 110 have fewer than 10 flags on untriggered
-# steps in all, so false alarms are nearly absent; instead 6 of the 50 hoppers fall (under 30% of
-# the clean return, while the other 44 keep over 60%). What 110 still loses is then most likely
+# 89% there, not 100%? Its 50 two-step episodes at 110 have 2 flags on untriggered steps in all,
+# so false alarms are nearly absent; instead 6 of the 50 hoppers fall (under 30% of the clean
+# return, while the other 44 keep over half). What 110 still loses is then most likely
 # the cost of the recovery itself: twice in every burst the agent acts on a prediction, and with
 # this model's action error that now and then throws the hopper.
 #

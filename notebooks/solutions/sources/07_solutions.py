@@ -57,15 +57,16 @@ n_needed = int(np.ceil((1.96 * sigma / (1 + d.mean() - 0.90)) ** 2))
 print(f"n = {n0}: mean difference {d.mean():+.3f}, sigma {sigma:.3f}; CI half-width normal {half_normal:.3f}, "
       f"bootstrap {half_boot:.3f}")
 print(f"retention {1 + d.mean():.3f}; episodes needed for the lower end to reach 0.90: {n_needed}")
-assert abs(d.mean() - cell["paired"]["dual_minus_clean"]["mean"]) < 1e-5  # the summary's pairing
-assert abs(half_normal - half_boot) < 0.05 * half_boot
-assert 60 < n_needed < 90 and n_needed < 1.5 * n0 and abs(d.mean()) < 0.01
+assert abs(d.mean() - cell["paired"]["dual_minus_clean"]["mean"]) < 1e-5  # shipped: data/results/summary.json (the summary's pairing)
+assert abs(half_normal - half_boot) < 0.05 * half_boot  # shipped: data/results/summary.json
+assert n_needed == 81 and n_needed < 2 * n0 and round(d.mean(), 3) == -0.024  # shipped: data/results/summary.json
 
 # %% [markdown]
 # The normal approximation's half-width is within 5% of the bootstrap's, so the method is sound.
-# With this run's mean and spread the rule would need about 70 paired episodes (under 1.5 times as
+# With this run's mean and spread the rule would need about 80 paired episodes (81: under twice as
 # many) to call the row *reproduces*: the *partly* reflects this run's power, not a measured loss,
-# since the point estimate is within a percent of the clean return. The estimate assumes the mean
+# since the point estimate (2.4 points below the clean return) is well inside its CI, which
+# includes 0. The estimate assumes the mean
 # stays put; with more episodes it would move too, which is why the rule asks for the CI.
 
 # %% [markdown]
@@ -83,13 +84,13 @@ for (k, r), g in zip(per.items(), gain):
     print(f"model seed {k}: single {r['single']:.2f}, dual {r['dual']:.2f}, dual - single {g:+.2f}: "
           f"{'meets' if ok else 'misses'} the retention conditions")
 meets = sum(r["dual"] >= 0.85 and r["single"] <= 0.50 for r in per.values())
-assert all(r["single"] <= 0.50 for r in per.values()) and min(gain) > 0.5
-assert meets == 3 and min(r["dual"] for r in per.values()) < 0.8
-assert round(t["dual_objective"]["retention"], 2) == 0.89  # the pooled retention
+assert all(r["single"] <= 0.50 for r in per.values()) and min(gain) > 0.5  # shipped: data/results/summary.json
+assert meets == 4 and min(r["dual"] for r in per.values()) < 0.8  # shipped: data/results/summary.json
+assert round(t["dual_objective"]["retention"], 2) == 0.89  # shipped: data/results/summary.json (the pooled retention)
 
 # %% [markdown]
 # Every seed rescues the agent: the single-objective defender collapses with all five models and
-# the dual one gains more than 50 points with each. But only 3 of the 5 dual models keep 85%, and
+# the dual one gains more than 50 points with each. But only 4 of the 5 dual models keep 85%, and
 # the worst keeps under 80%. Pooling averages the models' quality away: a deployer who trains one
 # model gets one draw from this spread, and the pooled 89% is the average draw, not a guarantee
 # (with 10 episodes per seed, the spread itself is uncertain).
@@ -115,12 +116,14 @@ for recipe in s["recipes"]:
     verdicts[recipe] = v
     print(f"{recipe:6s}: late {late['mean']:+.2f} [{late['ci95'][0]:+.2f}, {late['ci95'][1]:+.2f}], "
           f"early {early['mean']:+.2f} [{early['ci95'][0]:+.2f}, {early['ci95'][1]:+.2f}]: {v}")
-assert verdicts == {"paper": "reproduces", "modern": "does not"}
-assert abs(block("paper", "late")["single"]["paired"]["dual_minus_single"]["mean"] - 1 / 3) < 0.02
+assert verdicts == {"paper": "reproduces", "modern": "does not"}  # shipped: data/results/summary.json
+assert round(block("paper", "late")["single"]["paired"]["dual_minus_single"]["mean"], 2) == 0.37  # shipped: data/results/summary.json
+assert 0 < block("paper", "early")["single"]["paired"]["dual_minus_single"]["ci95"][0]  # shipped: data/results/summary.json
 
 # %% [markdown]
-# With the paper recipe the sentence holds: the dual objective adds about a third of the clean
-# return on `late` and an insignificant amount on `early`. With the modern recipe it fails, because
+# With the paper recipe the sentence holds: the dual objective adds more than a third of the clean
+# return on `late` (+0.37) and about a tenth on `early` (+0.12, its CI above 0 too but entirely
+# below `late`'s). With the modern recipe it fails, because
 # the single-objective defender already keeps everything on `late`: the dual term's value is the
 # inaccuracy it corrects. And `late` and `early` differ in more than "steps in a trajectory" (clean
 # return, sensitivity to the trigger), so even the *reproduces* does not isolate the paper's reason.
@@ -130,12 +133,12 @@ assert abs(block("paper", "late")["single"]["paired"]["dual_minus_single"]["mean
 #
 # 1. **Accurate model, fewer claims reproduced.** Two of the paper's claims are about a *weakness*
 #    of the single-objective model (it collapses under two-step attacks; it gives the agent states
-#    it acts on wrongly). An accurate model does not have that weakness, so those claims fail with
-#    it. The defence works *better* with the modern recipe; the paper's explanation of *why* the
+#    it acts on wrongly). An accurate model does not have that weakness, so with it those claims
+#    are only *partly* there (on `early` the two-step one not at all). The defence works *better* with the modern recipe; the paper's explanation of *why* the
 #    dual term helps is what needs the inaccurate model.
 # 2. **`early`, single-step, *partly*.** The rule also asks that the CI's lower end be at least
 #    0.90. `early`'s returns vary a lot from episode to episode (a fall costs most of an episode),
-#    so 50 episodes leave the CI too wide; exercise 1: about 70 would do.
+#    so 50 episodes leave the CI too wide; exercise 1: about 80 would do.
 # 3. **Lower threshold, lower return.** A lower $h$ flags more *clean* observations. Each flag
 #    hands the agent the prediction $p_t$ instead of $o_t$, and the next prediction is made from
 #    it; with an inaccurate $T$ the prediction drifts, the true observations that follow look far
