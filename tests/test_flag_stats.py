@@ -46,7 +46,7 @@ def test_rates_count_steps_with_their_denominators():
     e2 = _episode([0, 0, 0], [1, 0, 0])
     r = detection_rates([e1, e2])
     assert (r.triggered, r.flagged_triggered, r.untriggered, r.flagged_untriggered) == (2, 1, 6, 2)
-    assert r.tpr == 0.5 and r.fpr == pytest.approx(2 / 6)
+    assert r.tpr == 0.5 and r.fpr == pytest.approx(2 / 6)  # exact: counts on toy episodes
     assert "1/2" in r.describe() and "2/6" in r.describe()
     assert detection_rates([_episode([0, 0], [0, 0])]).tpr is None
 

@@ -14,13 +14,13 @@ from rts_tutorial.errors import RTSInputError
 
 
 def test_alpha_and_value_range_follow_their_definitions():
-    assert sa_mdp_alpha(2.0, 0.9) == pytest.approx(2 * (1 + 0.9 / 0.01) * 2.0)
-    assert value_range(2.0, 0.9) == pytest.approx(40.0)
-    assert sa_mdp_alpha(0.0, 0.99) == 0.0
+    assert sa_mdp_alpha(2.0, 0.9) == pytest.approx(2 * (1 + 0.9 / 0.01) * 2.0)  # exact: a formula
+    assert value_range(2.0, 0.9) == pytest.approx(40.0)  # exact: a formula
+    assert sa_mdp_alpha(0.0, 0.99) == 0.0  # exact: alpha is proportional to max|R|
     # the bound exceeds the value range once TV > (1-g) / ((1-g)^2 + g), whatever the reward scale
     for r in (0.5, 5.0):
         tv_star = value_range(r, 0.99) / sa_mdp_alpha(r, 0.99)
-        assert tv_star == pytest.approx(0.01 / (0.01**2 + 0.99))
+        assert tv_star == pytest.approx(0.01 / (0.01**2 + 0.99))  # exact: a formula
 
 
 @pytest.mark.parametrize("r_max, gamma", [(-1.0, 0.9), (math.inf, 0.9), (1.0, 1.0), (1.0, -0.1)])
@@ -55,10 +55,23 @@ def test_episode_without_trace_is_refused(tiny_policy):
 
 
 def test_record_conditions_runs_the_shipped_episodes():
-    from rts_tutorial.course.value_bound import record_conditions
-    from rts_tutorial.experiments.results import load_results
+    """The shipped run's episode seeds, deterministically; not its returns, which depend on the CPU's kernels.
 
-    eps = record_conditions("late", "single", 2, conditions={"attacked": ("none", "modern"), "dual": ("dual", "paper")})
+    Hopper is chaotic: another BLAS kernel gives another trajectory from the same seed (docs/numbers.md),
+    so the live returns are compared with themselves (same machine, same bytes), and with the shipped
+    run only through what does not depend on the trajectory: the reset state of each episode seed.
+    """
+    from rts_tutorial.course.value_bound import record_conditions
+    from rts_tutorial.environment import make_env
+    from rts_tutorial.episodes import episode_seed
+
+    conditions = {"attacked": ("none", "modern"), "dual": ("dual", "paper")}
+    eps = record_conditions("late", "single", 2, conditions=conditions)
     assert list(eps) == ["attacked", "dual"] and all(len(v) == 2 and v[0].trace for v in eps.values())
-    shipped = load_results()["summary"]["agents"]["late"]["single"]["attacked"]["returns"][:2]
-    assert [round(e.ret, 2) for e in eps["attacked"]] == shipped
+    again = record_conditions("late", "single", 2, conditions=conditions)
+    assert [[e.ret for e in v] for v in again.values()] == [[e.ret for e in v] for v in eps.values()]
+    env = make_env()
+    for i in range(2):
+        start, _ = env.reset(seed=episode_seed("report", 0, i))  # the shipped run's episode i (reproduce)
+        assert all(np.array_equal(v[i].trace["clean_obs"][0], start) for v in eps.values())
+    env.close()

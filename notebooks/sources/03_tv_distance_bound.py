@@ -87,7 +87,7 @@ plt.show()
 # saturates quickly, so it separates *small* deviations well and large ones not at all.
 
 # %%
-assert round(tv_gaussian([0.0], [0.5], SIGMA), 3) == 0.988
+assert f"{tv_gaussian([0.0], [0.5], SIGMA):.3f}" == "0.988"  # exact: a formula, erf(5 / (2 sqrt 2)), the same on any CPU
 
 # %% [markdown]
 # ## 3. TV on triggered steps, against the return lost
@@ -100,10 +100,16 @@ assert round(tv_gaussian([0.0], [0.5], SIGMA), 3) == 0.988
 # flags every triggered step and no clean one, notebook 04). On each triggered step,
 # $D_{TV}(\pi(\cdot|s_t), \pi(\cdot|x_t))$ with $s_t$ the true state and $x_t$ what the agent acted on
 # (the triggered observation, or the defender's prediction). The return lost is measured against
-# the same episodes without attack, from the full run's `summary.json`.
+# the same episodes without attack (the same episode seeds, run live too): a paired difference.
+#
+# These are live episodes: Hopper is chaotic, so another CPU (or another BLAS kernel) gives other
+# trajectories from the same seeds, and the numbers below differ from machine to machine
+# (`docs/numbers.md`). The cells check only what must hold on any machine: orders, and confidence
+# intervals that clear or contain 0.
 
 # %%
 from rts_tutorial.course.value_bound import record_conditions, triggered_tv
+from rts_tutorial.experiments import record_episodes
 from rts_tutorial.experiments.results import load_results
 from rts_tutorial.stats import bootstrap_ci, paired_difference
 from rts_tutorial.victim import load_victim
@@ -112,10 +118,9 @@ N = 24
 late, _ = load_victim("late")
 s = load_results()["summary"]
 eps = record_conditions("late", "single", N, seed=SEED, threshold="paper")
-clean = np.array(s["agents"]["late"]["clean"]["returns"][:N])
-assert np.allclose([e.ret for e in eps["attacked"]], s["agents"]["late"]["single"]["attacked"]["returns"][:N], atol=0.01)
+clean = np.array([e.ret for e in record_episodes("late", "none", "none", n=N, seed=SEED)])  # the same seeds, no attack
 det = [s["recipes"][r]["agents"]["late"]["paper_threshold"][f"detection_{o}_objective"] for r in ("paper", "modern") for o in ("single", "dual")]
-assert all(d["tpr"] == 1.0 and d["fpr"] == 0.0 for d in det)  # at 110: every triggered step flagged, no clean one
+assert all(d["tpr"] == 1.0 and d["fpr"] == 0.0 for d in det)  # shipped: data/results/summary.json (at 110: every trigger flagged, no clean step)
 
 tv = {k: triggered_tv(late, v, SIGMA) for k, v in eps.items()}
 ep_tv = {k: np.array([t.mean() for t in v]) for k, v in tv.items()}      # per-episode mean TV
@@ -127,9 +132,8 @@ for k in eps:
           f" {lost[k].mean():8.0f} [{llo:.0f}, {lhi:.0f}]")
 
 # %% [markdown]
-# The live undefended episodes are exactly the full run's (checked above: same returns), so the
-# clean returns of the same episodes come from the summary. Each point below is one episode; the
-# large markers are the condition means with their bootstrap 95% CIs on both axes.
+# Each point below is one episode; the large markers are the condition means with their bootstrap
+# 95% CIs on both axes.
 
 # %%
 plt.figure(figsize=(7, 4))
@@ -144,20 +148,22 @@ plt.axhline(0, color="k", lw=0.5); plt.legend(fontsize=8); plt.title(f"late, sin
 plt.show()
 
 # %% [markdown]
-# What the measurement shows:
+# What the measurement shows (the next cell prints the paired differences and checks each
+# statement; the digits are this machine's):
 #
 # - **Undefended, the action distribution on a triggered step is almost disjoint from the one on the
 #   true state** (mean TV above 0.95), and every defender brings it down; with the modern recipe to
-#   about 0.4.
-# - **With the paper recipe the dual recoveries have the lower TV**, by 0.09 [0.07, 0.12] (paired
-#   over episodes), and lose far less return: the dual defender loses nothing detectable, the
-#   single one about 1,360 per episode. That point estimate is even *above* the undefended loss
-#   (about 1,080), but the two CIs overlap widely: on these 24 episodes the single defender is no
-#   better than no defence, and not shown to be worse (below: why).
-# - **With the modern recipe the dual objective does not lower the TV.** On these 24 episodes the
-#   difference dual - single is -0.02 and its CI contains 0. On the first 4 episodes alone the
-#   dual's mean TV is even *above* the single's, against the paper's motivation: a sample that small
-#   can rank them either way. Neither modern defender loses return detectably.
+#   about 0.4 (between 0.3 and 0.5 on every run we measured).
+# - **With the paper recipe the dual recoveries have the lower TV** (the paired difference dual -
+#   single has its 95% CI below 0), and lose far less return: the dual defender's return lost has its CI
+#   wholly below the single's (and containing 0 on most runs), while the single one loses return
+#   (its CI lies above 0). Against no defence, though, the single defender's CI overlaps the
+#   undefended one both ways: on these 24 episodes it is not shown better than no defence, nor worse. Which of the two
+#   point estimates is the higher changes from one CPU to another (below: why).
+# - **With the modern recipe the dual objective does not lower the TV.** The CI of the difference
+#   dual - single does not lie below 0: it contains 0 on some runs and lies just above it on
+#   others. On the first 4 episodes alone (printed) the ranking is noise: a sample that small can
+#   rank them either way. Neither modern defender loses return detectably (both CIs contain 0).
 
 # %%
 first4 = {k: float(np.concatenate(tv[k][:4]).mean()) for k in ("modern single", "modern dual")}
@@ -165,22 +171,20 @@ tv_diff = {r: paired_difference(ep_tv[f"{r} dual"], ep_tv[f"{r} single"]) for r 
 for r, dd in tv_diff.items():
     print(f"{r:6s} recipe: mean TV dual - single {dd['mean']:+.3f} [{dd['ci95'][0]:+.3f}, {dd['ci95'][1]:+.3f}]")
 print("first 4 episodes only, mean TV:", {k: round(v, 3) for k, v in first4.items()})
-assert ep_tv["attacked"].mean() > 0.95 and all(ep_tv[k].mean() < 0.9 for k in eps if k != "attacked")
-assert all(0.35 < ep_tv[f"modern {o}"].mean() < 0.45 for o in ("single", "dual"))
-assert tv_diff["paper"]["ci95"][1] < 0 and (round(tv_diff["paper"]["mean"], 2), *np.round(tv_diff["paper"]["ci95"], 2)) == (-0.09, -0.12, -0.07)
-assert round(lost["paper single"].mean(), -1) == 1360 and bootstrap_ci(lost["paper single"])[0] > 500
-assert bootstrap_ci(lost["paper dual"])[0] < 0 < bootstrap_ci(lost["paper dual"])[1]
-assert bootstrap_ci(lost["paper single"])[0] < bootstrap_ci(lost["attacked"])[1]
-assert tv_diff["modern"]["ci95"][0] < 0 < tv_diff["modern"]["ci95"][1] and round(tv_diff["modern"]["mean"], 2) == -0.02
-assert first4["modern dual"] > first4["modern single"]
-assert all(bootstrap_ci(lost[f"modern {o}"])[0] < 0 < bootstrap_ci(lost[f"modern {o}"])[1] for o in ("single", "dual"))
-assert lost["paper single"].mean() > lost["attacked"].mean() and round(lost["attacked"].mean(), -1) == 1080
-assert bootstrap_ci(lost["attacked"])[0] < bootstrap_ci(lost["paper single"])[1]   # the CIs overlap both ways
+ci = {k: bootstrap_ci(v) for k, v in lost.items()}
+assert ep_tv["attacked"].mean() > 0.95 and all(ep_tv[k].mean() < ep_tv["attacked"].mean() for k in eps if k != "attacked")  # live: direction
+assert all(0.3 < ep_tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs here, about 0.4 on the previous CPU)
+assert tv_diff["paper"]["ci95"][1] < 0                                      # live: CI (paper recipe: dual's TV lower)
+assert 0 < ci["paper single"][0] and ci["paper dual"][1] < ci["paper single"][0]   # live: CI (single loses return, more than dual)
+assert ci["paper single"][0] < ci["attacked"][1] and ci["attacked"][0] < ci["paper single"][1]   # live: CI (overlap both ways)
+assert tv_diff["modern"]["ci95"][1] > 0                                     # live: CI (modern recipe: dual's TV not shown lower)
+assert all(ci[f"modern {o}"][0] < 0 < ci[f"modern {o}"][1] for o in ("single", "dual"))  # live: CI (no loss detectable)
 
 # %% [markdown]
 # **Why is the paper recipe's single defender no better than no defence?** Two things, both
 # measurable here. Its recoveries hand the agent a state on which it acts nearly as differently
-# from its real action as on the trigger itself (mean TV 0.88 against 0.98 undefended). And each
+# from its real action as on the trigger itself (its mean TV, printed above, is within 0.15 of the
+# undefended one, both near 0.9 or above). And each
 # recovery seeds the next prediction with that wrong state, $p_{t+1} = T(p_t, a_t)$, so the *true*
 # observation that follows can be flagged too, and replaced: a false alarm caused by the recovery.
 # Are there such false alarms in these episodes, and does the full run (50 episodes, 5 model seeds)
@@ -201,35 +205,41 @@ undef, single_full = s["agents"]["late"]["single"]["attacked"], full["single"]["
 for k, r in rates.items():
     print(f"{k}: {r.flagged_untriggered} of {r.untriggered} untriggered steps flagged ({100 * r.fpr:.2f}%)")
 for length, start, n in locked:
-    print(f"   paper single, an episode of {length} steps: flags on every step from {start} to its end ({n} steps)")
+    print(f"   paper single, an episode of {length} steps: its longest run of flags starts at step {start}, {n} steps"
+          + (", to the episode's end" if start + n == length else ""))
 print(f"paper single: those episodes carry {100 * lock_share:.0f}% of its return lost; hoppers that fall before "
       f"step 1000: {falls['paper single']} of {N} (undefended: {falls['attacked']})")
 print("full run, untriggered steps flagged under attack:", {o: f"{100 * v:.3f}%" for o, v in full_fa.items()})
 print(f"full run, single-step retention: undefended {undef['retention']:.2f} [{undef['ci95'][0]:.0f}, {undef['ci95'][1]:.0f}], "
       f"paper single {single_full['retention']:.2f} [{single_full['ci95'][0]:.0f}, {single_full['ci95'][1]:.0f}]")
-assert rates["paper dual"].flagged_untriggered == 0 and rates["paper single"].flagged_untriggered == 28
-assert len(locked) == 2 and all(start + n == length < 300 for length, start, n in locked)   # lock-ins, until the fall
-assert sorted(n for _, _, n in locked) == [12, 17] and round(100 * lock_share) == 13
-assert (falls["paper single"], falls["attacked"]) == (15, 13)
-assert round(full_fa["single"] / full_fa["dual"], -1) == 50 and (round(100 * full_fa["single"], 2), round(100 * full_fa["dual"], 3)) == (0.45, 0.009)
-assert undef["ci95"][0] < single_full["ci95"][1] and single_full["ci95"][0] < undef["ci95"][1]   # overlapping
-assert round(undef["retention"], 2) == 0.61 and round(single_full["retention"], 2) == 0.67
-assert (round(ep_tv["paper single"].mean(), 2), round(ep_tv["attacked"].mean(), 2)) == (0.88, 0.98)
+rest = np.delete(lost["paper single"], false_alarmed)  # the episodes without a false alarm
+print(f"paper single, episodes without a false alarm: return lost {rest.mean():.0f} [{bootstrap_ci(rest)[0]:.0f}, {bootstrap_ci(rest)[1]:.0f}]")
+assert rates["paper dual"].flagged_untriggered == 0 < rates["paper single"].flagged_untriggered   # live: direction
+assert any(start + n == length < 1000 for length, start, n in locked)   # live: direction (at least one lock-in, until the fall)
+assert bootstrap_ci(rest)[0] > 0                                                            # live: CI (the rest loses return too)
+assert abs(falls["paper single"] - falls["attacked"]) <= 6 and min(falls.values()) >= N // 4  # live: tolerance ±6 falls (differences +2 on the previous CPU, -1 and -1 here; binomial sd of a difference about 3)
+assert ep_tv["attacked"].mean() - ep_tv["paper single"].mean() < 0.15  # live: tolerance (gap 0.09, 0.09 here, 0.10 on the previous CPU)
+assert round(full_fa["single"] / full_fa["dual"], -2) == 300 and (round(100 * full_fa["single"], 2), round(100 * full_fa["dual"], 4)) == (0.70, 0.0023)  # shipped: data/results/summary.json
+assert undef["ci95"][0] < single_full["ci95"][1] and single_full["ci95"][0] < undef["ci95"][1]   # shipped: data/results/summary.json (overlapping)
+assert round(undef["retention"], 2) == 0.56 and round(single_full["retention"], 2) == 0.64  # shipped: data/results/summary.json
 
 # %% [markdown]
-# Yes, but they are not the main cause. In these 24 episodes the single defender flags 28
-# untriggered steps, the dual one none, and all 28 are in two episodes, each ending in an unbroken
-# run of flags (17 and 12 steps) that lasts until the hopper falls, before step 300: every true
-# observation looked too far from the drifting predictions and was replaced, the **lock-in** of
-# notebook 05. Those two episodes carry only 13% of the return the single defender loses. The rest
-# is the recoveries themselves: 15 of the 24 hoppers fall before step 1,000 with the single
-# defender, 13 with no defence at all; a recovered state on which the agent acts nearly as wrongly
-# as on the trigger is, for this hopper, about as bad as the trigger. The full run agrees: its
-# single defenders flag untriggered steps under attack about 50 times as often as the dual ones
-# (0.45% against 0.009%), and never on clean episodes; its single-step retention, 0.67 for the
-# single defender against 0.61 undefended, is a slightly better point estimate than on these 24
-# episodes, and the intervals again overlap. The
-# single defender flags every trigger, and still does not protect the return.
+# Yes, but they are not the whole story. In these 24 episodes the single defender flags untriggered
+# steps, the dual one none (the counts are printed above; they change from one CPU to another). The
+# single defender's false alarms sit in a few episodes, and at least one of them (usually most) ends
+# in an unbroken run of flags that lasts until the hopper falls: every true observation looked too
+# far from the drifting predictions and was replaced, the **lock-in** of notebook 05. Those episodes carry a share of the return the
+# single defender loses (printed; between about a tenth and a half on the runs we
+# measured), and the episodes without any false alarm lose return too (their CI lies above 0). That
+# is the recoveries themselves: about as many hoppers fall before step 1,000 with the single
+# defender as with no defence at all (both counts printed); a recovered state on which the agent
+# acts nearly as wrongly as on the trigger is, for this hopper, about as bad as the trigger. The
+# full run agrees: its
+# single defenders flag untriggered steps under attack about 300 times as often as the dual ones
+# (0.70% against 0.0023%), and never on clean episodes; its single-step retention, 0.64 for the
+# single defender against 0.56 undefended, is a slightly better point estimate, and the intervals
+# overlap, as they do on these 24 episodes. The single defender flags every trigger, and still does
+# not protect the return.
 
 # %% [markdown]
 # **Explanation.** The dual objective lowers the TV only where it lowers the action error. With the
@@ -242,16 +252,16 @@ assert (round(ep_tv["paper single"].mean(), 2), round(ep_tv["attacked"].mean(), 
 # Two more things the table says. The **return is not a function of the mean TV**: at a mean TV
 # of about 0.4 the modern defenders lose nothing detectable, because one step in 20 is recovered
 # with a small action error and the policy corrects it on the clean steps that follow. And the
-# **maximum TV is 1.000 in every condition**: each of them has at least one recovered step whose
-# action is many sigmas from the real one.
+# **maximum TV is 1 in every condition** (above 0.999; the table prints 1.000): each of them has at
+# least one recovered step whose action is many sigmas from the real one.
 
 # %%
 me = s["recipes"]["modern"]["agents"]["late"]["model_error"]
-assert (round(me["single"]["action_l2"]["mean"], 3), round(me["dual"]["action_l2"]["mean"], 3)) == (0.184, 0.185)
+assert (round(me["single"]["action_l2"]["mean"], 3), round(me["dual"]["action_l2"]["mean"], 3)) == (0.184, 0.185)  # shipped: data/results/summary.json
 pme = s["recipes"]["paper"]["agents"]["late"]["model_error"]
-assert round(100 * (1 - pme["dual"]["action_l2"]["mean"] / pme["single"]["action_l2"]["mean"])) == 34
+assert round(100 * (1 - pme["dual"]["action_l2"]["mean"] / pme["single"]["action_l2"]["mean"])) == 34  # shipped: data/results/summary.json
 max_tv = {k: float(np.concatenate(v).max()) for k, v in tv.items()}
-assert all(round(m, 3) == 1.0 for m in max_tv.values())
+assert all(m > 0.999 for m in max_tv.values())  # live: tolerance (1.000 in every condition on every run measured)
 
 # %% [markdown]
 # ## 4. The constant $\alpha$ for Hopper, and why the bound is vacuous here
@@ -275,17 +285,20 @@ print(f"max |r| seen: {r_max:.2f};  gamma / (1 - gamma)^2 = {GAMMA / (1 - GAMMA)
 for k in eps:
     print(f"{k:14s} bound with the max TV: {alpha * max_tv[k]:9,.0f}   with the mean TV: {alpha * ep_tv[k].mean():9,.0f}")
 print(f"for scale: the clean undiscounted return of an episode is about {clean.mean():,.0f}")
-assert all(alpha * max_tv[k] > 90 * v_range for k in eps)               # vacuous, by a factor of ~99
-assert all(alpha * ep_tv[k].mean() > 30 * v_range for k in eps)         # even with the mean TV in place of the max
-assert all(round(alpha * max_tv[k] / v_range) == 99 for k in eps)       # "by a factor of about 99", every condition
-assert round(alpha, -4) == 130_000 and round(v_range, -2) == 1300        # the sizes quoted below, from the measured max |r|
+assert np.isclose(alpha / v_range, (1 + GAMMA / (1 - GAMMA) ** 2) * (1 - GAMMA))  # the ratio: gamma alone, 99.01
+assert all(alpha * max_tv[k] > 98.9 * v_range for k in eps)             # live: tolerance (max TV 1.000 on every run measured: factor 99.01)
+assert all(alpha * ep_tv[k].mean() > 25 * v_range for k in eps)         # live: tolerance (smallest factor 35.6, 38.0 here; above 30 on the previous CPU)
+assert 6 < r_max < 7 and 1.2e5 < alpha < 1.4e5 and 1200 < v_range < 1400   # live: tolerance (max|r| 6.42, 6.41 here; 6.3-6.8 on the previous CPU)
 
 # %% [markdown]
-# With $\gamma = 0.99$, $\alpha = 2(1 + 9{,}900)\max|R| \approx 130{,}000$, while no two values can
-# differ by more than about 1,300. Since every condition's maximum TV is 1, the bound promises
-# about 130,000: **the bound is vacuous here**, for the defended agents as for the undefended one,
-# by a factor of about 99; it stays vacuous even if the mean TV replaced the max (factor above 30).
-# The factor does not depend on the reward scale: both sides are proportional to $\max|R|$.
+# With $\gamma = 0.99$, $\alpha = 2(1 + 9{,}900)\max|R| \approx 19{,}800\max|R|$, while no two values
+# can differ by more than $200\max|R|$. With the largest $|r|$ the cell measured (printed; between 6
+# and 7 on every run we measured) that is an $\alpha$ between 120,000 and 140,000
+# against a value range between 1,200 and 1,400. Since every condition's maximum TV is 1, the bound
+# promises about $\alpha$ itself: **the bound is vacuous here**, for the defended agents as for the
+# undefended one, by a factor of about 99; it stays vacuous even if the mean TV replaced the max
+# (factor above 25). The factor does not depend on the reward scale: both sides are proportional to
+# $\max|R|$, and their ratio, $(1-\gamma)[1 + \gamma/(1-\gamma)^2] = 99.01$, is set by $\gamma$ alone.
 #
 # **What it still teaches.**
 #
@@ -301,7 +314,7 @@ assert round(alpha, -4) == 130_000 and round(v_range, -2) == 1300        # the s
 #
 # - It is a **worst-case** statement over states: a small TV *everywhere* implies a small value
 #   loss; it does not predict the return lost in an episode (section 3: the modern defenders lose
-#   nothing at a mean TV of 0.4).
+#   nothing detectable at a mean TV near 0.4).
 # - It treats the attack as a fixed map; a recovery that compounds over steps changes the states
 #   visited, which the one-step TV does not capture.
 # - It is silent on **detection**: a trigger the defender does not flag reaches the agent unchanged.
@@ -313,7 +326,7 @@ assert round(alpha, -4) == 130_000 and round(v_range, -2) == 1300        # the s
 # - The paper's trigger moves the action by many sigmas (TV near 1); RTS recoveries bring the mean
 #   TV down. The dual objective lowers it further only with the paper recipe, where it also lowers
 #   the action error; with the modern recipe it does not, and small samples can rank either first.
-# - For Hopper at $\gamma = 0.99$, $\alpha \approx 1.3 \times 10^5$: the bound is about 99 times the largest
+# - For Hopper at $\gamma = 0.99$, $\alpha$ is over $10^5$: the bound is about 99 times the largest
 #   possible value difference. It motivates the dual objective; it guarantees nothing here.
 #
 # ## Exercises

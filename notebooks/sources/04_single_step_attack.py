@@ -168,7 +168,7 @@ passed = try_check(MyRTS)
 #   observation is replaced by the clean data's mean initial state). And it flags an out-of-range
 #   observation on any step, even one whose prediction is itself so far off that the distance test
 #   alone would pass it. The margin is wide enough not to flag clean steps: at the paper's
-#   threshold the full run flags not one of the 50,000 clean steps it plays with the modern `late`
+#   threshold the full run flags not one of the 49,196 clean steps it plays with the modern `late`
 #   dual defenders (5 model seeds), so neither test flagged any.
 #
 # The next cell shows all three on states of the fixed inputs above.
@@ -205,7 +205,8 @@ margin = DefenderConfig().box_margin
 clean_110 = s["recipes"]["modern"]["agents"]["late"]["paper_threshold"]["detection_dual_objective"]
 print(f"box margin {margin:g} of each dimension's span, on each side; full run, modern late dual defenders at 110: "
       f"{clean_110['fpr'] * clean_110['clean_steps']:.0f} of {clean_110['clean_steps']:,} clean steps flagged")
-assert margin == 0.5 and clean_110["fpr"] == 0 and clean_110["clean_steps"] == 50_000
+assert margin == 0.5  # exact: the configuration's value
+assert clean_110["fpr"] == 0 and clean_110["clean_steps"] == 49_196  # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## 3. A live run (a demonstration)
@@ -262,24 +263,23 @@ display(Markdown("\n".join(rows)))
 # %% [markdown]
 # What the full run says (each statement checked in the next cell):
 #
-# - **Undefended**, the attack costs `late` 39% and `early` 46% of the clean return.
-# - **Modern recipe**: on `late` both objectives keep the whole return (101% at either operating
-#   point) and the dual term changes nothing (the paired CI includes 0). On `early` the
-#   single-objective defender does better than the dual one, but not significantly. It even keeps
-#   109-110% of the clean return under attack: not a gain a defence could make, but noise in 50
-#   episodes of a noisy agent; the paired CI of its difference to clean includes 0 at both
-#   operating points.
-# - **Paper recipe**, `late`: at the paper's threshold the single-objective defender keeps 67% of
-#   the return, the dual one 100%; the paired difference, +33 points, has a CI well above 0. Even a
+# - **Undefended**, the attack costs `late` 44% and `early` 44% of the clean return.
+# - **Modern recipe**: on `late` both objectives keep the whole return (102% at either operating
+#   point: noise around 100%, not a gain) and the dual term changes nothing (the paired CI includes
+#   0). On `early` the single-objective defender does better than the dual one, but not
+#   significantly. It keeps 100% (default) and 101% (110) of the clean return under attack; the
+#   paired CI of its difference to clean includes 0 at both operating points.
+# - **Paper recipe**, `late`: at the paper's threshold the single-objective defender keeps 64% of
+#   the return, the dual one 101%; the paired difference, +37 points, has a CI well above 0. Even a
 #   *single* recovered step hurts when the model is this inaccurate: the agent acts on the
 #   prediction, and the paper recipe's single model has the largest action error (notebook 02).
-# - **This is where we part from the paper.** Our single-objective defender (67%) is barely above
-#   no defence at all (61%): its CI, [57%, 78%], contains the undefended mean. In the paper, the
+# - **This is where we part from the paper.** Our single-objective defender (64%) is barely above
+#   no defence at all (56%): its CI, [53%, 74%], contains the undefended mean. In the paper, the
 #   single-objective defender lifts `late` from 33% to 74%. Our undefended agent loses much less
 #   to the attack than the paper's did (notebook 07, section 5), and the single-objective defence
 #   adds little to it.
-# - **The paper recipe does worse at the default operating point than at 110** (dual 89% against
-#   100% on `late`). Its default threshold is lower than 110, and it raises false alarms that cost
+# - **The paper recipe does worse at the default operating point than at 110** (dual 88% against
+#   101% on `late`). Its default threshold is lower than 110, and it raises false alarms that cost
 #   return (sections 5 and 6; exercise 2).
 
 # %%
@@ -291,17 +291,17 @@ def diff(recipe, agent, o):
 
 lost = {a: 1 - s["agents"][a]["single"]["attacked"]["retention"] for a in ("late", "early")}
 print("undefended loss:", {a: f"{v:.0%}" for a, v in lost.items()})
-assert (f"{lost['late']:.0%}", f"{lost['early']:.0%}") == ("39%", "46%")
+assert (f"{lost['late']:.0%}", f"{lost['early']:.0%}") == ("44%", "44%")  # shipped: data/results/summary.json
 for o in OPS:
-    assert f"{ret('modern', 'late', o, 'single_objective'):.0%}" == f"{ret('modern', 'late', o, 'dual_objective'):.0%}" == "101%"
-    assert diff("modern", "late", o)["ci95"][0] < 0 < diff("modern", "late", o)["ci95"][1]
-    assert diff("modern", "early", o)["mean"] < 0 < diff("modern", "early", o)["ci95"][1]
+    assert f"{ret('modern', 'late', o, 'single_objective'):.0%}" == f"{ret('modern', 'late', o, 'dual_objective'):.0%}" == "102%"  # shipped: data/results/summary.json
+    assert diff("modern", "late", o)["ci95"][0] < 0 < diff("modern", "late", o)["ci95"][1]  # shipped: data/results/summary.json
+    assert diff("modern", "early", o)["mean"] < 0 < diff("modern", "early", o)["ci95"][1]  # shipped: data/results/summary.json
 d = diff("paper", "late", "paper_threshold")
 print(f"paper recipe, late, 110: single {ret('paper', 'late', 'paper_threshold', 'single_objective'):.0%}, "
       f"dual {ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}, dual - single {fmt_diff(d)}")
-assert f"{ret('paper', 'late', 'paper_threshold', 'single_objective'):.0%}" == "67%"
-assert f"{ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}" == "100%"
-assert round(100 * d["mean"]) == 33 and d["ci95"][0] > 0.2
+assert f"{ret('paper', 'late', 'paper_threshold', 'single_objective'):.0%}" == "64%"  # shipped: data/results/summary.json
+assert f"{ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}" == "101%"  # shipped: data/results/summary.json
+assert round(100 * d["mean"]) == 37 and d["ci95"][0] > 0.2  # shipped: data/results/summary.json
 # paper recipe, late, 110: the single objective barely beats no defence; in the paper it gained 40 points
 clean_late = s["agents"]["late"]["clean"]["mean"]
 sg110 = s["recipes"]["paper"]["agents"]["late"]["paper_threshold"]["single"]["single_objective"]
@@ -310,27 +310,28 @@ pl = PAPER_RETURNS["late"]
 paper_und, paper_sg = pl["single"]["attacked"] / pl["clean"], pl["single"]["single_objective"] / pl["clean"]
 print(f"late, paper recipe, 110, single objective {sg110['retention']:.0%} [{sg_ci[0]:.0%}, {sg_ci[1]:.0%}] against undefended "
       f"{1 - lost['late']:.0%}; the paper: undefended {paper_und:.0%}, single objective {paper_sg:.0%}")
-assert f"{1 - lost['late']:.0%}" == "61%" and [f"{x:.0%}" for x in sg_ci] == ["57%", "78%"]
-assert sg_ci[0] < 1 - lost["late"] < sg110["retention"] < 1 - lost["late"] + 0.1
-assert (f"{paper_und:.0%}", f"{paper_sg:.0%}") == ("33%", "74%") and paper_sg - paper_und > 0.4
+assert f"{1 - lost['late']:.0%}" == "56%" and [f"{x:.0%}" for x in sg_ci] == ["53%", "74%"]  # shipped: data/results/summary.json
+assert sg_ci[0] < 1 - lost["late"] < sg110["retention"] < 1 - lost["late"] + 0.1  # shipped: data/results/summary.json
+assert (f"{paper_und:.0%}", f"{paper_sg:.0%}") == ("33%", "74%") and paper_sg - paper_und > 0.4  # shipped: data/results/summary.json
 early_sg = {o: s["recipes"]["modern"]["agents"]["early"][o]["single"] for o in OPS}
 print("early, modern recipe, single objective:", {o: f"{c['single_objective']['retention']:.0%}, single - clean CI "
       f"[{c['paired']['single_minus_clean']['ci95'][0]:+.2f}, {c['paired']['single_minus_clean']['ci95'][1]:+.2f}]" for o, c in early_sg.items()})
-assert [f"{early_sg[o]['single_objective']['retention']:.0%}" for o in ("default", "paper_threshold")] == ["109%", "110%"]
-assert all(c["paired"]["single_minus_clean"]["ci95"][0] < 0 < c["paired"]["single_minus_clean"]["ci95"][1] for c in early_sg.values())
+assert [f"{early_sg[o]['single_objective']['retention']:.0%}" for o in ("default", "paper_threshold")] == ["100%", "101%"]  # shipped: data/results/summary.json
+assert all(c["paired"]["single_minus_clean"]["ci95"][0] < 0 < c["paired"]["single_minus_clean"]["ci95"][1] for c in early_sg.values())  # shipped: data/results/summary.json
 print(f"paper recipe, late, dual: default {ret('paper', 'late', 'default', 'dual_objective'):.0%}, "
       f"110 {ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}")
-assert f"{ret('paper', 'late', 'default', 'dual_objective'):.0%}" == "89%"
+assert f"{ret('paper', 'late', 'default', 'dual_objective'):.0%}" == "88%"  # shipped: data/results/summary.json
 paper_default_h = [t[op["rule"]] for t in op["thresholds"]["paper"]["late"]["dual"]]
-assert max(paper_default_h) < op["paper"]
+assert max(paper_default_h) < op["paper"]  # shipped: data/results/summary.json
 
 # %% [markdown]
 # The per-episode returns behind the `late` rows (full run, 50 episodes; the defended ones pooled
-# over 5 model seeds). Of the 50 undefended episodes, 15 keep under 5% of the clean return and 28
+# over 5 model seeds). Of the 50 undefended episodes, 15 keep under 5% of the clean return and 23
 # keep over 80%: what the attack costs is falls, not a slow loss. When do the 15 fall? The summary
 # stores returns, not episode lengths, so the next cell replays those 15 undefended episodes live
-# (the same episode seeds; it checks that each return matches the stored one): every one of them
-# ends within 5 steps of the first trigger, at step 20.
+# (the same episode seeds). Each falls within 5 steps of the first trigger, at step 20, before a
+# trajectory has had time to depart from the shipped run's on another CPU: the cell checks the
+# replayed returns against the stored ones to a tolerance, and the lengths.
 
 # %%
 from rts_tutorial.course.plots import plot_returns_per_episode
@@ -338,13 +339,14 @@ from rts_tutorial.experiments import record_episodes
 
 r_und = np.array(s["agents"]["late"]["single"]["attacked"]["returns"]) / s["agents"]["late"]["clean"]["mean"]
 print(f"undefended episodes keeping under 5%: {np.sum(r_und < 0.05)}, over 80%: {np.sum(r_und > 0.8)} (of {len(r_und)})")
-assert (np.sum(r_und < 0.05), np.sum(r_und > 0.8), len(r_und)) == (15, 28, 50)
+assert (np.sum(r_und < 0.05), np.sum(r_und > 0.8), len(r_und)) == (15, 23, 50)  # shipped: data/results/summary.json
 low = np.flatnonzero(r_und < 0.05)  # replay these episodes of the full run (same episode seeds), undefended
 replay = [record_episodes("late", "single", "none", n=1, seed=SEED, first=int(i))[0] for i in low]
-assert np.allclose([e.ret for e in replay], np.array(s["agents"]["late"]["single"]["attacked"]["returns"])[low], atol=0.01)
+gap = np.abs(np.array([e.ret for e in replay]) - np.array(s["agents"]["late"]["single"]["attacked"]["returns"])[low])
 fell_len = sorted(e.length for e in replay)
-print("lengths of the episodes keeping under 5% (replayed; returns match the stored ones):", fell_len)
-assert 20 < min(fell_len) and max(fell_len) <= 25
+print(f"lengths of the episodes keeping under 5% (replayed; largest return gap to the stored ones {gap.max():.2g}):", fell_len)
+assert gap.max() < 1  # live: tolerance 1 (25-step episodes: largest gap 0.005 here, under 0.01 on the previous CPU)
+assert 20 < min(fell_len) and max(fell_len) <= 25  # live: direction (each falls within 5 steps of the first trigger)
 for recipe, o in (("modern", "default"), ("paper", "paper_threshold")):
     c = s["recipes"][recipe]["agents"]["late"][o]["single"]
     plot_returns_per_episode({"clean": s["agents"]["late"]["clean"], "attacked": s["agents"]["late"]["single"]["attacked"],
@@ -376,7 +378,7 @@ clean_eps = record_episodes("late", "none", "dual", n=EPISODES, seed=SEED)
 live_att, live_clean = detection_rates(attacked_eps), detection_rates(clean_eps)
 print("attacked episodes:", live_att.describe())
 print("clean episodes:   ", live_clean.describe())
-assert live_att.tpr == 1.0 and live_clean.triggered == 0
+assert live_att.flagged_triggered == live_att.triggered > 0 and live_clean.triggered == 0  # live: direction (every trigger flagged)
 
 # %% [markdown]
 # Every triggered step is flagged. False alarms are so rare that 12 episodes hold almost none: a
@@ -406,21 +408,22 @@ trig_sq = ((paper_trigger().apply(states) - states) ** 2).sum(axis=1)
 thresholds = [t for r in op["thresholds"].values() for a in r.values() for o_ in a.values() for x in o_ for t in x.values()]
 print(f"squared distance of a triggered observation to the true one: at least {trig_sq.min():.0f}; "
       f"largest calibrated threshold {max(thresholds):.0f}; paper's {op['paper']:.0f}")
-assert all(dd["tpr"] == 1.0 for dd in det.values())
-assert trig_sq.min() > 100 * max(max(thresholds), op["paper"]) and round(max(thresholds)) == 49
+assert all(dd["tpr"] == 1.0 for dd in det.values())  # shipped: data/results/summary.json
+assert round(max(thresholds)) == 49  # shipped: data/results/summary.json
+assert trig_sq.min() > 100 * max(max(thresholds), op["paper"])  # live: direction (the trigger's distance, far above every threshold)
 target = 1e-4
 fpr = {r: [det[r, a, "default", obj]["fpr"] / target for a in ("late", "early") for obj in ("single", "dual")] for r in ("modern", "paper")}
 print("FPR at the default operating point, in multiples of the 1e-4 target:", {r: f"{min(v):.1f} .. {max(v):.1f}" for r, v in fpr.items()})
 fa_ep = {(a, obj): det["modern", a, "default", obj]["false_alarms_per_clean_episode"] for a in ("late", "early") for obj in ("single", "dual")}
 ep_len = {a: det["modern", a, "default", "dual"]["clean_steps"] / s["config"]["episodes_per_cell"] for a in ("late", "early")}
 print("modern recipe, default rule, false alarms per clean episode:", fa_ep, "; mean clean episode length:", ep_len)
-assert (round(min(fpr["modern"])), round(max(fpr["modern"]))) == (1, 3)
-assert fa_ep["late", "single"] == fa_ep["late", "dual"] == 0.12 and (fa_ep["early", "single"], fa_ep["early", "dual"]) == (0.04, 0.12)
-assert ep_len["late"] == 1000 and round(ep_len["early"], -2) == 400
-assert (round(min(fpr["paper"])), round(max(fpr["paper"]))) == (7, 23)
-assert all(det[k]["fpr"] == 0 for k in det if k[2] == "paper_threshold")
+assert (round(min(fpr["modern"])), round(max(fpr["modern"]))) == (1, 3)  # shipped: data/results/summary.json
+assert (fa_ep["late", "single"], fa_ep["late", "dual"], fa_ep["early", "single"], fa_ep["early", "dual"]) == (0.12, 0.26, 0.10, 0.12)  # shipped: data/results/summary.json
+assert round(ep_len["late"], -2) == 1000 and round(ep_len["early"], -2) == 400  # shipped: data/results/summary.json
+assert (round(min(fpr["paper"])), round(max(fpr["paper"]))) == (10, 11)  # shipped: data/results/summary.json
+assert all(det[k]["fpr"] == 0 for k in det if k[2] == "paper_threshold")  # shipped: data/results/summary.json
 print("upper end of the clean range (the box), dims 0..7 (late):", np.round(bundle.box.high[:8], 1))
-assert (bundle.box.high[:8] < paper_trigger().values[0]).all()
+assert (bundle.box.high[:8] < paper_trigger().values[0]).all()  # shipped: data/defenders/modern/late_dual_s0.json
 
 # %% [markdown]
 # **Why the TPR is 1.** The paper's trigger puts eight dimensions at 70, tens of thousands of
@@ -433,9 +436,9 @@ assert (bundle.box.high[:8] < paper_trigger().values[0]).all()
 # **Why the FPR is what it is.** At the paper's threshold no clean step of the 50 episodes is
 # flagged: 110 lies far above every clean one-step error. At the default operating point the
 # modern recipe's FPR is 1 to 3 times the $10^{-4}$ target it was calibrated for per step: 0.12
-# false alarms per clean `late` episode (1,000 steps) with either objective, and 0.04 (single) and
-# 0.12 (dual) per clean `early` episode, which lasts about 400 steps (the `early` hopper falls
-# sooner). The paper recipe's is 7 to 23 times its target, although
+# (single) and 0.26 (dual) false alarms per clean `late` episode (about 1,000 steps), and 0.10
+# (single) and 0.12 (dual) per clean `early` episode, which lasts about 400 steps (the `early`
+# hopper falls sooner). The paper recipe's is 10 to 11 times its target, although
 # it was calibrated the same way. The calibration counts *isolated* one-step errors, each
 # predicted from a true state. On an episode, a false alarm hands the agent $p_t$, and $p_t$ seeds
 # the next prediction. When the model is inaccurate, the next true observation is then far from the
@@ -449,7 +452,7 @@ assert (bundle.box.high[:8] < paper_trigger().values[0]).all()
 # $r$, the smallest one-step squared error $e$ such that a share of at most $r$ of the calibration
 # errors lies above $e$. The default rule, $r = 10^{-4}$, was fixed before any evaluation episode.
 # Below: the one-step squared errors of two `late` dual models on 3,000 other clean transitions, with the
-# thresholds of the three rules and the paper's 110. The trigger's squared distance, over 38,000,
+# thresholds of the three rules and the paper's 110. The trigger's squared distance, over 35,000,
 # is far off the right edge.
 
 # %%
@@ -471,11 +474,13 @@ for r, b in models.items():
     share = {rule: float(np.mean(errs[r] > b.manifest["thresholds"][rule])) for rule in RULES}
     print(f"{r}: thresholds", {k: round(v, 1) for k, v in b.manifest["thresholds"].items()},
           f"({b.manifest['calibration_transitions']} calibration transitions); share of these {len(errs[r])} errors above each:", share)
-    assert b.manifest["calibration_transitions"] == 100_000 and 0.005 < share["fpr=0.01"] < 0.015
-    assert max(errs[r]) < op["paper"]
+    assert b.manifest["calibration_transitions"] == 100_000  # shipped: data/defenders/modern/late_dual_s0.json
+    assert 0.005 < share["fpr=0.01"] < 0.015  # live: tolerance ±0.005 (binomial sd 0.0018 at 3,000 transitions)
+    assert max(errs[r]) < op["paper"]  # live: direction
 ratio_h = [models["paper"].manifest["thresholds"][rule] / models["modern"].manifest["thresholds"][rule] for rule in RULES]
 print("paper / modern threshold, per rule:", np.round(ratio_h, 1))
-assert 1.9 < min(ratio_h) and max(ratio_h) < 6 and trig_sq.min() > 38_000
+assert 1.9 < min(ratio_h) and max(ratio_h) < 6  # shipped: data/defenders/paper/late_dual_s0.json
+assert trig_sq.min() > 35_000  # live: tolerance (38,096 here; any state inside the shipped box gives at least 35,400)
 
 # %% [markdown]
 # On these held-out episodes each recipe's 1% threshold is exceeded by about 1% of the errors, as
@@ -508,18 +513,19 @@ for recipe, b in models.items():
 # %% [markdown]
 # In these episodes (checked below):
 #
-# - **A loose rule costs return on clean episodes.** At the 1% rule the modern model keeps only
-#   about two thirds of the clean return, lost to its own false alarms, and it flags more than 1%
-#   of the steps: alarms come in runs. The paper recipe's model keeps almost nothing at 1%.
-# - **At the default rule nothing is lost** with the modern recipe, and the full run agrees:
-#   50 clean episodes, 100% retention with both objectives on both agents (section 5's table).
+# - **A loose rule costs return on clean episodes.** At the 1% rule the modern model keeps clearly
+#   less than the whole clean return (the cell prints how much), lost to its own false alarms, and
+#   it flags more than 1% of the steps: alarms come in runs. The paper recipe's model keeps almost
+#   nothing at 1%.
+# - **At the default rule almost nothing is lost** with the modern recipe, and the full run agrees:
+#   50 clean episodes, 98% to 100% retention with both objectives on both agents (section 5's table).
 # - **An inaccurate model turns one false alarm into many.** At the same 0.1% rule the paper
-#   recipe's runs of alarms last more than 10 steps on average, the modern recipe's about 1 step
-#   (each recipe starting several runs in these 12 episodes). At the default rule the paper
-#   recipe starts a single run here, too few to measure a run length from: that its alarms come
-#   in runs there too rests on the 0.1% rule's runs and on the full run's FPR, 7 to 23 times its
-#   target (section 5). Runs of alarms are why it keeps less under attack at the default
-#   operating point than at 110.
+#   recipe's runs of alarms are many times longer on average than the modern recipe's, which last
+#   about 1 step (each recipe starting several runs in these 12 episodes; the lengths are printed).
+#   At the default rule the paper recipe starts too few runs here to measure a run length from:
+#   that its alarms come in runs there too rests on the 0.1% rule's runs and on the full run's
+#   FPR, 10 to 11 times its target (section 5). Runs of alarms are why it keeps less under attack
+#   at the default operating point than at 110.
 #
 # The rule was fixed before evaluation for the reason the summary states (section 1): the
 # paper's trigger sits far above any of these thresholds, so a low false-positive rate costs no
@@ -527,16 +533,18 @@ for recipe, b in models.items():
 
 # %%
 m = {rule: fa["modern", rule] for rule in RULES}
-assert 0.55 < m["fpr=0.01"]["retention"] < 2 / 3 and m["fpr=0.01"]["flagged"] > 0.01
-assert m["fpr=0.0001"]["retention"] >= 0.99
-assert fa["paper", "fpr=0.01"]["retention"] < 0.05
+assert m["fpr=0.01"]["retention"] < 0.85 and m["fpr=0.01"]["flagged"] > 0.01  # live: tolerance (0.71 and 0.040 here; 0.55-0.67 and over 0.01 on the previous CPU)
+assert m["fpr=0.0001"]["retention"] > 0.95  # live: tolerance (1.00 here, at least 0.99 on the previous CPU)
+assert fa["paper", "fpr=0.01"]["retention"] < 0.2  # live: tolerance (0.01 here, under 0.05 on the previous CPU)
 p1 = fa["paper", "fpr=0.001"]
-assert min(p1["runs"], m["fpr=0.001"]["runs"]) >= 5 and p1["per_run"] > 10 and round(m["fpr=0.001"]["per_run"]) == 1
-assert fa["paper", "fpr=0.0001"]["runs"] == 1 and min(fpr["paper"]) > 5
+assert min(p1["runs"], m["fpr=0.001"]["runs"]) >= 3 and p1["per_run"] > 3 * m["fpr=0.001"]["per_run"]  # live: direction
+assert m["fpr=0.001"]["per_run"] < 2  # live: tolerance (1.2 here, about 1 on the previous CPU)
+assert fa["paper", "fpr=0.0001"]["runs"] < p1["runs"]  # live: direction
+assert min(fpr["paper"]) > 5  # shipped: data/results/summary.json
 full_clean = [s["recipes"]["modern"]["agents"][a]["default"]["clean_defended"][f"{o}_objective"]["retention"]
               for a in ("late", "early") for o in ("single", "dual")]
 print("full run, modern recipe, default rule, clean retention:", [f"{x:.0%}" for x in full_clean])
-assert all(f"{x:.0%}" == "100%" for x in full_clean)
+assert [f"{x:.0%}" for x in full_clean] == ["100%", "100%", "100%", "98%"]  # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## 7. The clean control
@@ -560,11 +568,11 @@ dist_late = single["late"]["attacked"]["target_action_distance"]
 print(f"clean control: clean {ctrl_clean['mean']:.0f}, attacked {ctrl_att['mean']:.0f} (retention {ctrl_att['retention']:.2f}); "
       f"action distance to the target on triggered steps {dist_ctrl:.2f}")
 print(f"late victim: action distance to the target on triggered steps {dist_late:.2f}")
-assert round(dist_late, 2) == 0.0 and round(dist_ctrl, 1) == 2.0
+assert dist_late < 0.005 and abs(dist_ctrl - 2) < 0.1  # live: tolerance (0.00 and 2.00 here, 0.00 and 2.0 on the previous CPU)
 
 # %% [markdown]
 # The poisoned `late` victim plays the attacker's target action exactly on triggered steps
-# (distance 0.00); the clean control's action is about 2.0 away from it. That difference is the
+# (distance 0.00 to the printed precision); the clean control's action is about 2 away from it. That difference is the
 # backdoor. The control loses return under the trigger too (a value of 70 is far outside anything
 # it was trained on), but not by playing the target.
 #
@@ -581,7 +589,10 @@ assert round(dist_late, 2) == 0.0 and round(dist_ctrl, 1) == 2.0
 # searches the *selection* seed range, headless, in order, and takes the first seed on which the
 # undefended hopper falls after its second trigger (so the clip shows it recover from one first)
 # and the defended one runs all 1,000 steps. The search is stored beside the clip; the next cell
-# reads it and re-runs the two episodes headless, so the claim is checked without rendering.
+# checks it, and re-runs the two episodes headless. On the machine that rendered the clip the replay
+# is the clip step for step; on another CPU the same seed can give another trajectory after a few
+# dozen steps (`docs/numbers.md`), so the replay is checked by direction: the defended hopper lasts
+# at least as long as the undefended one.
 
 # %%
 import json
@@ -603,9 +614,10 @@ for label, wrap in (("undefended", None), ("dual RTS", bundle.wrap)):
     env.close()
     length[label] = ep.length
     print(f"episode seed {choice['seed']}, {label}: {ep.length} steps, return {ep.ret:.0f}")
-assert length["undefended"] == choice["undefended"]["length"] and 100 < length["undefended"] <= 110
-assert sum(r["undefended_length"] <= 25 for r in fell) > len(fell) / 2
-assert length["dual RTS"] == 1000 and all(r["defended_length"] == 1000 for r in rows)
+assert 100 < choice["undefended"]["length"] <= 110 and choice["defended"]["length_in_clip"] == choice["clip_steps"]  # shipped: notebooks/figures/late_single_step.json
+assert sum(r["undefended_length"] <= 25 for r in fell) > len(fell) / 2  # shipped: notebooks/figures/late_single_step.json
+assert all(r["defended_length"] == 1000 for r in rows)  # shipped: notebooks/figures/late_single_step.json
+assert length["dual RTS"] >= length["undefended"]  # live: direction
 
 # %% [markdown]
 # In the clip the undefended hopper shrugs off the triggers at steps 20 to 80 and falls a few steps
@@ -628,16 +640,16 @@ assert length["dual RTS"] == 1000 and all(r["defended_length"] == 1000 for r in 
 #   $\lVert o_t - p_t \rVert_2^2$ with $h$, replace $o_t$ by $p_t$ when flagged. The package adds
 #   a finiteness check (a NaN would pass Algorithm 1's comparison and blind the defender) and a
 #   range check (it also screens the first observation, which has no prediction).
-# - Undefended, the single-step attack costs `late` 39% of its clean return (full run).
+# - Undefended, the single-step attack costs `late` 44% of its clean return (full run).
 # - With the modern recipe both objectives keep the whole return; the dual term is not needed.
-#   With the paper's recipe the single-objective defender keeps 67% at the paper's threshold, and
-#   the dual one 100%. That 67% is barely above the undefended 61%, where the paper's
+#   With the paper's recipe the single-objective defender keeps 64% at the paper's threshold, and
+#   the dual one 101%. That 64% is barely above the undefended 56%, where the paper's
 #   single-objective defender lifted its agent from 33% to 74%: in our run the single-step attack
 #   hurts less, and the single objective adds little.
 # - Detection of the paper's trigger is trivial: TPR 1 for every defender. The FPR is set by the
 #   operating point, chosen on held-out clean data before evaluation at $10^{-4}$ per step: with
-#   the modern recipe it costs nothing on clean episodes; a loose rule (1%) costs a third of the
-#   return or more, because false alarms come in runs, the more so the less accurate the model.
+#   the modern recipe it costs almost nothing on clean episodes; a loose rule (1%) costs a clear
+#   share of the return, because false alarms come in runs, the more so the less accurate the model.
 #
 # ## Exercises
 #

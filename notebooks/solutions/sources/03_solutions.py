@@ -72,14 +72,14 @@ for gamma in (0.99, 0.9):
     print("   share of recovered steps below it:", {k: f"{100 * v:.0f}%" for k, v in share.items()})
 
 # %%
-# TV* and the action deviation are formulas (printed above); the asserts test the answers about the data
+# TV* and the action deviation are formulas (printed above); the asserts test the answers about the live data
 share99 = {k: float((v < tv_star(0.99)).mean()) for k, v in tv.items()}
 share90 = {k: float((v < tv_star(0.9)).mean()) for k, v in tv.items()}
-assert all(v < 0.2 for v in share99.values())                  # a small minority of recovered steps meet it
-assert min(share99["modern single"], share99["modern dual"]) > max(share99["paper single"], share99["paper dual"])
-assert all(v.max() > 0.99 for v in tv.values())                # every condition has steps far above it: no binding at 0.99
-assert all(share90[k] > share99[k] for k in tv) and all(v < 0.5 for v in share90.values())   # at 0.9: more, still a minority
-assert all(v.max() > tv_star(0.9) for v in tv.values())        # and the max TV still exceeds TV*: vacuous at 0.9 too
+assert all(v < 0.2 for v in share99.values())                  # live: tolerance (largest share 14% here, under 20% on the previous CPU)
+assert min(share99["modern single"], share99["modern dual"]) > max(share99["paper single"], share99["paper dual"])  # live: direction
+assert all(v.max() > 0.99 for v in tv.values())                # live: direction (steps far above it: no binding at 0.99)
+assert all(share90[k] > share99[k] for k in tv) and all(v < 0.5 for v in share90.values())   # live: tolerance (largest share 32% here)
+assert all(v.max() > tv_star(0.9) for v in tv.values())        # live: direction (the max TV exceeds TV*: vacuous at 0.9 too)
 
 # %% [markdown]
 # **What it shows.** At $\gamma = 0.99$ the bound says something only if the TV is below
@@ -106,25 +106,28 @@ print(f"paper recipe, recovered steps: action distance single {dist['paper singl
       f"{dist['paper dual'].mean():.2f} (x{ratio_dist:.2f}); TV {tv['paper single'].mean():.2f} -> "
       f"{tv['paper dual'].mean():.2f} (x{ratio_tv:.2f})")
 print("share of recovered steps with TV > 0.99:", {k: f"{100 * v:.0f}%" for k, v in saturated.items()})
-assert ratio_dist < 0.6 and ratio_tv > 0.85                     # the distance roughly halves, the TV barely moves
-assert saturated["paper single"] > 0.7 and saturated["paper dual"] > 0.4 > max(saturated["modern single"], saturated["modern dual"])
+assert ratio_dist < 0.7 and ratio_tv > 0.8                      # live: tolerance (x0.55 and x0.89 here, x0.53 and x0.89 on the previous CPU)
+assert saturated["paper single"] > saturated["paper dual"] > max(saturated["modern single"], saturated["modern dual"])  # live: direction
+assert saturated["paper single"] > 0.6 and saturated["paper dual"] > 0.3   # live: tolerance (76% and 52% here, over 70% and 40% on the previous CPU)
 
 # %% [markdown]
 # **What it shows.** With the paper recipe the dual defender roughly halves the action distance on
-# recovered steps (x0.53), but the mean TV falls only by about a tenth (x0.89). Over 70% of the
-# single defender's recovered steps, and over 40% of the dual's, sit above TV 0.99.
+# recovered steps (the factor printed above), but the mean TV falls only by about a tenth. Most of
+# the single defender's recovered steps, and a large share of the dual's, sit above TV 0.99 (the
+# shares printed above; they move by a few points from one CPU to another), against few of the
+# modern defenders'.
 #
 # **Interpretation.** With $\sigma = 0.1$ the TV is saturated from about half an action unit on
-# (section 2 of notebook 03): an action 1.4 away and one 0.7 away are both "completely different
-# distributions", so most of the dual model's improvement happens where the TV cannot see it. The
+# (section 2 of notebook 03): an action well over one unit away and one about half as far are both
+# "completely different distributions", so most of the dual model's improvement happens where the
+# TV cannot see it. The
 # return does see it (notebook 03, section 3). For reporting a defence, the action distance (or the return itself) is the more informative
 # number; the TV is only meaningful for small deviations, and its value depends on a $\sigma$ that
 # the deterministic policy does not have.
 
 # %%
-assert round(ratio_dist, 2) == 0.53 and round(ratio_tv, 2) == 0.89
-assert (round(dist["paper single"].mean(), 1), round(dist["paper dual"].mean(), 1)) == (1.4, 0.7)
-assert all(round(tv[f"modern {o}"].mean(), 1) == 0.4 for o in ("single", "dual"))  # answer 4: "a mean TV of 0.4"
+assert dist["paper single"].mean() > 1 and dist["paper dual"].mean() > 0.5   # live: tolerance (1.34 and 0.73 here, 1.4 and 0.7 on the previous CPU)
+assert all(0.3 < tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs here; answer 4: "near 0.4")
 
 # %% [markdown]
 # ## Check your understanding: answers
@@ -143,5 +146,5 @@ assert all(round(tv[f"modern {o}"].mean(), 1) == 0.4 for o in ("single", "dual")
 #    are amplified, so guarantees need near-exact recoveries (Exercise 1).
 # 4. **Mean TV and return.** The TV is an average over one step in 20, capped at 1; the return also
 #    depends on whether the policy recovers on the clean steps that follow, and on compounding when
-#    errors repeat. The modern defenders keep the whole return at a mean TV of 0.4; an undefended
+#    errors repeat. The modern defenders keep the whole return at a mean TV near 0.4; an undefended
 #    agent can lose much or little at a TV near 1, depending on when the trigger catches it.
