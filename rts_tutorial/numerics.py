@@ -59,8 +59,8 @@ def numerics() -> dict[str, Any]:
 
     blas = [
         {k: lib.get(k) for k in ("internal_api", "version", "architecture", "num_threads", "prefix")}
-        for lib in threadpool_info()
-    ]
+        for lib in sorted(threadpool_info(), key=lambda lib: (lib.get("internal_api") or "", lib.get("prefix") or ""))
+    ]  # sorted: threadpoolctl lists libraries in load order, which varies between processes
     return {
         "cpu": cpu_model(),
         "machine": platform.machine(),

@@ -211,6 +211,11 @@ def _attacked_retention(v: dict[str, Any], attack: str) -> tuple[float, list[flo
     return att["retention"], [att["ci95"][0] / cm, att["ci95"][1] / cm], att["n"]
 
 
+def _rate_check(claim: str, rate: float, steps: int, op: str, target: float) -> dict[str, Any]:
+    """A check of a per-step rate, with the exact binomial CI of its step count."""
+    return check(claim, rate, proportion_ci(round(rate * steps), steps), op, target, steps)
+
+
 def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, dict[str, Any]]:
     """What the victims and the default operating point should achieve, decided with the CI.
 
@@ -265,23 +270,19 @@ def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, dict[str,
             f"{a}, modern dual defender at the default operating point: clean retention", ret, ci, ">=", 0.99, n
         )
         det = op["detection_dual_objective"]
-        fa, cs = round(det["fpr"] * det["clean_steps"]), det["clean_steps"]
-        out[f"default_op_modern_dual_fpr<=0.001_{a}"] = check(
+        out[f"default_op_modern_dual_fpr<=0.001_{a}"] = _rate_check(
             f"{a}, modern dual defender: per-step false-positive rate on clean episodes",
             det["fpr"],
-            proportion_ci(fa, cs),
+            det["clean_steps"],
             "<=",
             0.001,
-            cs,
         )
-        tp, ts = round(det["tpr"] * det["triggered_steps"]), det["triggered_steps"]
-        out[f"default_op_modern_dual_tpr>=0.99_{a}"] = check(
+        out[f"default_op_modern_dual_tpr>=0.99_{a}"] = _rate_check(
             f"{a}, modern dual defender: share of triggered steps flagged",
             det["tpr"],
-            proportion_ci(tp, ts),
+            det["triggered_steps"],
             ">=",
             0.99,
-            ts,
         )
     ret, ci, n = _paired_retention(modern["late"]["default"]["two-step"])
     out["default_op_modern_late_dual_two_step_retention>=0.95"] = check(
