@@ -75,7 +75,7 @@ display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$
 trigger, schedule = one_shot_trigger()  # +0.5 on dims 2-4, at step 20 only
 # record_episodes(agent, attack, defender, n, ...): with a schedule given, the attack name is not used
 TIGHT = cfg["tight_rule"]
-h_tight = load_defender("late", "dual", 0).resolve_threshold(TIGHT)
+h_tight = load_defender("late", "dual", 0).threshold_at(TIGHT)
 shot_distance = float(np.sum(np.square(trigger.values)))
 runs = {
     "undefended": record_episodes("late", "single", "none", 4, trigger=trigger, schedule=schedule),

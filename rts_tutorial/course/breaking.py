@@ -14,8 +14,9 @@ import numpy as np
 
 from rts_tutorial.attack import AttackSchedule, Trigger, paper_trigger
 from rts_tutorial.config import StressConfig
+from rts_tutorial.defence.operating_point import OperatingPointLike
 from rts_tutorial.defence.rts import Recovery, Screen
-from rts_tutorial.defence.store import Threshold, load_defender
+from rts_tutorial.defence.store import load_defender
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim.store import load_victim
 
@@ -47,7 +48,7 @@ def bench_rules(
     rules: Mapping[str, tuple[type[Screen], Recovery]],
     attacks: Mapping[str, tuple[Trigger, AttackSchedule | None]] = BENCH_ATTACKS,
     episodes: int = 16,
-    threshold: Threshold = None,
+    threshold: OperatingPointLike = None,
     model_seed: int = 0,
     seed: int = 0,
 ) -> dict[str, dict[str, dict[str, float]]]:

@@ -20,6 +20,7 @@ from rts_tutorial.artifacts import DATA_DIR, load_manifest, load_module, save_we
 from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, DynamicsConfig, rate_rule
 from rts_tutorial.defence.data import Transitions
 from rts_tutorial.defence.dynamics import DynamicsModel, model_errors, train_dynamics
+from rts_tutorial.defence.operating_point import OperatingPoint, OperatingPointLike
 from rts_tutorial.defence.rts import (
     Defence,
     ObservationBox,
@@ -40,14 +41,10 @@ __all__ = [
     "save_defender",
     "load_defender",
     "defender_wrapper",
-    "Threshold",
     "load_defender_manifest",
     "calibrate_rules",
     "check_shipped",
 ]
-
-#: A threshold choice: ``None`` (the calibrated one), ``"paper"`` (110) or a number.
-Threshold = float | str | None
 
 
 class DefenderBundle:
@@ -63,41 +60,30 @@ class DefenderBundle:
         self.box = ObservationBox(np.asarray(manifest["box_low"]), np.asarray(manifest["box_high"]))
         self.initial_state = np.asarray(manifest["initial_state"])
 
-    def resolve_threshold(self, threshold: Threshold = None) -> float:
-        """The squared-L2 threshold of an operating point.
+    def threshold_at(self, point: OperatingPointLike = None) -> float:
+        """The squared-L2 threshold of this defender at an operating point.
 
-        :param threshold: ``None`` (the default rule, ``manifest["default_rule"]``), ``"paper"`` (110),
-            a calibrated rule such as ``"fpr=0.001"`` (see ``manifest["thresholds"]``), or a number.
+        :param point: an :class:`~rts_tutorial.defence.operating_point.OperatingPoint` (or ``None``: the
+            default rule, ``"paper"``: 110, a rule such as ``"fpr=0.001"``, a number).
         """
-        if threshold is None:
-            return self.threshold
-        if threshold == "paper":
-            return PAPER_THRESHOLD
-        if isinstance(threshold, str):
-            rules = self.manifest.get("thresholds", {})
-            if threshold not in rules:
-                raise bad_value("threshold", threshold, f"'paper', a number, or one of {sorted(rules)}")
-            return float(rules[threshold])
-        return float(threshold)
+        return OperatingPoint.of(point).resolve(self)
 
-    def defence(self, threshold: Threshold = None, recovery: Recovery | None = None) -> Defence:
+    def defence(self, point: OperatingPointLike = None, recovery: Recovery | None = None) -> Defence:
         """This defender at an operating point, with a recovery rule (what the lockstep runner takes).
 
-        :param threshold: the operating point (:meth:`resolve_threshold`).
+        :param point: the operating point (:meth:`threshold_at`).
         :param recovery: the recovery rule (``None``: the paper's).
         """
-        return Defence(
-            self.model, self.resolve_threshold(threshold), self.box, self.initial_state, recovery or Recovery()
-        )
+        return Defence(self.model, self.threshold_at(point), self.box, self.initial_state, recovery or Recovery())
 
-    def wrap(self, env: gym.Env, threshold: Threshold = None, recovery: Recovery | None = None) -> RTSDefender:
+    def wrap(self, env: gym.Env, point: OperatingPointLike = None, recovery: Recovery | None = None) -> RTSDefender:
         """``env`` wrapped in this RTS defender.
 
         :param env: the (attacked) environment.
-        :param threshold: the operating point (:meth:`resolve_threshold`).
+        :param point: the operating point (:meth:`threshold_at`).
         :param recovery: the recovery rule (``None``: the paper's).
         """
-        d = self.defence(threshold, recovery)
+        d = self.defence(point, recovery)
         return RTSDefender(env, d.model, d.threshold, d.box, d.initial_state, d.recovery)
 
 
@@ -247,12 +233,14 @@ def save_defender(
     return js
 
 
-def defender_wrapper(bundle: DefenderBundle | None, threshold: Threshold = None) -> Callable[[gym.Env], gym.Env] | None:
+def defender_wrapper(
+    bundle: DefenderBundle | None, point: OperatingPointLike = None
+) -> Callable[[gym.Env], gym.Env] | None:
     """A ``wrap(env)`` callable for :func:`rts_tutorial.experiments.run_episodes` (``None``: no defence).
 
     :param bundle: a loaded defender, or ``None``.
-    :param threshold: an operating point (see :meth:`DefenderBundle.resolve_threshold`).
+    :param point: an operating point (see :meth:`DefenderBundle.threshold_at`).
     """
     if bundle is None:
         return None
-    return lambda env: bundle.wrap(env, threshold)
+    return lambda env: bundle.wrap(env, point)

@@ -25,6 +25,7 @@ import numpy as np
 from rts_tutorial.artifacts import DATA_DIR, package_versions, ship_outputs, write_json_new
 from rts_tutorial.attack import AttackSchedule, in_range_trigger, paper_trigger
 from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, dynamics_recipe
+from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiments.cells import Cell, run_cells, select
 from rts_tutorial.numerics import numerics
 from rts_tutorial.victim.store import POISONED_AGENTS
@@ -62,7 +63,9 @@ def _cells(episodes: int, seed: int) -> list[Cell]:
             for recipe in RECIPES:
                 for obj in OBJECTIVES:
                     for h in THRESHOLDS:
-                        cells.append(replace(base, defender=obj, recipe=recipe, threshold=h))
+                        cells.append(
+                            replace(base, defender=obj, recipe=recipe, operating_point=OperatingPoint.value(h))
+                        )
     return cells
 
 
@@ -107,7 +110,7 @@ def threshold_sweep(episodes: int, seed: int, workers: int, progress: bool = Tru
                         "attacker": name,
                         "recipe": r.cell.recipe,
                         "objective": r.cell.defender,
-                        "threshold": r.cell.threshold,
+                        "threshold": r.cell.operating_point.number,
                         "mean": m,
                         "retention": m / clean,
                         "flagged_share": r.flagged_triggered / r.triggered if r.triggered else None,

@@ -19,8 +19,9 @@ from typing import Any, Literal
 
 from rts_tutorial.attack import AttackSchedule, Trigger, paper_trigger
 from rts_tutorial.config import DefenderConfig, default_of
+from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.rts import Defence, Recovery
-from rts_tutorial.defence.store import DefenderBundle, Threshold, load_defender
+from rts_tutorial.defence.store import DefenderBundle, load_defender
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
 
@@ -51,8 +52,9 @@ class Cell:
     :param defender: ``none``, ``single`` or ``dual`` (the dynamics model's objective).
     :param recipe: the dynamics recipe of the defender (``modern`` or ``paper``).
     :param model_seed: which shipped (or retrained) defender seed.
-    :param threshold: the operating point: ``None`` (the default rule), ``"paper"`` (110), a rule such
-        as ``"fpr=0.001"``, or a number.
+    :param operating_point: the defender's operating point (coerced by
+        :meth:`~rts_tutorial.defence.operating_point.OperatingPoint.of`: ``None``, ``"paper"``, ``"fpr=0.001"``,
+        a number are accepted too).
     :param recovery: the recovery rule, ``paper`` or ``resync`` (:class:`~rts_tutorial.defence.rts.Recovery`).
     :param resync_window: the ``resync`` rule's window.
     :param first: index of the first episode; episodes ``first .. first+n-1`` run.
@@ -68,13 +70,16 @@ class Cell:
     defender: DefenderName = "none"
     recipe: str = "modern"
     model_seed: int = 0
-    threshold: Threshold = None
+    operating_point: OperatingPoint = field(default_factory=OperatingPoint.default)
     recovery: str = default_of(DefenderConfig, "recovery")
     resync_window: int = default_of(DefenderConfig, "resync_window")
     first: int = 0
     n: int = 1
     seed: int = 0
     defender_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "operating_point", OperatingPoint.of(self.operating_point))
 
     @property
     def attack(self) -> str:
@@ -111,7 +116,7 @@ def cell_defence(cell: Cell) -> Defence | None:
         return None
     agent = cell.agent if cell.agent in POISONED_AGENTS else "late"
     b = cached_defender(agent, cell.defender, cell.model_seed, cell.defender_dir, cell.recipe)
-    return b.defence(cell.threshold, Recovery(cell.recovery, cell.resync_window))
+    return b.defence(cell.operating_point, Recovery(cell.recovery, cell.resync_window))
 
 
 @functools.lru_cache(maxsize=64)

@@ -12,8 +12,9 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.attack import AttackSchedule, Trigger
+from rts_tutorial.defence.operating_point import OperatingPointLike
 from rts_tutorial.defence.rts import Recovery
-from rts_tutorial.defence.store import Threshold, load_defender
+from rts_tutorial.defence.store import load_defender
 from rts_tutorial.environment import make_env
 from rts_tutorial.errors import bad_value
 from rts_tutorial.lockstep import run_lockstep
@@ -49,7 +50,7 @@ def evaluate(
     defender: str = "none",
     recipe: str = "modern",
     model_seed: int = 0,
-    threshold: Threshold = None,
+    threshold: OperatingPointLike = None,
     data_dir: Path | None = None,
     env_id: str = "Hopper-v5",
     recovery: Recovery | None = None,
@@ -64,7 +65,7 @@ def evaluate(
     :param defender: ``none``, ``single`` or ``dual``.
     :param recipe: the defender's dynamics recipe.
     :param model_seed: the defender's model seed.
-    :param threshold: the operating point (see :meth:`rts_tutorial.defence.DefenderBundle.resolve_threshold`).
+    :param threshold: the operating point (see :meth:`rts_tutorial.defence.DefenderBundle.threshold_at`).
     :param data_dir: the data directory (default: the package's ``data/``).
     :param env_id: the Gymnasium task.
     :param recovery: the defender's recovery rule (``None``: the paper's).

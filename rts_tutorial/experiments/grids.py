@@ -12,7 +12,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rts_tutorial.attack import ATTACKS, AttackSchedule, Trigger, in_range_trigger, paper_trigger
-from rts_tutorial.defence.store import Threshold, load_defender
+from rts_tutorial.defence.operating_point import OperatingPoint
+from rts_tutorial.defence.store import load_defender
 from rts_tutorial.experiments.cells import Cell, cell_fields, defended_cells, split_episodes
 from rts_tutorial.victim.store import POISONED_AGENTS
 
@@ -20,7 +21,7 @@ __all__ = ["OPERATING_POINTS", "paper_grid", "beyond_triggers", "beyond_grid"]
 
 
 #: Operating points every defended condition of ``reproduce`` runs at: the default rule and the paper's 110.
-OPERATING_POINTS: tuple[Threshold, ...] = (None, "paper")
+OPERATING_POINTS: tuple[OperatingPoint, ...] = (OperatingPoint.default(), OperatingPoint.paper())
 
 
 def paper_grid(
@@ -31,7 +32,7 @@ def paper_grid(
     agents: Sequence[str] = POISONED_AGENTS,
     control: bool = True,
     recipes: Sequence[str] = ("modern", "paper"),
-    operating_points: Sequence[Threshold] = OPERATING_POINTS,
+    operating_points: Sequence[OperatingPoint] = OPERATING_POINTS,
 ) -> list[Cell]:
     """The paper's experiments, per poisoned agent: clean, and each attack, undefended; then every
     recipe x objective x {clean, single-step, two-step} x operating point, defended; then the
@@ -44,7 +45,7 @@ def paper_grid(
     :param agents: the poisoned agents.
     :param control: include the clean control's cells.
     :param recipes: the dynamics recipes.
-    :param operating_points: the thresholds (see :class:`Cell`).
+    :param operating_points: the operating points.
     """
     per_seed, total = split_episodes(episodes, model_seeds)
     cells: list[Cell] = []
@@ -65,7 +66,7 @@ def paper_grid(
                 for objective in ("single", "dual"):
                     for base in bases:
                         cells += defended_cells(
-                            Cell(**{**cell_fields(base), "recipe": recipe, "threshold": op}),
+                            Cell(**{**cell_fields(base), "recipe": recipe, "operating_point": op}),
                             objective,
                             model_seeds,
                             per_seed,

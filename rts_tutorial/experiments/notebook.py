@@ -138,7 +138,7 @@ def record_episodes(
         defender=defender,
         recipe=recipe,
         model_seed=model_seed,
-        threshold=threshold,
+        operating_point=threshold,
         recovery=recovery,
         resync_window=resync_window,
     )

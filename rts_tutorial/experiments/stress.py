@@ -249,7 +249,7 @@ def _cells(point: Point, cfg: StressConfig) -> list[list[Cell]]:
             trigger = point.trigger or paper_trigger()
             if point.aware is not None:  # the attacker knows the threshold of the defender it expects
                 known = cached_defender(AGENT, "dual" if objective == "none" else objective, ms, None, "modern")
-                trigger = _aware(point, known.resolve_threshold(point.threshold), known.box)
+                trigger = _aware(point, known.threshold_at(point.threshold), known.box)
             cells.append(
                 Cell(
                     agent=AGENT,
@@ -259,7 +259,7 @@ def _cells(point: Point, cfg: StressConfig) -> list[list[Cell]]:
                     defender=objective,
                     recovery=recovery,
                     resync_window=point.window,
-                    threshold=point.threshold,
+                    operating_point=point.threshold,
                     model_seed=ms,
                     first=k * per_seed,
                     n=per_seed,
@@ -481,7 +481,7 @@ def stress(out: Path, cfg: StressConfig | None = None, ship: bool = False, progr
     model_seeds = DefenderConfig().model_seeds
     thresholds = {
         f"{obj}_s{ms}": {
-            rule: cached_defender(AGENT, obj, ms, None, "modern").resolve_threshold(rule) for rule in cfg.one_shot_rules
+            rule: cached_defender(AGENT, obj, ms, None, "modern").threshold_at(rule) for rule in cfg.one_shot_rules
         }
         for obj in ("single", "dual")
         for ms in model_seeds

@@ -15,6 +15,7 @@ import numpy as np
 
 from rts_tutorial.attack import ATTACKS
 from rts_tutorial.config import OBJECTIVES
+from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.store import load_defender_manifest
 from rts_tutorial.experiments.cells import CellResult, select
 from rts_tutorial.stats import auroc, paired_difference, summarize_returns
@@ -30,11 +31,10 @@ __all__ = [
     "summarize",
     "operating_points",
     "BEYOND_VARIANTS",
-    "OP_KEYS",
+    "SUMMARY_POINTS",
 ]
 
 BEYOND_VARIANTS = ("in_range", "threshold_aware", "burst5")
-_PAPER = {"variant": "paper", "threshold": None}
 
 
 def pool(results: Sequence[CellResult], seed: int, clean_mean: float | None) -> dict[str, Any]:
@@ -87,8 +87,8 @@ def detection(attacked: Sequence[CellResult], clean_defended: Sequence[CellResul
     }
 
 
-#: Operating-point keys of the summary: the default rule, and the paper's fixed 110.
-OP_KEYS = {None: "default", "paper": "paper_threshold"}
+#: The operating points of the summary (keyed by :attr:`OperatingPoint.key`): the default rule, the paper's 110.
+SUMMARY_POINTS = (OperatingPoint.default(), OperatingPoint.paper())
 _CONDITIONS = ("clean_defended", *ATTACKS)
 
 
@@ -162,10 +162,10 @@ def recipe_summary(results: Sequence[CellResult], recipe: str, config: dict[str,
     for agent in POISONED_AGENTS:
         clean = select(results, agent=agent, variant="paper", defender="none", attack="none")
         a = {
-            key: operating_point(
-                select(results, agent=agent, variant="paper", recipe=recipe, threshold=op), clean, seed
+            op.key: operating_point(
+                select(results, agent=agent, variant="paper", recipe=recipe, operating_point=op), clean, seed
             )
-            for op, key in OP_KEYS.items()
+            for op in SUMMARY_POINTS
         }
         a["model_error"] = model_error(agent, config["model_seeds"], config["defender_dir"], recipe)
         out["agents"][agent] = a
@@ -280,7 +280,14 @@ def summarize(results: Sequence[CellResult], config: dict[str, Any]) -> dict[str
     }
     late_clean_d = [
         d
-        for r in select(results, agent="late", attack="none", defender="dual", recipe="modern", threshold=None)
+        for r in select(
+            results,
+            agent="late",
+            attack="none",
+            defender="dual",
+            recipe="modern",
+            operating_point=OperatingPoint.default(),
+        )
         for d in r.d_clean
     ]
     summary["beyond"] = beyond(results, seed, summary["agents"]["late"]["clean"]["mean"], late_clean_d)

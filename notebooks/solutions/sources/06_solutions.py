@@ -124,7 +124,7 @@ assert ep1.trace["flagged"][20] and ep1.trace["distance"][20] < h_default and no
 # the box flags, so the prediction can be tested on the distances themselves.
 
 # %%
-h = load_defender("late", "dual", 0).resolve_threshold(TIGHT)
+h = load_defender("late", "dual", 0).threshold_at(TIGHT)
 v_star = math.sqrt(h / 3)
 d = {}
 for v in (0.9 * v_star, 1.1 * v_star):
