@@ -1,0 +1,200 @@
+"""The victim pool: one shipped checkpoint per training run of :class:`~rts_tutorial.config.VictimPool`.
+
+Every verdict of the victim-level study rests on several independently trained victims, not on
+one run. The pool (its seeds, length and rule) was fixed and committed before any of its runs
+trained. From each run one checkpoint is kept by the ``late`` rule of
+:func:`~rts_tutorial.victim.selection.choose_checkpoints` on the *selection* seeds, among the
+checkpoints up to ``VictimPool().steps``; for a clean control the rule has no backdoor condition.
+
+Shipped in ``data/victims/pool/``: ``<run>.pt`` / ``<run>.json`` (the actor and a victim manifest
+with the training command, the selection row and criterion) and the run's tables
+``<run>_selection.csv`` / ``<run>_curve.csv``, whose SHA-256 the manifest records. ``poisoned_s1``
+is the run today's ``late`` victim came from (trained to 800K steps earlier); its pool member *is*
+``data/victims/late`` (the rule picks the same 400K checkpoint, which a test checks), so it is not
+stored twice.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+from rts_tutorial.artifacts import DATA_DIR, load_module, load_weights, save_weights, sha256_file
+from rts_tutorial.config import VictimPool
+from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.integrity import record_hashes, verify_hashes
+from rts_tutorial.paper import TARGET_ACTION
+from rts_tutorial.policy import Policy
+from rts_tutorial.victim.selection import LATE_CRITERION, RULE, choose_checkpoints, evaluate_checkpoints
+
+__all__ = [
+    "POOL",
+    "SHARED_MEMBERS",
+    "pool_names",
+    "pool_stem",
+    "choose_pool_checkpoint",
+    "ship_pool_member",
+    "shipped_pool",
+    "load_pool_member",
+    "load_pool_table",
+]
+
+#: The pool, as committed before its runs trained.
+POOL = VictimPool()
+#: Pool members that are an already shipped victim (run -> victim name).
+SHARED_MEMBERS = {"poisoned_s1": "late"}
+_TABLES = ("selection", "curve")
+
+
+def pool_names() -> list[str]:
+    """The run names of the pool, poisoned first (``poisoned_s1`` ... ``clean_s2``)."""
+    return [name for name, _, _ in POOL.runs()]
+
+
+def pool_stem(name: str, data_dir: Path | None = None) -> Path:
+    """Path stem of a pool member's actor: ``data/victims/pool/<name>``.
+
+    :param name: one of :func:`pool_names`.
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    if name not in pool_names():
+        raise bad_value("name", name, f"one of the pool's runs {pool_names()}")
+    if name in SHARED_MEMBERS:
+        return Path(data_dir or DATA_DIR) / "victims" / SHARED_MEMBERS[name]
+    return Path(data_dir or DATA_DIR) / "victims" / "pool" / name
+
+
+def choose_pool_checkpoint(rows: list[dict[str, float]], poisoned: bool, steps: int = POOL.steps) -> dict[str, Any]:
+    """The pool's rule: :func:`choose_checkpoints`' ``late`` pick among the checkpoints up to ``steps``.
+
+    :param rows: the run's selection table (:func:`evaluate_checkpoints`).
+    :param poisoned: whether the run is poisoned (the backdoor condition applies).
+    :param steps: the last checkpoint the rule may pick.
+    :return: the chosen row, with ``criterion``.
+
+    >>> rows = [{"step": s, "clean_mean": m, "clean_ci_lo": m - 100, "clean_ci_hi": m + 100,
+    ...          "backdoor_distance": 0.0} for s, m in ((200_000, 2800), (400_000, 3000), (425_000, 3400))]
+    >>> choose_pool_checkpoint(rows, poisoned=True)["step"]
+    400000
+    """
+    eligible = [r for r in rows if int(r["step"]) <= steps]
+    step = choose_checkpoints(eligible, poisoned=poisoned)["late"]
+    if step is None:
+        raise bad_value("rows", f"{len(eligible)} checkpoints", "a checkpoint that satisfies the late rule")
+    row = next(r for r in eligible if int(r["step"]) == step)
+    return {**row, "criterion": LATE_CRITERION}
+
+
+def _run_config(run_dir: Path) -> dict[str, Any]:
+    """The run's ``config.json``, checked against the pool (seed, poisoning, length fixed before training)."""
+    cfg = json.loads((run_dir / "config.json").read_text())
+    seeds = {name: (seed, poisoned) for name, seed, poisoned in POOL.runs()}
+    seed, poisoned = seeds[run_dir.name]
+    c = cfg["config"]
+    if (c["seed"], c["poisoned"], c["total_steps"]) != (seed, poisoned, POOL.steps):
+        raise bad_value(
+            "run_dir",
+            str(run_dir),
+            f"a run trained as the pool fixed it (seed {seed}, poisoned {poisoned}, {POOL.steps} steps); "
+            f"this one has seed {c['seed']}, poisoned {c['poisoned']}, {c['total_steps']} steps",
+        )
+    return cfg
+
+
+def ship_pool_member(
+    run_dir: Path, command: str, episodes: int = RULE.episodes, data_dir: Path | None = None, overwrite: bool = False
+) -> Path:
+    """Select a finished pool run's checkpoint and ship it with its tables; returns the manifest's path.
+
+    :param run_dir: the ``train-victim`` run, named as in the pool (e.g. ``runs/poisoned_s2``).
+    :param command: the shipping command, for the manifest.
+    :param episodes: selection episodes per checkpoint (cached in ``run_dir/selection.csv``).
+    :param data_dir: the data directory (default: the package's ``data/``).
+    :param overwrite: replace a shipped member.
+    """
+    run_dir = Path(run_dir)
+    if run_dir.name in SHARED_MEMBERS or run_dir.name not in pool_names():
+        shippable = [n for n in pool_names() if n not in SHARED_MEMBERS]
+        raise bad_value("run_dir", str(run_dir), f"a run directory named one of {shippable}")
+    cfg = _run_config(run_dir)
+    poisoned = bool(cfg["config"]["poisoned"])
+    row = choose_pool_checkpoint(evaluate_checkpoints(run_dir, episodes, progress=False), poisoned)
+    stem = pool_stem(run_dir.name, data_dir)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    tables = {}
+    for table in _TABLES:
+        dst = stem.parent / f"{run_dir.name}_{table}.csv"
+        if dst.exists() and not overwrite:
+            raise ArtifactError(f"{dst} already exists; refusing to overwrite it (pass overwrite=True / --overwrite)")
+        shutil.copyfile(run_dir / f"{table}.csv", dst)
+        tables[dst.name] = sha256_file(dst)
+    step = int(row["step"])
+    state, man = load_weights(run_dir / "checkpoints" / f"step_{step:07d}")
+    manifest = {k: v for k, v in man.items() if k not in ("file", "sha256", "date", "versions", "command")}
+    manifest.update(
+        {
+            "kind": "victim",
+            "name": run_dir.name,
+            "source_run": run_dir.name,
+            "step": step,
+            "training_command": cfg["command"],
+            "command": command,
+            "target_action": man["config"]["poison"]["target_action"] if poisoned else list(TARGET_ACTION),
+            "selection": {"rule": "rts_tutorial.victim.pool.choose_pool_checkpoint on selection seeds", **row},
+            "pool": {"steps": POOL.steps, "tables": tables},
+            "training_versions": man["versions"],
+            "training_date": man["date"],
+        }
+    )
+    js = save_weights(stem, state, manifest, overwrite=overwrite)
+    record_hashes(Path(data_dir or DATA_DIR), [js, js.with_suffix(".pt"), *(stem.parent / n for n in tables)])
+    return js
+
+
+def shipped_pool(data_dir: Path | None = None) -> list[str]:
+    """The pool members shipped in ``data_dir`` (in the pool's order).
+
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    return [n for n in pool_names() if pool_stem(n, data_dir).with_suffix(".json").exists()]
+
+
+def load_pool_member(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[str, Any]]:
+    """A shipped pool member's actor and manifest, hash-checked.
+
+    :param name: one of :func:`pool_names` that is shipped (:func:`shipped_pool`).
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    if name not in shipped_pool(data_dir):
+        raise bad_value("name", name, f"a shipped pool member, one of {shipped_pool(data_dir)}")
+    root = Path(data_dir or DATA_DIR)
+    return load_module(pool_stem(name, data_dir), Policy.from_description, kind="victim", data_dir=root)
+
+
+def load_pool_table(name: str, table: str = "selection", data_dir: Path | None = None) -> list[dict[str, float]]:
+    """A pool member's selection table or learning curve, checked against its manifest's SHA-256.
+
+    ``poisoned_s1``'s tables are the shipped ``data/curves/poisoned_s1_*.csv``.
+
+    :param name: a shipped pool member.
+    :param table: ``selection`` or ``curve``.
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    if table not in _TABLES:
+        raise bad_value("table", table, f"one of {list(_TABLES)}")
+    if name in SHARED_MEMBERS:
+        from rts_tutorial.victim.store import load_curves, load_selection
+
+        return (load_selection if table == "selection" else load_curves)(data_dir)[name]
+    _, manifest = load_pool_member(name, data_dir)
+    root = Path(data_dir or DATA_DIR)
+    path = pool_stem(name, data_dir).parent / f"{name}_{table}.csv"
+    verify_hashes(root, [path])
+    if sha256_file(path) != manifest["pool"]["tables"].get(path.name):
+        raise ArtifactError(f"table {path} fails the SHA-256 check of its manifest")
+    import csv
+
+    with open(path, encoding="utf-8") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
