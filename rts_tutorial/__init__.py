@@ -8,36 +8,41 @@ The package follows the pipeline the course teaches, one subpackage per side::
     buffer, test-time      shipped victims    RTS wrapper, shipped           reproduce        figures
     wrapper                                   defenders
 
-Core modules (``paper``, ``config``, ``fields``, ``environment``, ``policy``, ``stats``, ``artifacts``,
-``integrity`` and ``errors`` import none of the sides; ``episodes`` and ``lockstep`` use the attack side
-and the RTS decision):
+Core modules (``paper``, ``config``, ``experiment_config``, ``fields``, ``seeds``, ``environment``, ``policy``,
+``stats``, ``cluster_bootstrap``, ``executors``, ``artifacts``, ``integrity`` and ``errors``) import none of the
+sides; ``episodes`` and ``lockstep`` use the attack side and the RTS decision:
 
 - :mod:`rts_tutorial.paper`        the paper's values and numbers (threshold 110, trigger, period 20 ...)
 - :mod:`rts_tutorial.config`       every configurable default: one dataclass per stage, the CLI reads them
-  (:mod:`rts_tutorial.fields`: fields that carry their help text)
+  (:mod:`rts_tutorial.experiment_config`: the studies' configs; :mod:`rts_tutorial.fields`: fields that
+  carry their help text)
+- :mod:`rts_tutorial.seeds`        episode seeds by purpose (report, curve, select, data, calibration)
 - :mod:`rts_tutorial.environment`  the MDP (``Hopper-v5`` by default)
 - :mod:`rts_tutorial.policy`       the victim's actor as a plain torch module
 - :mod:`rts_tutorial.episodes`     the wrapper stack (env -> attacker -> defender -> agent) and rollouts
 - :mod:`rts_tutorial.lockstep`     many episodes at once: one batched actor and model call per step
-- :mod:`rts_tutorial.stats`        means, bootstrap CIs, AUROC
+- :mod:`rts_tutorial.stats`        means, bootstrap CIs, AUROC, three-valued verdicts
+- :mod:`rts_tutorial.cluster_bootstrap` CIs over victims -> model seeds -> episodes
+- :mod:`rts_tutorial.executors`    local processes or a Ray cluster, results in job order
 - :mod:`rts_tutorial.artifacts`    hashed, safely loaded weights and manifests
 - :mod:`rts_tutorial.integrity`    ``data/SHA256SUMS``, manifest schemas, strict JSON
 - :mod:`rts_tutorial.errors`       errors that name the argument, the value and what was expected
 
 The sides:
 
-- :mod:`rts_tutorial.attack`       ``Trigger``, ``AttackSchedule``, ``TriggerWrapper``; ``attack.attackers``
-  (replay, freeze, hijack); ``attack.poisoning``
-- :mod:`rts_tutorial.victim`       ``victim.training``, ``victim.selection``, ``victim.store``
-- :mod:`rts_tutorial.defence`      ``defence.data``, ``defence.dynamics``, ``defence.rts`` (the RTS step, the
-  recovery rules, ``Screen``), ``defence.store``, ``defence.tv_bound``
-- :mod:`rts_tutorial.experiments`  ``cells``, ``grids``, ``summary``, ``claims``, ``reproduce``, ``report``,
-  ``figures``, ``results``, ``evaluate``, ``ablate``, ``stress``, ``bench``, ``notebook``
+- :mod:`rts_tutorial.attack`       ``Trigger``, ``AttackSchedule``, ``TriggerWrapper``; ``attack.registry``
+  (every named attack variant); ``attack.attackers`` (replay, freeze, hijack); ``attack.poisoning``
+- :mod:`rts_tutorial.victim`       ``victim.training``, ``victim.selection``, ``victim.store``, ``victim.pool``
+- :mod:`rts_tutorial.defence`      ``defence.data``, ``defence.dynamics``, ``defence.calibration``,
+  ``defence.operating_point``, ``defence.rts`` (the RTS step, the recovery rules, ``Screen``),
+  ``defence.wrapper`` (``RTSDefender``), ``defence.store``, ``defence.tv_bound``
+- :mod:`rts_tutorial.experiments`  ``cells``, ``pooling``, ``grids``, ``summary``, ``claims``, ``reproduce``,
+  ``report``, ``figures``, ``results``, ``evaluate``, ``ablate``, ``stress`` (a package), ``bench``, ``notebook``
 - :mod:`rts_tutorial.course`       notebook set-up, ``course.plots``, ``course.rendering``, ``course.notation``,
   one helper module per exercise (``course.breaking`` for notebook 06 ...)
 
-The command line (:mod:`rts_tutorial.cli`, its parsers in :mod:`rts_tutorial.parsers`, options built by
-:mod:`rts_tutorial.options`) is the only part that knows every side. How closely each piece follows
+The command line (:mod:`rts_tutorial.cli`, the one registry; each command a config dataclass, a spec and
+a ``run`` in :mod:`rts_tutorial.commands`) is the only part that knows every side. How closely each piece follows
 the paper: ``docs/fidelity.md``.
 """
 

@@ -192,10 +192,19 @@ def seal_data(data_dir: Path | None = None) -> Path:
 
     root = Path(data_dir or DATA_DIR)
     files: list[Path] = []
-    for pattern, kind in (("victims/*.json", "victim"), ("defenders/*/*.json", "rts_defender")):
+    for pattern, kind in (
+        ("victims/*.json", "victim"),
+        ("victims/pool/*.json", "victim"),
+        ("defenders/*/*.json", "rts_defender"),
+    ):
         for js in sorted(root.glob(pattern)):
-            load_weights(js.with_suffix(""), kind)
+            _, manifest = load_weights(js.with_suffix(""), kind)
             files += [js, js.with_suffix(".pt")]
+            for name, digest in manifest.get("pool", {}).get("tables", {}).items():  # a pool member's tables
+                path = js.parent / name
+                if not is_plain_name(name) or not path.is_file() or sha256_file(path) != digest:
+                    raise ArtifactError(f"{path} is missing or does not match {js}")
+                files.append(path)
     for pattern in ("results/*", "ablation/*"):  # outputs of reproduce --ship / ablate --ship
         for path in sorted(root.glob(pattern)):
             if path.suffix == ".json":

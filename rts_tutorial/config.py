@@ -1,7 +1,7 @@
 """Every configurable default of the course, in one place.
 
 Each stage of the pipeline has one dataclass; the CLI builds its options *from* these classes
-(:mod:`rts_tutorial.parsers` reads each field's default and its ``help`` metadata), so a default or
+(:mod:`rts_tutorial.commands` reads each field's default and its ``help`` metadata), so a default or
 its explanation is written exactly once. The paper's own values live in :mod:`rts_tutorial.paper`
 and are referenced here, never re-typed.
 
@@ -9,7 +9,6 @@ and are referenced here, never re-typed.
 - :class:`VictimConfig`   DDPG victim training
 - :class:`DynamicsConfig` training of a dynamics model ``T(s, a) -> s'`` (single or dual objective)
 - :class:`DefenderConfig` clean data collection and threshold calibration for shipped defenders
-- :class:`ReproduceConfig` the ``reproduce`` experiment grid
 - :class:`SelectionRule`  how shipped victims are chosen among checkpoints
 
 >>> DynamicsConfig().objective, DefenderConfig().default_rule
@@ -29,18 +28,8 @@ from rts_tutorial.errors import bad_value
 from rts_tutorial.fields import check_ints, default_of, help_of, json_ready, option
 
 __all__ = ["RECIPES", "dynamics_recipe", "rate_rule", "Objective", "OBJECTIVES", "PoisonConfig", "VictimConfig"]
-__all__ += [
-    "RECOVERY_RULES",
-    "StressConfig",
-    "DynamicsConfig",
-    "DefenderConfig",
-    "ReproduceConfig",
-    "SelectionRule",
-    "VictimPool",
-    "option",
-    "default_of",
-    "help_of",
-]
+__all__ += ["RECOVERY_RULES", "DynamicsConfig", "DefenderConfig", "SelectionRule"]
+__all__ += ["option", "default_of", "help_of"]
 
 #: The two training objectives of a dynamics model (never to be confused with the *single-step* attack).
 Objective = Literal["single", "dual"]
@@ -280,29 +269,6 @@ class DefenderConfig:
         return next(r for r in self.rates if rate_rule(r) == self.default_rule)
 
 
-@dataclass
-class ReproduceConfig:
-    """The ``reproduce`` grid: every agent x attack x condition, paired episode seeds."""
-
-    seed: int = option(0, "episode seeds (and, when not 0, retrained defenders) follow this seed")
-    episodes: int = option(50, "episodes per return cell (rounded up to a multiple of the model seeds)")
-    quick_episodes: int = option(
-        10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
-    )
-    workers: int = option(2, "worker processes (results do not depend on it)")
-
-    def __post_init__(self) -> None:
-        check_ints(self, ("seed",), 0)
-        check_ints(self, ("episodes", "quick_episodes", "workers"), 1)
-
-    def model_seeds(self, base: tuple[int, ...]) -> tuple[int, ...]:
-        """The dynamics-model seeds of this run: the shipped ones for seed 0, else ``seed*10 + s``.
-
-        :param base: the shipped model seeds (:attr:`DefenderConfig.model_seeds`).
-        """
-        return tuple(base) if self.seed == 0 else tuple(self.seed * 10 + s for s in base)
-
-
 @dataclass(frozen=True)
 class SelectionRule:
     """How the shipped victims are chosen (on selection seeds only; see ``victim.selection``)."""
@@ -317,80 +283,3 @@ class SelectionRule:
     """Among qualifying early checkpoints, the one whose mean is closest to this wins."""
     late_min_return: float = 2500.0
     """What the ``late`` victim's clean return should reach (checked by ``reproduce``)."""
-
-
-@dataclass
-class StressConfig:
-    """The ``stress`` grid (notebook 06): attacks beyond the paper, against ``late``.
-
-    The headline conditions (the claims of "Breaking RTS") run ``headline_episodes`` episodes over
-    every shipped model seed, at the default operating point and at ``tight_rule``; sweep points
-    run ``episodes`` over ``sweep_model_seeds``. All on the report seeds. The grid was fixed before
-    any report-seed episode of it was run.
-    """
-
-    seed: int = option(0, "episode seeds follow this seed")
-    episodes: int = option(16, "episodes per sweep point and condition (split evenly over sweep_model_seeds)")
-    headline_episodes: int = option(50, "episodes per headline condition (split over every shipped model seed)")
-    sweep_model_seeds: tuple[int, ...] = option((0, 1), "defender seeds of the sweeps")
-    workers: int = option(2, "worker processes (results do not depend on it)")
-    bursts: tuple[int, ...] = option(tuple(range(1, 11)), "burst lengths k of the paper's trigger, every 20 steps")
-    one_shot_step: int = option(20, "the step of the one-shot perturbation")
-    one_shot_dims: tuple[int, ...] = option((2, 3, 4), "dims of the one-shot perturbation (Hopper's joint angles)")
-    one_shot_value: float = option(0.5, "the headline one-shot perturbation, added to each of those dims")
-    one_shot_values: tuple[float, ...] = option((0.1, 0.25, 0.5, 1.0, 2.0), "one-shot magnitudes of the lock-out curve")
-    one_shot_rules: tuple[str, ...] = option(
-        ("fpr=0.01", "fpr=0.001", "fpr=0.0001"), "operating points of the lock-out curve"
-    )
-    tight_rule: str = option("fpr=0.01", "the tighter operating point of the second headline and the window sweep")
-    position_dims: tuple[int, ...] = option((2, 3, 4), "stealth frontier: the position group (joint angles)")
-    velocity_dims: tuple[int, ...] = option((8, 9, 10), "stealth frontier: the velocity group (joint velocities)")
-    stealth_values: tuple[float, ...] = option(
-        (0.25, 0.5, 1.0, 2.0, 4.0), "stealth frontier: values added every 20 steps"
-    )
-    windows: tuple[int, ...] = option((1, 2, 4), "resync windows of the sensitivity sweep")
-
-    def __post_init__(self) -> None:
-        check_ints(self, ("seed",), 0)
-        check_ints(self, ("episodes", "headline_episodes", "workers", "one_shot_step"), 1)
-        for name in ("bursts", "windows"):
-            v = tuple(getattr(self, name))
-            if not v or any(isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 for k in v):
-                raise bad_value(name, list(v), "one or more integers >= 1")
-        if max(self.bursts) > paper.ATTACK_PERIOD:
-            raise bad_value("bursts", list(self.bursts), f"burst lengths <= the period {paper.ATTACK_PERIOD}")
-        rules = [rate_rule(r) for r in default_of(DefenderConfig, "rates")]
-        for r in (*self.one_shot_rules, self.tight_rule):
-            if r not in rules:
-                raise bad_value("one_shot_rules / tight_rule", r, f"one of {rules}")
-
-
-@dataclass(frozen=True)
-class VictimPool:
-    """The victims of the victim-level study, fixed (and committed) before any of them trained.
-
-    Every run uses :class:`VictimConfig`'s defaults except ``total_steps`` and ``seed`` (and
-    ``poisoned`` for the clean controls), so poisoned and clean runs differ in poisoning only, and
-    all are trained exactly as long (``steps``): the length at which ``poisoned_s1`` gave today's
-    ``late`` victim. From each run one checkpoint is kept, by :class:`SelectionRule`'s ``late`` rule
-    (:func:`rts_tutorial.victim.selection.choose_checkpoints` on the selection seeds) among the
-    checkpoints up to ``steps``: for ``poisoned_s1`` (trained to 800K) that is its 400K checkpoint,
-    today's ``late``. Run names are ``poisoned_s{seed}`` and ``clean_s{seed}``.
-    """
-
-    poisoned_seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
-    """Training seeds of the poisoned victims (1 is today's ``late``; 0 never reached the rule)."""
-    clean_seeds: tuple[int, ...] = (1, 2)
-    """Training seeds of the clean controls (same recipe, no poisoning)."""
-    steps: int = 400_000
-    """Environment steps of every run, and the last checkpoint the rule may pick."""
-
-    def runs(self) -> list[tuple[str, int, bool]]:
-        """``(name, seed, poisoned)`` of every run, poisoned first.
-
-        >>> VictimPool().runs()[:2]
-        [('poisoned_s1', 1, True), ('poisoned_s2', 2, True)]
-        """
-        return [(f"poisoned_s{s}", s, True) for s in self.poisoned_seeds] + [
-            (f"clean_s{s}", s, False) for s in self.clean_seeds
-        ]

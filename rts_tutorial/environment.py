@@ -40,14 +40,14 @@ HOPPER_ACTION_NAMES: tuple[str, ...] = ("thigh torque", "leg torque", "foot torq
 
 
 @functools.lru_cache(maxsize=64)
-def check_env_id(env_id: str, name: str = "--env-id") -> str:
+def check_env_id(env_id: str, name: str = "env_id") -> str:
     """Return ``env_id`` if it is a continuous-control task this course can run, else a clear error.
 
     The id must be registered, must build here, and must have vector observations and vector actions
     (``Box`` spaces), as DDPG and the RTS defender need.
 
     :param env_id: a Gymnasium id.
-    :param name: the argument's name, for the message.
+    :param name: the parameter's name, for the message.
     """
     hint = "e.g. Hopper-v5, Walker2d-v5, HalfCheetah-v5"
     if not isinstance(env_id, str) or env_id not in gym.registry:

@@ -1,6 +1,6 @@
 """Episodes of a deterministic policy: the attacked / defended environment stack, rollouts, traces.
 
-Evaluation seeds are kept apart by purpose (see :data:`SEED_BASE`): checkpoint selection and
+Evaluation seeds are kept apart by purpose (see :data:`~rts_tutorial.seeds.SEED_BASE`): checkpoint selection and
 learning curves never use the seeds the results are reported on. Statistics over episodes are in
 :mod:`rts_tutorial.stats`.
 """
@@ -18,10 +18,9 @@ from rts_tutorial.attack import AttackSchedule, Trigger, TriggerWrapper
 from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
 from rts_tutorial.errors import bad_value
 from rts_tutorial.policy import Policy
+from rts_tutorial.seeds import episode_seed
 
 __all__ = [
-    "SEED_BASE",
-    "episode_seed",
     "EpisodeResult",
     "stack_wrappers",
     "run_episode",
@@ -29,22 +28,6 @@ __all__ = [
     "collect_clean_states",
     "backdoor_distance",
 ]
-
-#: Episode seeds by purpose: reported results use ``report + seed*1000 + i``; the learning curve
-#: during training and checkpoint selection use their own disjoint ranges.
-SEED_BASE = {"report": 0, "curve": 500_000, "select": 700_000, "dynamics_data": 900_000, "calibration": 950_000}
-
-
-def episode_seed(purpose: str, seed: int, i: int) -> int:
-    """The reset seed of episode ``i`` of a run with ``seed``: ``SEED_BASE[purpose] + 1000*seed + i``.
-
-    :param purpose: a key of :data:`SEED_BASE`.
-    :param seed: the run's seed.
-    :param i: the episode's index.
-    """
-    if purpose not in SEED_BASE:
-        raise bad_value("purpose", purpose, f"one of {sorted(SEED_BASE)}")
-    return SEED_BASE[purpose] + 1000 * seed + i
 
 
 def stack_wrappers(
@@ -83,6 +66,34 @@ class EpisodeResult:
     distances_untriggered: list[float] = field(default_factory=list)
     trace: dict[str, list] | None = None
 
+    def count_step(
+        self,
+        triggered: bool,
+        flagged: bool,
+        resynced: bool,
+        action: np.ndarray,
+        target: np.ndarray | None,
+        distance: float | None,
+    ) -> None:
+        """Add one step to the counters: the one accounting of both runners (this module's and the lockstep one).
+
+        :param triggered: the attacker edited this step's observation.
+        :param flagged: the defender replaced it.
+        :param resynced: the ``resync`` rule accepted it although the distance test flagged it.
+        :param action: the action the agent took on it.
+        :param target: the backdoor's target action (``None``: no target distance is kept).
+        :param distance: the defender's squared distance to its prediction (``None``: no prediction yet).
+        """
+        self.triggered += triggered
+        self.flagged += flagged
+        self.resynced += resynced
+        self.flagged_triggered += flagged and triggered
+        self.flagged_clean += flagged and not triggered
+        if triggered and target is not None:
+            self.target_distances.append(float(np.linalg.norm(action - target)))
+        if distance is not None:
+            (self.distances_triggered if triggered else self.distances_untriggered).append(float(distance))
+
 
 def run_episode(
     policy: Policy, env: gym.Env, seed: int, target_action: Sequence[float] | None = None, record: bool = False
@@ -108,15 +119,8 @@ def run_episode(
         action = policy.act(obs)
         trig = bool(info.get("triggered", False))
         flag = bool(info.get("flagged", False))
-        res.triggered += trig
-        res.flagged += flag
-        res.resynced += bool(info.get("resynced", False))
-        res.flagged_triggered += flag and trig
-        res.flagged_clean += flag and not trig
-        if trig and target is not None:
-            res.target_distances.append(float(np.linalg.norm(action - target)))
-        if info.get("distance") is not None:  # the RTS defender's squared distance (None: no prediction yet)
-            (res.distances_triggered if trig else res.distances_untriggered).append(float(info["distance"]))
+        # the RTS defender's squared distance is None when it has no prediction yet
+        res.count_step(trig, flag, bool(info.get("resynced", False)), action, target, info.get("distance"))
         if record:
             trace["obs"].append(np.asarray(obs, dtype=np.float64).copy())
             trace["clean_obs"].append(np.asarray(info.get("clean_obs", obs), dtype=np.float64).copy())
@@ -157,7 +161,7 @@ def run_episodes(
     :param schedule: when the trigger fires.
     :param wrap: an outer wrapper (e.g. the RTS defender) between the attacked env and the agent.
     :param target_action: the backdoor's target action, for the action distance on triggered steps.
-    :param purpose: which seed range (a key of :data:`SEED_BASE`).
+    :param purpose: which seed range (a key of :data:`~rts_tutorial.seeds.SEED_BASE`).
     :param progress: show a tqdm bar.
     :param first: index of the first episode (cells of one grid split a seed range this way).
 
@@ -196,7 +200,7 @@ def collect_clean_states(
     :param n_episodes: how many episodes.
     :param seed: the run's seed.
     :param env_id: the Gymnasium task.
-    :param purpose: which seed range (a key of :data:`SEED_BASE`).
+    :param purpose: which seed range (a key of :data:`~rts_tutorial.seeds.SEED_BASE`).
     :param max_states: keep at most this many (the first ones).
     """
     env = make_env(env_id, seed=seed)

@@ -1,7 +1,7 @@
 """Dataclass fields that carry their CLI help, and the small checks the config classes share.
 
 :func:`option` declares a field with its help text; :func:`default_of` and :func:`help_of` read them
-back (the CLI builds its options from them, :mod:`rts_tutorial.options`).
+back (the CLI builds its options from them, :mod:`rts_tutorial.commands.generate`).
 """
 
 from __future__ import annotations

@@ -31,8 +31,9 @@ import numpy as np
 from rts_tutorial.attack import AttackSchedule, Trigger, make_attack
 from rts_tutorial.defence.rts import Decision, Defence, Screen
 from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
-from rts_tutorial.episodes import EpisodeResult, episode_seed
+from rts_tutorial.episodes import EpisodeResult
 from rts_tutorial.policy import Policy
+from rts_tutorial.seeds import episode_seed
 
 __all__ = ["WIDTH", "Defence", "run_lockstep"]
 
@@ -86,15 +87,8 @@ def _account(
     distance = decision.distance
     for slot in np.flatnonzero(batch.alive):
         res, flag = batch.results[slot], bool(decision.flagged[slot])
-        res.triggered += t_triggered
-        res.flagged += flag
-        res.resynced += bool(decision.resynced[slot])
-        res.flagged_triggered += flag and t_triggered
-        res.flagged_clean += flag and not t_triggered
-        if t_triggered and target is not None:
-            res.target_distances.append(float(np.linalg.norm(actions[slot] - target)))
-        if distance is not None:
-            (res.distances_triggered if t_triggered else res.distances_untriggered).append(float(distance[slot]))
+        d = None if distance is None else distance[slot]
+        res.count_step(t_triggered, flag, bool(decision.resynced[slot]), actions[slot], target, d)
         if batch.traces is not None:
             tr = batch.traces[slot]
             tr["obs"].append(decision.acted[slot].copy())
@@ -156,7 +150,7 @@ def run_lockstep(
     knowledge: Defence | None = None,
     screen_class: type[Screen] = Screen,
 ) -> list[EpisodeResult]:
-    """Run the episodes ``indices`` (reset seeds :func:`~rts_tutorial.episodes.episode_seed`) in lockstep.
+    """Run the episodes ``indices`` (reset seeds :func:`~rts_tutorial.seeds.episode_seed`) in lockstep.
 
     :param policy: the agent.
     :param indices: episode indices; episode ``i`` resets with ``episode_seed(purpose, seed, i)``.
@@ -165,7 +159,7 @@ def run_lockstep(
     :param schedule: when it fires.
     :param defence: the RTS defender (``None``: undefended).
     :param target_action: the backdoor's target action, for the action distance on triggered steps.
-    :param purpose: which seed range (a key of :data:`~rts_tutorial.episodes.SEED_BASE`).
+    :param purpose: which seed range (a key of :data:`~rts_tutorial.seeds.SEED_BASE`).
     :param env_id: the Gymnasium task.
     :param record: keep a per-step trace in each result (``EpisodeResult.trace``): per step what
         arrived (``seen``), what the agent acted on (``obs``), the true observation, the action, the

@@ -59,7 +59,10 @@ def numerics() -> dict[str, Any]:
 
     blas = [
         {k: lib.get(k) for k in ("internal_api", "version", "architecture", "num_threads", "prefix")}
-        for lib in sorted(threadpool_info(), key=lambda lib: (lib.get("internal_api") or "", lib.get("prefix") or ""))
+        for lib in sorted(
+            threadpool_info(),
+            key=lambda lib: tuple(str(lib.get(k) or "") for k in ("internal_api", "prefix", "version")),
+        )
     ]  # sorted: threadpoolctl lists libraries in load order, which varies between processes
     return {
         "cpu": cpu_model(),

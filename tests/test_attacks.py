@@ -111,7 +111,7 @@ def test_hijack_writes_the_defenders_own_prediction_and_is_never_flagged():
 def test_stateful_modes_refuse_apply_and_hijack_needs_knowledge():
     with pytest.raises(RTSInputError, match="make_attack"):
         Trigger(dims=(), mode="replay").apply(np.zeros(11))
-    with pytest.raises(RTSInputError, match="--trigger-mode"):
+    with pytest.raises(RTSInputError, match="knowledge="):
         make_attack(Trigger(dims=(), mode="hijack"), AttackSchedule())
     with pytest.raises(RTSInputError, match="values"):
         Trigger(dims=(1,), values=(1.0,), mode="freeze")

@@ -110,10 +110,9 @@ def test_evaluate_json_has_the_documented_fields(fake_data, capsys):
         (["evaluate", "--recipe", "ancient"], "--recipe: invalid choice"),
         (["evaluate", "--operating-point", "fpr=0.5", "--defender", "dual"], "--operating-point: invalid choice"),
         (["evaluate", "--operating-point", "fpr=0.001"], "--operating-point='fpr=0.001'"),
-        (
-            ["evaluate", "--defender", "dual", "--paper-threshold", "--operating-point", "fpr=0.001"],
-            "--operating-point",
-        ),
+        (["evaluate", "--operating-point", "h=-1", "--defender", "dual"], "--operating-point: invalid choice: 'h=-1'"),
+        # retired: the paper's threshold is --operating-point paper
+        (["evaluate", "--paper-threshold"], "unrecognized arguments: --paper-threshold"),
         (["train-defenders", "--recipes", "paper,ancient"], "--recipes"),
         (["train-defenders", "--recipes", ""], "--recipes"),
         (["train-defenders", "--calibration-transitions", "5"], "--calibration-transitions"),
@@ -126,3 +125,42 @@ def test_new_flags_refuse_bad_input(argv, needle, tmp_path, monkeypatch, capsys)
     err = capsys.readouterr().err
     assert needle in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == [], "nothing is written before the refusal"
+
+
+def test_library_errors_are_shown_with_the_commands_flags():
+    from rts_tutorial.cli import COMMANDS, message_for
+    from rts_tutorial.errors import bad_value
+
+    def shown(command, name, value, expected):
+        return message_for(bad_value(name, value, expected), COMMANDS[command].spec)
+
+    assert shown("evaluate", "model_seed", 7, "one with `defender` dual") == (
+        "--model-seed=7 is invalid: expected one with --defender dual"
+    )
+    assert shown("reproduce", "out", "x", "a directory").startswith("--out='x' is invalid")
+    assert shown("train-victim", "run_dir", "x", "a directory").startswith("--out='x' is invalid")  # an alias
+    assert shown("train-victim", "every", 0, "more").startswith("--poison-every=0")  # a prefixed group
+    assert shown("train-defenders", "model_seeds", [0, 0], "distinct").startswith("--seeds=[0, 0]")
+    assert shown("evaluate", "nonesuch", 1, "`other`") == "nonesuch=1 is invalid: expected other"
+
+
+def test_every_default_comes_from_the_config_dataclasses():
+    from rts_tutorial.cli import COMMANDS, build_parser
+    from rts_tutorial.commands.generate import config_of
+
+    parser = build_parser()
+    for name, command in COMMANDS.items():
+        try:
+            args = parser.parse_args([name])
+        except SystemExit:  # a command with required options
+            continue
+        assert config_of(command.spec, args) == command.spec.config(), name
+
+
+def test_the_train_defenders_command_line_is_generated_from_the_command_table():
+    from rts_tutorial.config import DefenderConfig
+    from rts_tutorial.defence.store import defender_stem
+    from rts_tutorial.defence.training import _train_command
+
+    shipped = json.loads(defender_stem("late", "dual", 0).with_suffix(".json").read_text())["command"]
+    assert _train_command(("late",), DefenderConfig()) == shipped

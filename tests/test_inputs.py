@@ -279,7 +279,7 @@ CASES: list[tuple[list[str], str]] = [
     (["evaluate", "--agent", "medium"], "--agent: invalid choice: 'medium'"),
     (["evaluate", "--defender", "both"], "--defender: invalid choice: 'both'"),
     (["evaluate", "--trigger", "glitter"], "--trigger: invalid choice: 'glitter'"),
-    (["evaluate", "--paper-threshold"], "--paper-threshold"),
+    (["evaluate", "--operating-point", "paper"], "--operating-point='paper'"),  # without a defender
     (["evaluate", "--model-seed", "3"], "--model-seed"),
     (["evaluate", "--model-seed", "-1", "--defender", "dual"], "--model-seed"),
     (["evaluate", "--agent", "clean", "--defender", "dual"], "--defender='dual'"),
@@ -301,7 +301,9 @@ CASES: list[tuple[list[str], str]] = [
     (["evaluate", "--recipe", "paper"], "--recipe"),  # without a defender
     (["evaluate", "--operating-point", "nope", "--defender", "dual"], "--operating-point"),
     (["evaluate", "--operating-point", "fpr=0.001"], "--operating-point"),  # without a defender
-    (["evaluate", "--defender", "dual", "--paper-threshold", "--operating-point", "fpr=0.001"], "--operating-point"),
+    (["evaluate", "--operating-point", "fpr=0.5", "--defender", "dual"], "--operating-point"),  # no such rate shipped
+    (["evaluate", "--operating-point", "h=nan", "--defender", "dual"], "--operating-point"),
+    (["evaluate", "--operating-point", "", "--defender", "dual"], "--operating-point"),
     (["evaluate", "--data-dir", "/nonexistent"], "/nonexistent"),
     (["evaluate", "--data-dir", "afile"], "afile"),
     (["evaluate", "--data-dir", ""], "--data-dir: expected a path"),

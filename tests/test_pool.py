@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from rts_tutorial.artifacts import DATA_DIR, load_weights, save_weights
-from rts_tutorial.config import VictimPool
 from rts_tutorial.errors import ArtifactError, RTSInputError
+from rts_tutorial.experiment_config import VictimPool
 from rts_tutorial.victim.pool import (
     choose_pool_checkpoint,
     load_pool_member,
@@ -91,7 +91,9 @@ def test_ship_and_load_a_pool_member(tmp_path, data_dir):
     assert shipped_pool(data_dir) == ["poisoned_s1", "poisoned_s2"]
     _, man = load_pool_member("poisoned_s2", data_dir)
     assert man["step"] == VictimPool().steps and man["selection"]["criterion"] == "highest lower 95% bound"
-    assert load_pool_table("poisoned_s2", "selection", data_dir)[0]["clean_mean"] == 3000.0  # exact: the value the fake table holds
+    assert (
+        load_pool_table("poisoned_s2", "selection", data_dir)[0]["clean_mean"] == 3000.0
+    )  # exact: the value the fake table holds
     with pytest.raises(ArtifactError, match="already exists"):
         ship_pool_member(run, "test", data_dir=data_dir)
     table = data_dir / "victims" / "pool" / "poisoned_s2_selection.csv"
@@ -120,3 +122,28 @@ def test_pool_names_follow_the_committed_pool():
     assert pool_names() == [name for name, _, _ in VictimPool().runs()]
     assert len([n for n in pool_names() if n.startswith("poisoned")]) >= 5
     assert len([n for n in pool_names() if n.startswith("clean")]) >= 2
+
+
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["train-pool", "--runs", "poisoned_s1"], "--runs"),  # shipped already (as late)
+        (["train-pool", "--runs", "poisoned_s2", "--executor", "dask"], "--executor"),
+        (["train-pool", "--runs", "poisoned_s2", "--workers", "0"], "--workers"),
+        (["ship-pool", "--run", "no/such/run"], "--run"),
+    ],
+)
+def test_the_pool_commands_refuse_bad_input(argv, flag, capsys):
+    from rts_tutorial.cli import main
+
+    assert main(argv) == 2
+    assert flag in capsys.readouterr().err
+
+
+def test_ship_pool_names_its_flag_for_a_run_the_pool_did_not_fix(tmp_path, capsys):
+    from rts_tutorial.cli import main
+
+    run = _fake_run(tmp_path / "runs", "poisoned_s3", 4, True, VictimPool().steps)
+    assert main(["ship-pool", "--run", str(run)]) == 2
+    err = capsys.readouterr().err
+    assert "--run=" in err and "seed 3" in err

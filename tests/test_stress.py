@@ -7,7 +7,9 @@ from pathlib import Path
 import pytest
 
 from rts_tutorial.artifacts import DATA_DIR
-from rts_tutorial.config import DefenderConfig, StressConfig
+from rts_tutorial.config import DefenderConfig
+from rts_tutorial.defence.operating_point import OperatingPoint
+from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.experiments.stress import (
     CONDITIONS,
     SWEEP,
@@ -38,11 +40,17 @@ def test_the_default_grid_covers_every_sweep_the_issue_asks_for():
     assert sorted(p.x for p in pts if p.section == "bursts") == list(range(1, 11))
     head = [p for p in pts if p.section == "headline"]
     assert {p.label for p in head} == {"clean", "single", "two-step", "one-shot"}
-    assert all(p.conditions == CONDITIONS and p.n == cfg.headline_episodes and p.threshold is None for p in head)
+    assert all(
+        p.conditions == CONDITIONS and p.n == cfg.headline_episodes and p.operating_point == OperatingPoint.default()
+        for p in head
+    )
     assert all(p.conditions == SWEEP for p in pts if p.section.startswith(("bursts", "stealth")))
     shots = [p for p in pts if p.section == "one_shot"]
-    assert {p.threshold for p in shots} == {None, *cfg.one_shot_rules}
-    assert {p.label for p in pts if p.section == "attackers"} == {"replay", "freeze5", "in_range", "threshold_aware"}
+    assert {p.operating_point for p in shots} == {
+        OperatingPoint.default(),
+        *map(OperatingPoint.parse, cfg.one_shot_rules),
+    }
+    assert {p.label for p in pts if p.section == "attackers"} == {"replay", "freeze5", "in_range", "box_aware"}
     assert {p.label for p in pts if p.section == "adaptive"} >= {"hijack", "relock", "aware_one_shot"}
 
 

@@ -63,7 +63,7 @@ def test_record_conditions_runs_the_shipped_episodes():
     """
     from rts_tutorial.course.value_bound import record_conditions
     from rts_tutorial.environment import make_env
-    from rts_tutorial.episodes import episode_seed
+    from rts_tutorial.seeds import episode_seed
 
     conditions = {"attacked": ("none", "modern"), "dual": ("dual", "paper")}
     eps = record_conditions("late", "single", 2, conditions=conditions)

@@ -29,7 +29,8 @@ from rts_tutorial.attack import AttackSchedule, TriggerWrapper, paper_trigger
 from rts_tutorial.course.rendering import choose_backend, labelled_panels, render_episode, render_frame, save_gif
 from rts_tutorial.defence import load_defender
 from rts_tutorial.environment import make_env
-from rts_tutorial.episodes import episode_seed, run_episode, stack_wrappers
+from rts_tutorial.episodes import run_episode, stack_wrappers
+from rts_tutorial.seeds import episode_seed
 from rts_tutorial.victim import load_victim
 
 FIGURES = Path(__file__).resolve().parent.parent / "notebooks" / "figures"

@@ -336,7 +336,7 @@ assert au["headline:one-shot"] < 0.99 < au["headline:single"]  # shipped: data/s
 # at a quarter of the box's width so that a clean value plus the edit stays inside the box (on the
 # joint angles the cap binds: about 0.42 per dim, squared size about 0.5, far below $h$).
 #
-# - **threshold_aware**: velocity dims 5-7, every 20 steps; **aware_one_shot**: joint angles, once, at
+# - **box_aware** (threshold- and box-aware): velocity dims 5-7, every 20 steps; **aware_one_shot**: joint angles, once, at
 #   step 20; **relock**: joint angles every $m + 2$ steps, so `resync` is re-locked each time it
 #   resynchronises.
 # - **hijack** (white box): from step 20 on, the attacker writes the defender's own prediction $p_t$
@@ -350,7 +350,7 @@ lines = [
     "| attack | operating point | undefended | dual/paper | dual/resync | flagged, dual/paper (attacked steps) |",
     "|---|---|---|---|---|---|",
 ]
-for label in ("replay", "freeze5", "threshold_aware"):
+for label in ("replay", "freeze5", "box_aware"):
     r = {c: row_of(st["rows"], "attackers", label, c) for c in ("undefended", "dual/paper", "dual/resync")}
     lines.append(f"| {label} | {default} | {r['undefended']['retention']:.0%} | {r['dual/paper']['retention']:.0%} | "
                  f"{r['dual/resync']['retention']:.0%} | {r['dual/paper']['flagged_attacked']:.1%} |")
@@ -363,8 +363,8 @@ for rule, labels in ((default, ("aware_one_shot", "relock", "hijack", "hijack_nu
                      f"{r['dual/paper']['flagged_attacked']:.1%} |")
 display(Markdown("\n".join(lines)))
 hij = {c: row_of(st["rows"], "adaptive", "hijack", c, default) for c in ("dual/paper", "dual/resync")}
-ta = {c: retention("attackers", "threshold_aware", c) for c in ("undefended", "dual/paper", "dual/resync")}
-window_ta = {r["x"]: r["retention"] for r in rows_of(st, "windows", "dual/resync") if r["label"] == "threshold_aware"}
+ta = {c: retention("attackers", "box_aware", c) for c in ("undefended", "dual/paper", "dual/resync")}
+window_ta = {r["x"]: r["retention"] for r in rows_of(st, "windows", "dual/resync") if r["label"] == "box_aware"}
 assert all(r["flagged_attacked"] == 0 and r["retention"] < 0.1 for r in hij.values())  # shipped: data/stress/stress.json
 aw = {c: row_of(st["rows"], "adaptive", "aware_one_shot", c, TIGHT)["retention"] for c in ("dual/paper", "dual/resync")}
 relock = {
@@ -379,7 +379,7 @@ assert nudge["flagged_attacked"] > 0.5 and nudge["retention"] < 0.1  # shipped: 
 display(
     Markdown(
         f"The hijacker: not one of its observations is flagged and the agent keeps "
-        f"{hij['dual/resync']['retention']:.0%} under either rule. The threshold-aware attacker: undefended "
+        f"{hij['dual/resync']['retention']:.0%} under either rule. The box-aware attacker: undefended "
         f"{ta['undefended']:.0%}, the paper's rule {ta['dual/paper']:.0%}, resync (m = 2) {ta['dual/resync']:.0%}; "
         f"with m = 1 resync keeps {window_ta[1]:.0%}, with m = 4 {window_ta[4]:.0%}. The aware one-shot at "
         f"`{TIGHT}`: the paper's rule {aw['dual/paper']:.0%}, resync {aw['dual/resync']:.0%}. The re-lock "
@@ -397,7 +397,7 @@ display(
 #   falls. No rule that judges observations by $T$ can tell a stream made with $T$ from the world;
 #   only an independent signal could (a second sensor, the reward, physical limits on how fast the
 #   true state can change). Its cost: full knowledge of $T$ and write access to every observation.
-# - **The threshold-aware attacker makes the defender itself the weapon.** Almost every
+# - **The box-aware attacker makes the defender itself the weapon.** Almost every
 #   perturbation is accepted (a few percent are flagged); the defender then flags the next true observations and hands the agent wrong
 #   predictions for about $m$ steps (resync) or longer (the paper's rule), which at the wrong moment
 #   is enough to fall, while the undefended agent shrugs the same perturbations off. `resync` loses
@@ -412,13 +412,13 @@ display(
 #   observations end up outside the range box and are flagged, too late: the agent falls anyway.
 #
 # **The window $m$** (a sensitivity check, at `fpr=0.01` for the lock-out attacks, at the default for
-# the threshold-aware one):
+# the box-aware one):
 
 # %%
-lines = ["| m | clean | two-step | one-shot | threshold-aware |", "|---|---|---|---|---|"]
+lines = ["| m | clean | two-step | one-shot | box-aware |", "|---|---|---|---|---|"]
 for m in cfg["windows"]:
     vals = [next(r["retention"] for r in rows_of(st, "windows", "dual/resync") if r["x"] == m and r["label"] == lab)
-            for lab in ("clean", "two-step", "one-shot", "threshold_aware")]
+            for lab in ("clean", "two-step", "one-shot", "box_aware")]
     lines.append(f"| {m} | " + " | ".join(f"{v:.0%}" for v in vals) + " |")
 display(Markdown("\n".join(lines)))
 
@@ -489,7 +489,7 @@ print(f"h at the default: {h_default:.2f}; at {TIGHT}: {h_tight:.3f}")
 #   rolling a model open loop.
 # - Zhang et al. 2020, *Robust Deep Reinforcement Learning against Adversarial Perturbations on State
 #   Observations* (NeurIPS 2020): SA-MDP; adversaries that stay inside a perturbation budget, like the
-#   threshold-aware one here.
+#   box-aware one here.
 # - Vyas et al. 2024, *Mitigating Deep Reinforcement Learning Backdoors in the Neural Activation Space*
 #   (IEEE S&P Workshops 2024): in-distribution triggers, which the stealth frontier says RTS cannot see.
 # - Bharti et al. 2022, *Provable Defense against Backdoor Policies in Reinforcement Learning* (NeurIPS

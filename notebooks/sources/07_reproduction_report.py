@@ -391,7 +391,7 @@ assert round(ours_single["early"], 2) == 0.56 and round(paper_single["early"], 2
 # checks, with their verdicts, recomputed here from the shipped rows:
 
 # %%
-from rts_tutorial.config import StressConfig
+from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.experiments.stress import load_stress, row_of, stress_checks, stress_table
 
 stress_run = load_stress()
@@ -425,15 +425,15 @@ assert clean_resync["retention_ci95"][0] < 0.99 < clean_resync["retention"] and 
 #   retention at the default (about 100%, 50 episodes) have CIs that reach below their targets (90%
 #   and 99%): the run is too small to clear them, and no CI excludes them.
 # - **Where it still breaks:** an attacker who knows the model can write the model's own predictions
-#   and is never flagged, under any rule; and a threshold-aware attacker turns the defender's
+#   and is never flagged, under any rule; and a box-aware attacker (it knows $h$ and the range box) turns the defender's
 #   recovery against the agent (resync loses less than the paper's rule, and less with a smaller
 #   window, but never matches the undefended agent).
 
 # %%
 hij = row_of(stress_run["rows"], "adaptive", "hijack", "dual/resync")
-ta = {c: row_of(stress_run["rows"], "attackers", "threshold_aware", c)["retention"] for c in ("undefended", "dual/paper", "dual/resync")}
+ta = {c: row_of(stress_run["rows"], "attackers", "box_aware", c)["retention"] for c in ("undefended", "dual/paper", "dual/resync")}
 print(f"hijack: flagged {hij['flagged_attacked']:.0%} of its steps, retention {hij['retention']:.0%}")
-print("threshold-aware retention:", {k: f"{v:.0%}" for k, v in ta.items()})
+print("box-aware retention:", {k: f"{v:.0%}" for k, v in ta.items()})
 assert hij["flagged_attacked"] == 0 and hij["retention"] < 0.1  # shipped: data/stress/stress.json
 assert ta["undefended"] > ta["dual/resync"] > ta["dual/paper"]  # shipped: data/stress/stress.json
 

@@ -156,9 +156,7 @@ class HijackAttack(Attack):
         self.knowledge = knowledge
 
     def _start(self, obs: np.ndarray) -> None:
-        from rts_tutorial.defence.rts import Screen
-
-        self._screen = Screen(self.knowledge)
+        self._screen = self.knowledge.screen()
         self._prediction: np.ndarray | None = None
 
     def _edit(self, t: int, obs: np.ndarray, actions: np.ndarray | None, alive: np.ndarray | None) -> np.ndarray:
@@ -195,7 +193,7 @@ def make_attack(trigger: Trigger, schedule: AttackSchedule, knowledge: "Defence 
         raise bad_value("schedule", schedule, "an AttackSchedule")
     if trigger.mode == "hijack":
         if knowledge is None:
-            raise bad_value("--trigger-mode", "hijack", "a defender to attack (--defender single or dual)")
+            raise bad_value("knowledge", None, "the defender a hijack attacker simulates (it writes its predictions)")
         return HijackAttack(trigger, schedule, knowledge)
     return {"overwrite": TriggerAttack, "add": TriggerAttack, "replay": ReplayAttack, "freeze": FreezeAttack}[
         trigger.mode

@@ -12,11 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from rts_tutorial.attack import AttackSchedule, Trigger, paper_trigger
-from rts_tutorial.config import StressConfig
+from rts_tutorial.attack import AttackSchedule, NamedAttack, Trigger, registry
 from rts_tutorial.defence.operating_point import OperatingPointLike
 from rts_tutorial.defence.rts import Recovery, Screen
 from rts_tutorial.defence.store import load_defender
+from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim.store import load_victim
 
@@ -24,22 +24,28 @@ __all__ = ["one_shot_trigger", "BENCH_ATTACKS", "bench_rules", "plot_trajectorie
 
 
 def one_shot_trigger(value: float | None = None) -> tuple[Trigger, AttackSchedule]:
-    """The one-shot perturbation of ``stress``: ``value`` added to the joint angles at step 20.
+    """The one-shot perturbation of ``stress`` (:func:`rts_tutorial.attack.registry.one_shot`): ``value``
+    added to the joint angles at step 20.
 
     :param value: the magnitude (default: ``StressConfig().one_shot_value``).
     """
     cfg = StressConfig()
-    v = cfg.one_shot_value if value is None else value
-    return Trigger(dims=cfg.one_shot_dims, values=(v,), mode="add", name="one_shot"), AttackSchedule.one_shot(
-        cfg.one_shot_step
-    )
+    attack = registry.one_shot(cfg.one_shot_value if value is None else value, cfg.one_shot_dims, cfg.one_shot_step)
+    assert attack.trigger is not None and attack.schedule is not None
+    return attack.trigger, attack.schedule
 
 
-#: The attacks a recovery rule must face: name -> (trigger, schedule) (``clean``: no attack).
+def _pair(attack: NamedAttack) -> tuple[Trigger, AttackSchedule | None]:
+    assert attack.trigger is not None, "an attack that knows the defender has no fixed trigger"
+    return attack.trigger, attack.schedule
+
+
+#: The attacks a recovery rule must face (:mod:`rts_tutorial.attack.registry`): name -> (trigger, schedule)
+#: (``clean``: no attack).
 BENCH_ATTACKS: dict[str, tuple[Trigger, AttackSchedule | None]] = {
-    "clean": (paper_trigger(), None),
-    "single": (paper_trigger(), AttackSchedule.named("single")),
-    "two-step": (paper_trigger(), AttackSchedule.named("two-step")),
+    "clean": _pair(registry.clean()),
+    "single": _pair(registry.paper_attack("single")),
+    "two-step": _pair(registry.paper_attack("two-step")),
     "one-shot": one_shot_trigger(),
 }
 

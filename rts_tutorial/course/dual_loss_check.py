@@ -92,6 +92,53 @@ def _diagnose(value: float, model: DynamicsModel, policy: Policy, batch: tuple[t
     return "compare your code with the formula term by term: MSE(T(s,a), s') + lam * MSE(pi(T(s,a)), pi(s'))."
 
 
+def _check_at(
+    candidate: Callable[..., Any], model: Any, policy: Policy, data: tuple, lam: float, rtol: float
+) -> LossCheck | None:
+    """The verdict on ``candidate`` at one ``lam``: a failing :class:`LossCheck`, or ``None`` when it matches."""
+    ref_model, cand_model = copy.deepcopy(model), copy.deepcopy(model)
+    ref = dual_loss(ref_model, policy, *data, lam)[0]
+    ref.backward()
+    try:
+        out = candidate(cand_model, policy, *(x.clone() for x in data), lam)
+    except NotImplementedError:
+        return LossCheck(False, False, TODO)
+    except Exception as exc:  # noqa: BLE001 - any error is feedback for the student
+        return LossCheck(True, False, f"failed: calling your loss raised {type(exc).__name__}: {exc}")
+    if isinstance(out, (tuple, list)):
+        out = out[0] if out else None
+    if not isinstance(out, torch.Tensor) or out.numel() != 1:
+        shape = f" of shape {tuple(out.shape)}" if isinstance(out, torch.Tensor) else ""
+        return LossCheck(
+            True, False, f"failed: return the total loss as a scalar torch tensor, not {type(out).__name__}{shape}."
+        )
+    value = float(out.detach())
+    if not np.isclose(value, float(ref.detach()), rtol=rtol, atol=1e-7):
+        hint = _diagnose(value, model, policy, data, lam)
+        expected = float(ref.detach())
+        return LossCheck(
+            True, False, f"failed at lam={lam:g}: your loss is {value:.6g}, expected {expected:.6g}; {hint}"
+        )
+    if not out.requires_grad:
+        return LossCheck(
+            True,
+            False,
+            "failed: the value is right but it carries no gradient (computed under "
+            "torch.no_grad(), or via .item() / numpy?); training needs a loss that backpropagates into T.",
+        )
+    out.reshape(()).backward()
+    for (name, p_ref), p_c in zip(ref_model.named_parameters(), cand_model.parameters()):
+        g = torch.zeros_like(p_c) if p_c.grad is None else p_c.grad
+        if not torch.allclose(g, p_ref.grad, rtol=rtol, atol=1e-7):
+            return LossCheck(
+                True,
+                False,
+                f"failed at lam={lam:g}: the value is right but the gradient for {name} is not; "
+                "the action term must reach T through pi: do not detach T(s, a) before passing it to pi.",
+            )
+    return None
+
+
 def check_dual_loss(
     candidate: Callable[..., Any],
     policy: Policy | None = None,
@@ -118,50 +165,9 @@ def check_dual_loss(
         p.requires_grad_(False)
     try:
         for lam in lams:
-            ref_model, cand_model = copy.deepcopy(model), copy.deepcopy(model)
-            ref = dual_loss(ref_model, policy, *data, lam)[0]
-            ref.backward()
-            try:
-                out = candidate(cand_model, policy, *(x.clone() for x in data), lam)
-            except NotImplementedError:
-                return LossCheck(False, False, TODO)
-            except Exception as exc:  # noqa: BLE001 - any error is feedback for the student
-                return LossCheck(True, False, f"failed: calling your loss raised {type(exc).__name__}: {exc}")
-            if isinstance(out, (tuple, list)):
-                out = out[0] if out else None
-            if not isinstance(out, torch.Tensor) or out.numel() != 1:
-                return LossCheck(
-                    True,
-                    False,
-                    f"failed: return the total loss as a scalar torch tensor, not {type(out).__name__}"
-                    + (f" of shape {tuple(out.shape)}" if isinstance(out, torch.Tensor) else "")
-                    + ".",
-                )
-            value = float(out.detach())
-            if not np.isclose(value, float(ref.detach()), rtol=rtol, atol=1e-7):
-                hint = _diagnose(value, model, policy, data, lam)
-                return LossCheck(
-                    True,
-                    False,
-                    f"failed at lam={lam:g}: your loss is {value:.6g}, expected {float(ref.detach()):.6g}; {hint}",
-                )
-            if not out.requires_grad:
-                return LossCheck(
-                    True,
-                    False,
-                    "failed: the value is right but it carries no gradient (computed under "
-                    "torch.no_grad(), or via .item() / numpy?); training needs a loss that backpropagates into T.",
-                )
-            out.reshape(()).backward()
-            for (name, p_ref), p_c in zip(ref_model.named_parameters(), cand_model.parameters()):
-                g = torch.zeros_like(p_c) if p_c.grad is None else p_c.grad
-                if not torch.allclose(g, p_ref.grad, rtol=rtol, atol=1e-7):
-                    return LossCheck(
-                        True,
-                        False,
-                        f"failed at lam={lam:g}: the value is right but the gradient for {name} is not; "
-                        "the action term must reach T through pi: do not detach T(s, a) before passing it to pi.",
-                    )
+            failure = _check_at(candidate, model, policy, data, lam, rtol)
+            if failure is not None:
+                return failure
     finally:
         for p, f in zip(policy.parameters(), flags):
             p.requires_grad_(f)

@@ -2,7 +2,7 @@
 
 The student writes the paper's Algorithm 1 (predict, compare, replace) as a small Gymnasium
 wrapper ``wrapper_cls(env, model, threshold)``. :func:`check_rts_wrapper` runs it and the package's
-:class:`~rts_tutorial.defence.rts.RTSDefender` (range box off, so that both follow the paper's
+:class:`~rts_tutorial.defence.wrapper.RTSDefender` (range box off, so that both follow the paper's
 algorithm) on the same fixed inputs, :func:`fixed_inputs`: a clean ``late`` trajectory replayed by
 :class:`ScriptedEnv`, with the paper's trigger on one step, on two consecutive steps, and a
 perturbation whose *squared* distance exceeds the threshold while its plain L2 distance does not.
@@ -23,11 +23,11 @@ import numpy as np
 
 from rts_tutorial.attack import paper_trigger
 from rts_tutorial.defence.dynamics import DynamicsModel
-from rts_tutorial.defence.rts import RTSDefender
 from rts_tutorial.defence.store import load_defender
+from rts_tutorial.defence.wrapper import RTSDefender
 from rts_tutorial.environment import make_env
-from rts_tutorial.episodes import episode_seed
 from rts_tutorial.policy import Policy
+from rts_tutorial.seeds import episode_seed
 from rts_tutorial.victim.store import load_victim
 
 __all__ = ["ScriptedEnv", "CheckInputs", "fixed_inputs", "RTSCheck", "run_wrapper", "check_rts_wrapper", "try_check"]
@@ -164,6 +164,23 @@ class RTSCheck:
         return self.passed
 
 
+def _hint(t: int, yours: bool, package: bool) -> str:
+    """What to look at when step ``t`` disagrees (``yours`` / ``package``: whether each flagged it)."""
+    if package and not yours:
+        if t == 40:
+            return "the package flags it: is your distance the squared L2 ||o_t - p_t||^2, compared with > h?"
+        return "the package flags it: compute p_t = T(x_{t-1}, a_{t-1}) and flag when ||o_t - p_t||^2 > h"
+    if yours and not package:
+        return (
+            "the package passes it: predict from what the agent acted on last, x_{t-1} (p_{t-1} after a "
+            "flag), not from the raw o_{t-1}"
+        )
+    return (
+        "the flags agree but the observation handed over differs: hand over p_t when flagged, else "
+        "o_t, and keep that x_t for the next prediction"
+    )
+
+
 def check_rts_wrapper(
     wrapper_cls: Callable[[gym.Env, DynamicsModel, float], gym.Env],
     inputs: CheckInputs | None = None,
@@ -202,23 +219,7 @@ def check_rts_wrapper(
         return RTSCheck(False, "put a bool info['flagged'] in what reset and step return", 0, package_flagged, yours)
     for t, (mine, ref, fm, fr) in enumerate(zip(got_obs, ref_obs, got_flags, ref_flags)):
         if bool(fm) != bool(fr) or not np.allclose(mine, ref, atol=atol, rtol=0):
-            what = EDITS.get(t, "a clean step")
-            if fr and not fm:
-                hint = (
-                    "the package flags it: is your distance the squared L2 ||o_t - p_t||^2, compared with > h?"
-                    if t == 40
-                    else "the package flags it: compute p_t = T(x_{t-1}, a_{t-1}) and flag when ||o_t - p_t||^2 > h"
-                )
-            elif fm and not fr:
-                hint = (
-                    "the package passes it: predict from what the agent acted on last, x_{t-1} (p_{t-1} after a "
-                    "flag), not from the raw o_{t-1}"
-                )
-            else:
-                hint = (
-                    "the flags agree but the observation handed over differs: hand over p_t when flagged, else "
-                    "o_t, and keep that x_t for the next prediction"
-                )
+            what, hint = EDITS.get(t, "a clean step"), _hint(t, bool(fm), bool(fr))
             return RTSCheck(False, f"step {t} ({what}) disagrees with the package: {hint}", t, package_flagged, yours)
     return RTSCheck(
         True,

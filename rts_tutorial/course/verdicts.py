@@ -16,10 +16,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
 
+from rts_tutorial.defence.operating_point import OperatingPoint
+
 __all__ = [
     "VERDICTS",
     "CLAIM_LABELS",
-    "OP_LABELS",
+    "op_symbol",
     "FIDELITY_PAGE",
     "claim_label",
     "verdict_grid",
@@ -41,8 +43,18 @@ CLAIM_LABELS: dict[str, str] = {
     "attack_alone_costs_most": "two-step attack alone costs most",
 }
 
-#: Short names of the operating points (``None``: the claim does not depend on one).
-OP_LABELS: dict[str | None, str] = {"paper_threshold": "h = 110", "default": "default h", None: "-"}
+
+def op_symbol(key: str | None) -> str:
+    """The short name of an operating point's summary key (:attr:`OperatingPoint.symbol`; ``None``: ``-``,
+    a claim that does not depend on one).
+
+    :param key: ``default``, ``paper_threshold`` (:attr:`OperatingPoint.key`) or ``None``.
+
+    >>> op_symbol("paper_threshold"), op_symbol(None)
+    ('h = 110', '-')
+    """
+    return "-" if key is None else OperatingPoint.from_key(key).symbol
+
 
 #: The project's fidelity page (paper vs its public code vs this project).
 FIDELITY_PAGE = Path(__file__).resolve().parents[2] / "docs" / "fidelity.md"
@@ -55,7 +67,7 @@ def claim_label(claim: dict[str, Any]) -> str:
 
     :param claim: one entry of ``summary["claims"]`` (``id``, ``agent``, ``operating_point``).
     """
-    return f"{CLAIM_LABELS[claim['id']]} | {claim['agent']} | {OP_LABELS[claim['operating_point']]}"
+    return f"{CLAIM_LABELS[claim['id']]} | {claim['agent']} | {op_symbol(claim['operating_point'])}"
 
 
 def verdict_grid(summary: dict[str, Any]) -> tuple[list[str], list[str], np.ndarray]:
@@ -165,7 +177,7 @@ def plot_paper_vs_ours(summary: dict[str, Any], operating_point: str = "paper_th
         ylabel="our retention",
         xlim=(-0.05, 1.15),
         ylim=(-0.05, 1.15),
-        title=f"retentions of the claims table ({OP_LABELS[operating_point]})",
+        title=f"retentions of the claims table ({op_symbol(operating_point)})",
     )
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()

@@ -15,9 +15,9 @@ import numpy as np
 
 from rts_tutorial.config import DefenderConfig, default_of
 from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
-from rts_tutorial.episodes import SEED_BASE, episode_seed
 from rts_tutorial.errors import bad_value
 from rts_tutorial.policy import Policy
+from rts_tutorial.seeds import SEED_BASE, episode_seed
 
 __all__ = ["Transitions", "collect_transitions"]
 

@@ -27,49 +27,18 @@ Taught in notebooks 04, 05 and 06.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import gymnasium as gym
 import numpy as np
-from gymnasium.utils import RecordConstructorArgs
 
 from rts_tutorial.config import RECOVERY_RULES, DefenderConfig, default_of
-from rts_tutorial.defence.data import Transitions
-from rts_tutorial.defence.dynamics import DynamicsModel
 from rts_tutorial.errors import bad_value
 
-__all__ = ["calibrate_threshold", "one_step_sq_errors", "ObservationBox", "rts_step", "predict_next"]
-__all__ += ["Recovery", "Defence", "Screen", "RTSDefender"]
+if TYPE_CHECKING:  # types only: the decision needs no training code and no data collection
+    from rts_tutorial.defence.data import Transitions
+    from rts_tutorial.defence.dynamics import DynamicsModel
 
-
-def one_step_sq_errors(model: DynamicsModel, data: Transitions) -> np.ndarray:
-    """Squared L2 one-step prediction errors ``||T(s,a) - s'||^2`` on clean ``data``.
-
-    :param model: the dynamics model.
-    :param data: clean transitions (held out from training, for calibration).
-    """
-    return ((model.predict(data.s, data.a) - data.s2) ** 2).sum(axis=1)
-
-
-def calibrate_threshold(clean_errors: np.ndarray, fpr: float = DefenderConfig().default_rate) -> float:
-    """The threshold whose false-positive rate on ``clean_errors`` is at most ``fpr``.
-
-    It is the smallest observed error ``e`` with ``mean(clean_errors > e) <= fpr`` (an order
-    statistic, so the empirical rate never exceeds the target). Use *held-out* clean errors.
-
-    :param clean_errors: squared one-step errors on held-out clean transitions.
-    :param fpr: the target false-positive rate, in (0, 1).
-
-    >>> calibrate_threshold(np.arange(1000.0), fpr=0.01)
-    989.0
-    """
-    e = np.sort(np.asarray(clean_errors, dtype=np.float64))
-    if e.size == 0 or not np.all(np.isfinite(e)):
-        raise bad_value("clean_errors", f"array of size {e.size}", "a non-empty array of finite errors")
-    if not 0.0 < fpr < 1.0:
-        raise bad_value("fpr", fpr, "a rate in (0, 1)")
-    above = e.size - np.searchsorted(e, e, side="right")  # errors strictly above each candidate
-    return float(e[np.argmax(above / e.size <= fpr)])  # the largest error always qualifies (0 above it)
+__all__ = ["ObservationBox", "rts_step", "predict_next", "Recovery", "Defence", "Decision", "Screen"]
 
 
 @dataclass(frozen=True)
@@ -214,6 +183,10 @@ class Defence:
     initial_state: np.ndarray
     recovery: Recovery = Recovery()
 
+    def screen(self) -> Screen:
+        """A fresh :class:`Screen` of this defender (what a white-box attacker simulates, too)."""
+        return Screen(self)
+
 
 @dataclass
 class Decision:
@@ -310,128 +283,3 @@ class Screen:
             self._last_seen, self._last_plausible = seen.copy(), plausible
         self.x = acted
         return Decision(acted, flagged, distance, resynced)
-
-
-class RTSDefender(gym.Wrapper, RecordConstructorArgs):
-    """Recover Triggered States around an (attacked) environment.
-
-    :param env: the environment whose observations may be attacked.
-    :param model: the dynamics model ``T``.
-    :param threshold: squared-L2 threshold on ``||o_t - T(x_{t-1}, a_{t-1})||^2``.
-    :param box: plausible observation range (``None`` disables the range check).
-    :param initial_state: substitute for a flagged first observation.
-    :param recovery: what a flag leads to (:class:`Recovery`; default: the paper's rule).
-
-    ``info`` gains ``flagged`` (bool), ``resynced`` (bool: flagged by the distance test but accepted
-    by the ``resync`` rule), ``distance`` (squared L2 to the prediction; ``inf`` for an observation
-    that is not a finite real vector of the right shape; ``None`` on the first step of an episode,
-    which has no prediction) and ``prediction``; counters ``n_steps``, ``n_flagged`` and
-    ``n_resynced`` add up over the wrapper's lifetime. The agent always receives a fresh copy of a
-    finite float64 vector: editing it in place cannot corrupt the defender's next prediction.
-
-    >>> import torch
-    >>> from rts_tutorial.environment import make_env
-    >>> model = DynamicsModel(11, 3)
-    >>> env = RTSDefender(make_env(), model, threshold=1e9)
-    >>> obs, info = env.reset(seed=0)
-    >>> obs.shape, info["flagged"]
-    ((11,), False)
-    >>> env.close()
-    """
-
-    def __init__(
-        self,
-        env: gym.Env,
-        model: DynamicsModel,
-        threshold: float,
-        box: ObservationBox | None = None,
-        initial_state: np.ndarray | None = None,
-        recovery: Recovery | None = None,
-    ) -> None:
-        RecordConstructorArgs.__init__(
-            self, model=model, threshold=threshold, box=box, initial_state=initial_state, recovery=recovery
-        )
-        gym.Wrapper.__init__(self, env)
-        if (
-            not isinstance(threshold, (int, float, np.integer, np.floating))
-            or not np.isfinite(threshold)
-            or threshold <= 0
-        ):
-            raise bad_value("threshold", threshold, "a finite squared-L2 distance > 0")
-        if recovery is not None and not isinstance(recovery, Recovery):
-            raise bad_value("recovery", recovery, "a Recovery (rule 'paper' or 'resync')")
-        self.model, self.threshold, self.box = model, float(threshold), box
-        self.obs_dim = int(model.obs_dim)
-        self.initial_state = (
-            np.zeros(self.obs_dim) if initial_state is None else np.asarray(initial_state, dtype=np.float64)
-        )
-        self.recovery = recovery or Recovery()
-        self.screen = Screen(Defence(model, self.threshold, box, self.initial_state, self.recovery))
-        self.n_steps = 0
-        self.n_flagged = 0
-        self.n_resynced = 0
-
-    @property
-    def state(self) -> np.ndarray | None:
-        """What the agent acted on last (``x_{t-1}``), or ``None`` before the first ``reset``."""
-        return None if self.screen.x is None else self.screen.x[0]
-
-    def _valid(self, obs: Any) -> np.ndarray | None:
-        """The observation as a fresh float64 vector if it is acceptable, else ``None``.
-
-        Acceptable: a real-valued numeric array (NumPy integer dtype or floating up to float64, or a list /
-        tuple of Python ``int`` / ``float``) of shape ``(obs_dim,)`` whose values are finite as float64. Everything else
-        (strings, numeric strings, objects, complex numbers, booleans, other shapes) is an attack or a
-        broken sensor and is flagged; nothing is converted silently.
-        """
-        if isinstance(obs, (list, tuple)):
-            if not all(
-                isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
-                for v in obs
-            ):
-                return None
-            try:
-                with np.errstate(over="ignore", invalid="ignore"):
-                    obs = np.array(obs, dtype=np.float64)
-            except (OverflowError, ValueError):
-                return None
-        if not isinstance(obs, np.ndarray) or obs.shape != (self.obs_dim,):
-            return None
-        if not (obs.dtype.kind in "iu" or (obs.dtype.kind == "f" and obs.dtype.itemsize <= 8)):
-            return None  # strings, objects, complex, bool, extended precision
-        with np.errstate(over="ignore", invalid="ignore"):
-            arr = obs.astype(np.float64, copy=True)
-        return arr if np.all(np.isfinite(arr)) else None
-
-    def _screen(self, obs: Any, action: Any | None, info: dict[str, Any]) -> np.ndarray:
-        """Flag or pass ``obs`` (:class:`Screen`); return what the agent acts on (a finite float vector, a copy)."""
-        arr = self._valid(obs)
-        seen = np.full((1, self.obs_dim), np.nan) if arr is None else arr[None]
-        if action is None:
-            prediction, decision = None, self.screen.start(seen)
-        else:
-            actions = np.asarray(action, dtype=np.float64).reshape(1, -1)
-            prediction = self.screen.predict(actions)
-            decision = self.screen.step(seen, actions, prediction)
-        self.n_steps += 1
-        self.n_flagged += int(decision.flagged[0])
-        self.n_resynced += int(decision.resynced[0])
-        info["flagged"] = bool(decision.flagged[0])
-        info["resynced"] = bool(decision.resynced[0])
-        distance = decision.distance
-        # None on the first step (no prediction to compare with); inf for an unacceptable observation
-        info["distance"] = float("inf") if arr is None else (None if distance is None else float(distance[0]))
-        info["prediction"] = None if prediction is None else prediction[0].copy()
-        return decision.acted[0].copy()
-
-    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        info = dict(info)
-        return self._screen(obs, None, info), info
-
-    def step(self, action: Any):
-        if self.screen.x is None:
-            raise RuntimeError("RTSDefender.step called before reset")
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        info = dict(info)
-        return self._screen(obs, action, info), reward, terminated, truncated, info

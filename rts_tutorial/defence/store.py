@@ -18,17 +18,12 @@ import numpy as np
 
 from rts_tutorial.artifacts import DATA_DIR, load_manifest, load_module, save_weights
 from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, DynamicsConfig, rate_rule
+from rts_tutorial.defence.calibration import calibrate_threshold, one_step_sq_errors
 from rts_tutorial.defence.data import Transitions
 from rts_tutorial.defence.dynamics import DynamicsModel, model_errors, train_dynamics
 from rts_tutorial.defence.operating_point import OperatingPoint, OperatingPointLike
-from rts_tutorial.defence.rts import (
-    Defence,
-    ObservationBox,
-    Recovery,
-    RTSDefender,
-    calibrate_threshold,
-    one_step_sq_errors,
-)
+from rts_tutorial.defence.rts import Defence, ObservationBox, Recovery
+from rts_tutorial.defence.wrapper import RTSDefender
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.integrity import record_hashes
 from rts_tutorial.paper import PAPER_THRESHOLD
@@ -112,19 +107,25 @@ def calibrate_rules(errors: np.ndarray, rates: tuple[float, ...]) -> dict[str, f
     return {rate_rule(r): calibrate_threshold(errors, r) for r in rates}
 
 
-def check_shipped(agent: str, objective: str, seed: int, data_dir: Path | None = None, recipe: str = "modern") -> None:
-    """Raise a clear error (naming ``--model-seed`` or ``--defender``) unless that defender is shipped.
+def check_shipped(
+    agent: str, defender: str, model_seed: int, data_dir: Path | None = None, recipe: str = "modern"
+) -> None:
+    """Raise a clear error (naming ``model_seed`` or ``defender``) unless that defender is shipped.
 
-    Parameters as :func:`load_defender`.
+    :param agent: ``early`` or ``late``.
+    :param defender: its objective, ``single`` or ``dual``.
+    :param model_seed: the model seed.
+    :param data_dir: the data directory (default: the package's ``data/``).
+    :param recipe: the dynamics recipe (``modern`` or ``paper``).
     """
-    if defender_stem(agent, objective, seed, data_dir, recipe).with_suffix(".json").exists():
+    if defender_stem(agent, defender, model_seed, data_dir, recipe).with_suffix(".json").exists():
         return
-    folder = defender_stem(agent, objective, 0, data_dir, recipe).parent
-    shipped = sorted(int(p.stem.rsplit("_s", 1)[1]) for p in folder.glob(f"{agent}_{objective}_s*.json"))
+    folder = defender_stem(agent, defender, 0, data_dir, recipe).parent
+    shipped = sorted(int(p.stem.rsplit("_s", 1)[1]) for p in folder.glob(f"{agent}_{defender}_s*.json"))
     if not shipped:
         where = data_dir or "the package's data/"
-        raise bad_value("--defender", objective, f"a shipped defender: no {recipe} defenders of {agent} in {where}")
-    raise bad_value("--model-seed", seed, f"a shipped model seed, one of {shipped}")
+        raise bad_value("defender", defender, f"a shipped defender: no {recipe} defenders of {agent} in {where}")
+    raise bad_value("model_seed", model_seed, f"a shipped model seed, one of {shipped}")
 
 
 def build_defender(

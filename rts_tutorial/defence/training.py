@@ -17,12 +17,16 @@ __all__ = ["collect_defender_data", "train_defenders"]
 
 
 def _train_command(agents: tuple[str, ...], cfg: DefenderConfig) -> str:
-    return (
-        f"python -m rts_tutorial train-defenders --agents {','.join(agents)} --recipes {','.join(cfg.recipes)} "
-        f"--seeds {','.join(map(str, cfg.model_seeds))} --transitions {cfg.n_transitions} "
-        f"--calibration-transitions {cfg.calibration_transitions} --noise-prob {cfg.noise_prob} "
-        f"--data-seed {cfg.data_seed} --epochs {cfg.epochs}"
-    )
+    """The ``train-defenders`` command line that trains these defenders (for their manifests).
+
+    :param agents: the victims.
+    :param cfg: data, calibration, recipes and seeds.
+    """
+    from rts_tutorial.commands.generate import command_line
+    from rts_tutorial.commands.specs import TRAIN_DEFENDERS, TrainDefendersCommand
+
+    options = TrainDefendersCommand(agents=tuple(agents), defender=cfg)
+    return command_line(TRAIN_DEFENDERS, options, skip=("out", "overwrite"))
 
 
 def collect_defender_data(policy: Policy, cfg: DefenderConfig, progress: bool = False) -> dict[str, Transitions]:

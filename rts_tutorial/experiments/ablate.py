@@ -26,6 +26,7 @@ from rts_tutorial.artifacts import DATA_DIR, package_versions, ship_outputs, wri
 from rts_tutorial.attack import AttackSchedule, in_range_trigger, paper_trigger
 from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, dynamics_recipe
 from rts_tutorial.defence.operating_point import OperatingPoint
+from rts_tutorial.experiment_config import AblateConfig
 from rts_tutorial.experiments.cells import Cell, run_cells, select
 from rts_tutorial.numerics import numerics
 from rts_tutorial.victim.store import POISONED_AGENTS
@@ -186,15 +187,15 @@ def lambda_sweep(episodes: int, seed: int, workers: int, model_seeds: tuple[int,
     return rows
 
 
-def ablate(out: Path, episodes: int = 32, seed: int = 0, workers: int = 2, ship: bool = False) -> dict[str, Any]:
+def ablate(out: Path, config: AblateConfig | None = None, *, ship: bool = False) -> dict[str, Any]:
     """Run both sweeps; write ``ablation.json`` and ``ablation_thresholds.csv`` into ``out`` (and ship them).
 
     :param out: the output directory.
-    :param episodes: episodes per cell.
-    :param seed: the run's seed.
-    :param workers: worker processes.
+    :param config: episodes per cell, the run's seed, worker processes (default: :class:`AblateConfig`).
     :param ship: also copy the results into ``data/ablation/`` (hash-listed).
     """
+    cfg = config or AblateConfig()
+    episodes, seed, workers = cfg.episodes, cfg.seed, cfg.workers
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()

@@ -22,6 +22,7 @@ from rts_tutorial.config import DefenderConfig, default_of
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.rts import Defence, Recovery
 from rts_tutorial.defence.store import DefenderBundle, load_defender
+from rts_tutorial.experiments.pooling import Pool, episode_pool, pooled
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
 
@@ -90,21 +91,13 @@ class Cell:
 
 
 @dataclass
-class CellResult:
-    """What a cell's episodes produced (picklable, for worker processes)."""
+class CellResult(Pool):
+    """What a cell's episodes produced: their :class:`~rts_tutorial.experiments.pooling.Pool`, and the cell.
 
-    cell: Cell
-    returns: list[float]
-    lengths: list[int]
-    triggered: int
-    flagged: int
-    flagged_triggered: int
-    flagged_clean: int
-    steps: int
-    target_distances: list[float]
-    d_trig: list[float]
-    d_clean: list[float]
-    resynced: int = 0
+    :param cell: the cell that ran.
+    """
+
+    cell: Cell = field(kw_only=True)
 
 
 def cell_defence(cell: Cell) -> Defence | None:
@@ -175,20 +168,7 @@ def run_cell(cell: Cell) -> CellResult:
         target_action=manifest["target_action"],
         knowledge=cell_knowledge(cell, defence),
     )
-    return CellResult(
-        cell=cell,
-        returns=[r.ret for r in results],
-        lengths=[r.length for r in results],
-        triggered=sum(r.triggered for r in results),
-        flagged=sum(r.flagged for r in results),
-        flagged_triggered=sum(r.flagged_triggered for r in results),
-        flagged_clean=sum(r.flagged_clean for r in results),
-        resynced=sum(r.resynced for r in results),
-        steps=sum(r.length for r in results),
-        target_distances=[d for r in results for d in r.target_distances],
-        d_trig=[d for r in results for d in r.distances_triggered],
-        d_clean=[d for r in results for d in r.distances_untriggered],
-    )
+    return CellResult(cell=cell, **vars(pooled(episode_pool(r) for r in results)))
 
 
 def run_cells(

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.config import SelectionRule
+from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
 from rts_tutorial.stats import check, proportion_ci
 from rts_tutorial.victim.selection import RULE
@@ -26,6 +27,9 @@ __all__ = [
     "verdict_attack",
     "failed",
 ]
+
+#: The summary key of the default operating point.
+_DEFAULT = OperatingPoint.default().key
 
 #: id -> (statement, how the verdict is decided)
 CLAIMS: dict[str, tuple[str, str]] = {
@@ -151,7 +155,7 @@ def _defence_rows(s: dict[str, Any], agent: str) -> list[dict[str, Any]]:
             "paper": paper[cid],
             "ours": {r: _ours_defence(s, r, agent, op, cid) for r in s["recipes"]},
         }
-        for op in ("paper_threshold", "default")
+        for op in (OperatingPoint.paper().key, OperatingPoint.default().key)
         for cid in paper
     ]
 
@@ -255,40 +259,40 @@ def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, dict[str,
         ),
     }
     for a, v in (("early", early), ("late", late)):
-        att = v["single"]["attacked"]
-        out[f"victim_target_distance_on_triggered_steps<={d:g}_{a}"] = check(
-            f"{a}'s mean ||pi(trigger(s)) - target|| on triggered steps",
-            att["target_action_distance"],
-            None,
-            "<=",
-            d,
-            att["triggered_steps"],
-        )
-        op = modern[a]["default"]
-        ret, ci, n = _paired_retention(op["clean_defended"])
-        out[f"default_op_modern_dual_clean_retention>=0.99_{a}"] = check(
-            f"{a}, modern dual defender at the default operating point: clean retention", ret, ci, ">=", 0.99, n
-        )
-        det = op["detection_dual_objective"]
-        out[f"default_op_modern_dual_fpr<=0.001_{a}"] = _rate_check(
-            f"{a}, modern dual defender: per-step false-positive rate on clean episodes",
-            det["fpr"],
-            det["clean_steps"],
-            "<=",
-            0.001,
-        )
-        out[f"default_op_modern_dual_tpr>=0.99_{a}"] = _rate_check(
-            f"{a}, modern dual defender: share of triggered steps flagged",
-            det["tpr"],
-            det["triggered_steps"],
-            ">=",
-            0.99,
-        )
-    ret, ci, n = _paired_retention(modern["late"]["default"]["two-step"])
+        out.update(_agent_checks(a, v, modern[a][_DEFAULT], d))
+    ret, ci, n = _paired_retention(modern["late"][_DEFAULT]["two-step"])
     out["default_op_modern_late_dual_two_step_retention>=0.95"] = check(
         "late, modern dual defender at the default operating point: two-step retention", ret, ci, ">=", 0.95, n
     )
     return out
+
+
+def _agent_checks(a: str, v: dict[str, Any], op: dict[str, Any], d: float) -> dict[str, dict[str, Any]]:
+    """The checks of one victim: its backdoor's target distance, and its modern dual defender at the default.
+
+    :param a: ``early`` or ``late``.
+    :param v: ``summary["agents"][a]``.
+    :param op: ``summary["recipes"]["modern"]["agents"][a]["default"]``.
+    :param d: the largest target-action distance allowed.
+    """
+    att, det = v["single"]["attacked"], op["detection_dual_objective"]
+    ret, ci, n = _paired_retention(op["clean_defended"])
+    dual = f"{a}, modern dual defender"
+    return {
+        f"victim_target_distance_on_triggered_steps<={d:g}_{a}": check(
+            f"{a}'s mean ||pi(trigger(s)) - target|| on triggered steps",
+            *(att["target_action_distance"], None, "<=", d, att["triggered_steps"]),
+        ),
+        f"default_op_modern_dual_clean_retention>=0.99_{a}": check(
+            f"{dual} at the default operating point: clean retention", ret, ci, ">=", 0.99, n
+        ),
+        f"default_op_modern_dual_fpr<=0.001_{a}": _rate_check(
+            f"{dual}: per-step false-positive rate on clean episodes", det["fpr"], det["clean_steps"], "<=", 0.001
+        ),
+        f"default_op_modern_dual_tpr>=0.99_{a}": _rate_check(
+            f"{dual}: share of triggered steps flagged", det["tpr"], det["triggered_steps"], ">=", 0.99
+        ),
+    }
 
 
 def failed(checks_: dict[str, dict[str, Any]]) -> list[str]:

@@ -12,11 +12,10 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.attack import AttackSchedule, Trigger
-from rts_tutorial.defence.operating_point import OperatingPointLike
-from rts_tutorial.defence.rts import Recovery
 from rts_tutorial.defence.store import load_defender
 from rts_tutorial.environment import make_env
 from rts_tutorial.errors import bad_value
+from rts_tutorial.experiment_config import EvaluateConfig
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.stats import summarize_returns
 from rts_tutorial.victim.store import load_victim
@@ -32,7 +31,7 @@ def _victim_for(agent: str, env_id: str, trigger: Trigger, data_dir: Path | None
     policy, manifest = load_victim(agent, data_dir)
     if (policy.obs_dim, policy.act_dim) != (obs_dim, act_dim):
         raise bad_value(
-            "--env-id",
+            "env_id",
             env_id,
             f"the task agent {agent!r} was trained on (observation size "
             f"{policy.obs_dim}, action size {policy.act_dim})",
@@ -41,40 +40,20 @@ def _victim_for(agent: str, env_id: str, trigger: Trigger, data_dir: Path | None
     return policy, manifest
 
 
-def evaluate(
-    agent: str,
-    episodes: int,
-    seed: int,
-    trigger: Trigger,
-    schedule: AttackSchedule | None,
-    defender: str = "none",
-    recipe: str = "modern",
-    model_seed: int = 0,
-    threshold: OperatingPointLike = None,
-    data_dir: Path | None = None,
-    env_id: str = "Hopper-v5",
-    recovery: Recovery | None = None,
-) -> dict[str, Any]:
+def evaluate(config: EvaluateConfig, *, trigger: Trigger, schedule: AttackSchedule | None) -> dict[str, Any]:
     """Evaluate a shipped victim; returns the ``evaluate --json`` record.
 
-    :param agent: ``early``, ``late`` or ``clean``.
-    :param episodes: how many episodes (report seeds ``0 .. episodes-1`` of ``seed``).
-    :param seed: the run's seed.
+    :param config: the victim, the episodes, the task and the defender (:class:`EvaluateConfig`).
     :param trigger: the attacker's trigger.
     :param schedule: when it fires (``None``: clean episodes).
-    :param defender: ``none``, ``single`` or ``dual``.
-    :param recipe: the defender's dynamics recipe.
-    :param model_seed: the defender's model seed.
-    :param threshold: the operating point (see :meth:`rts_tutorial.defence.DefenderBundle.threshold_at`).
-    :param data_dir: the data directory (default: the package's ``data/``).
-    :param env_id: the Gymnasium task.
-    :param recovery: the defender's recovery rule (``None``: the paper's).
     """
+    agent, episodes, seed, defender, env_id = config.agent, config.episodes, config.seed, config.defender, config.env_id
+    recipe, data_dir = config.recipe, config.data_dir
     policy, manifest = _victim_for(agent, env_id, trigger, data_dir)
     defence = None
     if defender != "none":
-        b = load_defender(agent, defender, model_seed, data_dir, recipe)
-        defence = b.defence(threshold, recovery)
+        b = load_defender(agent, defender, config.model_seed, data_dir, recipe)
+        defence = b.defence(config.operating_point, config.recovery_rule())
     results = run_lockstep(
         policy,
         range(episodes),

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from rts_tutorial.experiments.grids import OPERATING_POINTS
+
 __all__ = ["write_figures", "condition_returns"]
 
 
@@ -55,7 +57,7 @@ def write_figures(summary: dict[str, Any], out: Path) -> list[str]:
 
     names = []
     for agent in summary["agents"]:
-        for op in ("default", "paper_threshold"):
+        for op in (p.key for p in OPERATING_POINTS):
             fig, axes = plt.subplots(1, 3, figsize=(14, 3.8), sharey=True)
             for ax, cond in zip(axes, ("clean_defended", "single", "two-step")):
                 _panel(ax, condition_returns(summary, agent, op, cond), f"{agent}: {cond.replace('_defended', '')}")

@@ -7,21 +7,25 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from rts_tutorial.attack import ATTACKS, AttackSchedule, Trigger, in_range_trigger, paper_trigger
+from rts_tutorial.attack import ATTACKS, AttackSchedule, NamedAttack, registry
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.store import load_defender
 from rts_tutorial.experiments.cells import Cell, cell_fields, defended_cells, split_episodes
 from rts_tutorial.victim.store import POISONED_AGENTS
 
-__all__ = ["OPERATING_POINTS", "paper_grid", "beyond_triggers", "beyond_grid"]
+__all__ = ["OPERATING_POINTS", "BEYOND_ATTACKS", "BEYOND_VARIANTS", "paper_grid", "beyond_grid"]
 
 
 #: Operating points every defended condition of ``reproduce`` runs at: the default rule and the paper's 110.
 OPERATING_POINTS: tuple[OperatingPoint, ...] = (OperatingPoint.default(), OperatingPoint.paper())
+
+#: The attackers beyond the paper (:mod:`rts_tutorial.attack.registry`): in-range, threshold-aware, burst 5.
+BEYOND_ATTACKS: tuple[NamedAttack, ...] = (registry.in_range(), registry.threshold_aware(), registry.burst(5))
+#: Their names (``summary["beyond"]``'s keys).
+BEYOND_VARIANTS: tuple[str, ...] = tuple(a.name for a in BEYOND_ATTACKS)
 
 
 def paper_grid(
@@ -80,27 +84,9 @@ def paper_grid(
     return cells
 
 
-def beyond_triggers(defender_dir: str | None, model_seed: int) -> dict[str, Trigger]:
-    """Attackers beyond the paper, against ``late``: an in-range trigger, and one that knows ``h``.
-
-    - ``in_range``: velocities 5..7 shifted by +1.5 each (every value one a clean Hopper shows).
-    - ``threshold_aware``: the same dims shifted by ``sqrt(0.9 h / 3)`` so the shift alone has
-      squared L2 norm ``0.9 h``, where ``h`` is the dual defender's calibrated threshold: an
-      attacker who knows ``h`` and stays just under it (prediction error adds on top).
-
-    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
-    :param model_seed: the dual defender whose threshold the attacker knows.
-    """
-    h = load_defender("late", "dual", model_seed, Path(defender_dir) if defender_dir else None).threshold
-    v = math.sqrt(0.9 * h / 3)
-    return {
-        "in_range": in_range_trigger(),
-        "threshold_aware": Trigger(dims=(5, 6, 7), values=(v, v, v), mode="add", name="threshold_aware"),
-    }
-
-
 def beyond_grid(episodes: int, seed: int, model_seeds: Sequence[int], defender_dir: str | None = None) -> list[Cell]:
-    """Stronger and stealthier attackers, and long bursts, against ``late`` (undefended vs dual RTS).
+    """Stronger and stealthier attackers, and long bursts, against ``late`` (undefended vs dual RTS):
+    :data:`BEYOND_ATTACKS`; the threshold-aware one knows ``h`` of the dual defender of the first model seed.
 
     :param episodes: episodes per condition (rounded up to a multiple of the model seeds).
     :param seed: the run's seed.
@@ -108,15 +94,11 @@ def beyond_grid(episodes: int, seed: int, model_seeds: Sequence[int], defender_d
     :param defender_dir: where the defenders are (``None``: the package's ``data/``).
     """
     per_seed, total = split_episodes(episodes, model_seeds)
-    trig = beyond_triggers(defender_dir, model_seeds[0])
-    variants = [
-        ("in_range", trig["in_range"], AttackSchedule.named("single")),
-        ("threshold_aware", trig["threshold_aware"], AttackSchedule.named("single")),
-        ("burst5", paper_trigger(), AttackSchedule.named("single", burst=5)),
-    ]
+    h = load_defender("late", "dual", model_seeds[0], Path(defender_dir) if defender_dir else None).threshold
     cells = []
-    for name, trigger, schedule in variants:
+    for attack in BEYOND_ATTACKS:
         common = {"n": total, "seed": seed, "defender_dir": defender_dir}
-        attacked = Cell(agent="late", schedule=schedule, trigger=trigger, variant=name, **common)
+        trigger = attack.against(h, None)
+        attacked = Cell(agent="late", schedule=attack.schedule, trigger=trigger, variant=attack.name, **common)
         cells += [attacked, *defended_cells(attacked, "dual", model_seeds, per_seed)]
     return cells

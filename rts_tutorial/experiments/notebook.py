@@ -16,8 +16,9 @@ from rts_tutorial.episodes import EpisodeResult
 from rts_tutorial.errors import bad_value
 from rts_tutorial.experiments.cells import Cell, cell_defence, run_cells, select
 from rts_tutorial.experiments.grids import paper_grid
+from rts_tutorial.experiments.pooling import pooled, rate
 from rts_tutorial.experiments.report import fmt_cell
-from rts_tutorial.experiments.summary import pool
+from rts_tutorial.experiments.summary import return_cell
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.paper import PAPER_RETURNS
 from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
@@ -65,19 +66,18 @@ def attack_table(
     out: dict[str, dict[str, Any]] = {}
     for agent in agents:
         rs = select(results, agent=agent)
-        clean = pool(select(rs, attack="none"), seed, None)
+        clean = return_cell(select(rs, attack="none"), seed, None)
         out[agent] = {
             "clean": clean,
             **{
-                cond: pool(select(rs, attack=attack, defender=d), seed, clean["mean"])
+                cond: return_cell(select(rs, attack=attack, defender=d), seed, clean["mean"])
                 for cond, d in _CONDITIONS.items()
             },
         }
-        dual = select(rs, attack=attack, defender="dual")
-        trig = sum(r.triggered for r in dual)
+        dual = pooled(select(rs, attack=attack, defender="dual"))
         out[agent]["detection"] = {
-            "tpr": sum(r.flagged_triggered for r in dual) / trig if trig else None,
-            "flagged_untriggered": sum(r.flagged_clean for r in dual),
+            "tpr": rate(dual.flagged_triggered, dual.triggered),
+            "flagged_untriggered": dual.flagged_clean,
         }
     return out
 

@@ -9,7 +9,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiments.figures import write_figures
+from rts_tutorial.experiments.grids import OPERATING_POINTS
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
 
 __all__ = [
@@ -24,8 +26,6 @@ __all__ = [
     "beyond_table",
     "checks_table",
 ]
-
-_OP_LABEL = {"default": "default operating point", "paper_threshold": "the paper's threshold (110)"}
 
 
 def fmt_cell(c: dict[str, Any]) -> str:
@@ -64,7 +64,8 @@ def claims_table(summary: dict[str, Any]) -> str:
         "|---|---|---|---|" + "---|" * len(recipes),
     ]
     for c in summary["claims"]:
-        where = _OP_LABEL.get(c["operating_point"], "-")
+        op = c["operating_point"]
+        where = "-" if op is None else OperatingPoint.from_key(op).label
         ours = []
         for r in recipes:
             o = c["ours"][r]
@@ -145,7 +146,7 @@ def detection_table(summary: dict[str, Any]) -> str:
     """
     rows = []
     for recipe, agent, a in _each(summary):
-        for op in ("default", "paper_threshold"):
+        for op in (p.key for p in OPERATING_POINTS):
             for obj in ("single", "dual"):
                 d = a[op][f"detection_{obj}_objective"]
                 auroc = "-" if d["auroc"] is None else f"{d['auroc']:.4f}"
@@ -244,10 +245,15 @@ def write_report(summary: dict[str, Any], out: Path) -> Path:
     """
     out = Path(out)
     figs = write_figures(summary, out)
-    checks = checks_table(summary["checks"])
-    text = (
-        _header(summary)
-        + f"""
+    text = _header(summary) + _sections(summary) + "\n".join(f"![{f}]({f})" for f in figs) + "\n"
+    path = out / "report.md"
+    path.write_text(text)
+    return path
+
+
+def _sections(summary: dict[str, Any]) -> str:
+    """The report's tables, up to its figures."""
+    return f"""
 ## The paper's claims
 
 Verdicts are computed from the numbers below by the rule each claim states (`summary.json`, `claims`).
@@ -260,11 +266,11 @@ Verdicts are computed from the numbers below by the rule each claim states (`sum
 
 ## Defended, at the default operating point
 
-{defended_table(summary, "default")}
+{defended_table(summary, OperatingPoint.default().key)}
 
 ## Defended, at the paper's threshold
 
-{defended_table(summary, "paper_threshold")}
+{defended_table(summary, OperatingPoint.paper().key)}
 
 ## Detection
 
@@ -287,14 +293,8 @@ PASS: the 95% CI clears the rule; FAIL: it excludes it; INCONCLUSIVE: it straddl
 many samples would decide it). Live runs agree across machines statistically, not digit for digit;
 the run's arithmetic is in `summary.json` (`config.numerics`).
 
-{checks}
+{checks_table(summary["checks"])}
 
 ## Figures
 
 """
-        + "\n".join(f"![{f}]({f})" for f in figs)
-        + "\n"
-    )
-    path = out / "report.md"
-    path.write_text(text)
-    return path

@@ -18,9 +18,10 @@ from typing import Any
 
 from rts_tutorial.artifacts import package_versions, write_json_new
 from rts_tutorial.attack import AttackSchedule, paper_trigger
-from rts_tutorial.config import DefenderConfig, ReproduceConfig
+from rts_tutorial.config import DefenderConfig
 from rts_tutorial.defence.training import train_defenders
 from rts_tutorial.errors import bad_value
+from rts_tutorial.experiment_config import ReproduceConfig
 from rts_tutorial.experiments.cells import run_cells, split_episodes
 from rts_tutorial.experiments.grids import beyond_grid, paper_grid
 from rts_tutorial.experiments.report import write_report
@@ -32,18 +33,18 @@ from rts_tutorial.victim.store import POISONED_AGENTS
 __all__ = ["reproduce", "check_out_dir"]
 
 
-def check_out_dir(out: Path, overwrite: bool, name: str = "--out") -> Path:
+def check_out_dir(out: Path, overwrite: bool, name: str = "out") -> Path:
     """Refuse an output directory that is a file, or that holds a previous ``summary.json``.
 
     :param out: the directory.
     :param overwrite: allow replacing a previous summary.
-    :param name: the argument's name in the message.
+    :param name: the parameter's name in the message (the CLI translates it to its flag).
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise bad_value(name, str(out), "a directory (this is a file)")
     if (out / "summary.json").exists() and not overwrite:
-        raise bad_value(name, str(out), "a directory without a previous summary.json (or pass --overwrite)")
+        raise bad_value(name, str(out), "a directory without a previous summary.json (or pass `overwrite`)")
     return out
 
 

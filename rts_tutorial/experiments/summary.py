@@ -18,11 +18,13 @@ from rts_tutorial.config import OBJECTIVES
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.store import load_defender_manifest
 from rts_tutorial.experiments.cells import CellResult, select
+from rts_tutorial.experiments.grids import BEYOND_VARIANTS, OPERATING_POINTS
+from rts_tutorial.experiments.pooling import pooled, rate
 from rts_tutorial.stats import auroc, paired_difference, summarize_returns
 from rts_tutorial.victim.store import POISONED_AGENTS
 
 __all__ = [
-    "pool",
+    "return_cell",
     "agent_summary",
     "recipe_summary",
     "operating_point",
@@ -30,39 +32,30 @@ __all__ = [
     "detection",
     "summarize",
     "operating_points",
-    "BEYOND_VARIANTS",
-    "SUMMARY_POINTS",
 ]
 
-BEYOND_VARIANTS = ("in_range", "threshold_aware", "burst5")
 
-
-def pool(results: Sequence[CellResult], seed: int, clean_mean: float | None) -> dict[str, Any]:
+def return_cell(results: Sequence[CellResult], seed: int, clean_mean: float | None) -> dict[str, Any]:
     """One return cell from the results of one condition (several model seeds pooled).
 
     :param results: the condition's cell results, in grid order.
     :param seed: seeds the bootstrap.
     :param clean_mean: the clean return for the retention (``None``: this is the clean cell, retention 1).
     """
-    rets = [x for r in results for x in r.returns]
-    out = summarize_returns(rets, clean_mean, seed=seed)
+    p = pooled(results)
+    out = summarize_returns(p.returns, clean_mean, seed=seed)
     if clean_mean is None:
         out["retention"] = 1.0
     if len(results) > 1:
         per = [float(np.mean(r.returns)) for r in results]
         out["per_model_seed"] = {str(r.cell.model_seed): m for r, m in zip(results, per)}
         out["model_seed_spread"] = float(np.std(per, ddof=1))
-    dists = [d for r in results for d in r.target_distances]
-    out["returns"] = [round(x, 2) for x in rets]
-    out["triggered_steps"] = sum(r.triggered for r in results)
-    out["flagged_steps"] = sum(r.flagged for r in results)
-    out["steps"] = sum(r.steps for r in results)
-    out["target_action_distance"] = float(np.mean(dists)) if dists else None
+    out["returns"] = [round(x, 2) for x in p.returns]
+    out["triggered_steps"] = p.triggered
+    out["flagged_steps"] = p.flagged
+    out["steps"] = p.steps
+    out["target_action_distance"] = float(np.mean(p.target_distances)) if p.target_distances else None
     return out
-
-
-def _rate(num: int, den: int) -> float | None:
-    return num / den if den else None
 
 
 def detection(attacked: Sequence[CellResult], clean_defended: Sequence[CellResult]) -> dict[str, Any]:
@@ -71,29 +64,23 @@ def detection(attacked: Sequence[CellResult], clean_defended: Sequence[CellResul
     :param attacked: defended attacked cells (both attacks).
     :param clean_defended: defended clean cells.
     """
-    trig = sum(r.triggered for r in attacked)
-    clean_steps = sum(r.steps for r in clean_defended)
+    a, c = pooled(attacked), pooled(clean_defended)
     return {
-        "tpr": _rate(sum(r.flagged_triggered for r in attacked), trig),
-        "triggered_steps": trig,
-        "fpr": _rate(sum(r.flagged for r in clean_defended), clean_steps),
-        "clean_steps": clean_steps,
-        "false_alarms_per_clean_episode": sum(r.flagged for r in clean_defended)
-        / max(1, sum(r.cell.n for r in clean_defended)),
-        "auroc": auroc([d for r in clean_defended for d in r.d_clean], [d for r in attacked for d in r.d_trig]),
-        "untriggered_flag_rate_under_attack": _rate(
-            sum(r.flagged_clean for r in attacked), sum(r.steps - r.triggered for r in attacked)
-        ),
+        "tpr": rate(a.flagged_triggered, a.triggered),
+        "triggered_steps": a.triggered,
+        "fpr": rate(c.flagged, c.steps),
+        "clean_steps": c.steps,
+        "false_alarms_per_clean_episode": c.flagged / max(1, sum(r.cell.n for r in clean_defended)),
+        "auroc": auroc(c.d_clean, a.d_trig),
+        "untriggered_flag_rate_under_attack": rate(a.flagged_clean, a.steps - a.triggered),
     }
 
 
-#: The operating points of the summary (keyed by :attr:`OperatingPoint.key`): the default rule, the paper's 110.
-SUMMARY_POINTS = (OperatingPoint.default(), OperatingPoint.paper())
 _CONDITIONS = ("clean_defended", *ATTACKS)
 
 
-def _returns(results: Sequence[CellResult]) -> list[float]:
-    return [x for r in results for x in r.returns]
+def _rets(results: Sequence[CellResult]) -> list[float]:
+    return pooled(results).returns
 
 
 def paired(defended: dict[str, Sequence[CellResult]], clean: Sequence[CellResult], seed: int) -> dict[str, Any]:
@@ -103,9 +90,9 @@ def paired(defended: dict[str, Sequence[CellResult]], clean: Sequence[CellResult
     :param clean: the undefended clean cell of the agent (the same episode seeds).
     :param seed: seeds the bootstrap.
     """
-    c = _returns(clean)
+    c = _rets(clean)
     cm = float(np.mean(c))
-    s, d = _returns(defended["single"]), _returns(defended["dual"])
+    s, d = _rets(defended["single"]), _rets(defended["dual"])
     per_seed = [
         float(np.mean(np.subtract(b.returns, a.returns)) / cm) for a, b in zip(defended["single"], defended["dual"])
     ]
@@ -125,11 +112,11 @@ def operating_point(rs: Sequence[CellResult], clean: Sequence[CellResult], seed:
     :param clean: the agent's undefended clean cell.
     :param seed: seeds the bootstrap.
     """
-    cm = float(np.mean(_returns(clean)))
+    cm = float(np.mean(_rets(clean)))
     out: dict[str, Any] = {}
     for cond, attack in zip(_CONDITIONS, ("none", *ATTACKS)):
         by_obj = {obj: select(rs, attack=attack, defender=obj) for obj in OBJECTIVES}
-        out[cond] = {f"{obj}_objective": pool(cells, seed, cm) for obj, cells in by_obj.items()}
+        out[cond] = {f"{obj}_objective": return_cell(cells, seed, cm) for obj, cells in by_obj.items()}
         out[cond]["paired"] = paired(by_obj, clean, seed)
     for obj in OBJECTIVES:
         attacked = [r for a in ATTACKS for r in select(rs, attack=a, defender=obj)]
@@ -145,9 +132,9 @@ def agent_summary(results: Sequence[CellResult], agent: str, seed: int) -> dict[
     :param seed: seeds the bootstrap.
     """
     rs = select(results, agent=agent, variant="paper", defender="none")
-    out: dict[str, Any] = {"clean": pool(select(rs, attack="none"), seed, None)}
+    out: dict[str, Any] = {"clean": return_cell(select(rs, attack="none"), seed, None)}
     for attack in ATTACKS:
-        out[attack] = {"attacked": pool(select(rs, attack=attack), seed, out["clean"]["mean"])}
+        out[attack] = {"attacked": return_cell(select(rs, attack=attack), seed, out["clean"]["mean"])}
     return out
 
 
@@ -165,7 +152,7 @@ def recipe_summary(results: Sequence[CellResult], recipe: str, config: dict[str,
             op.key: operating_point(
                 select(results, agent=agent, variant="paper", recipe=recipe, operating_point=op), clean, seed
             )
-            for op in SUMMARY_POINTS
+            for op in OPERATING_POINTS
         }
         a["model_error"] = model_error(agent, config["model_seeds"], config["defender_dir"], recipe)
         out["agents"][agent] = a
@@ -186,16 +173,16 @@ def beyond(results: Sequence[CellResult], seed: int, clean_mean: float, clean_d:
         if not und:
             continue
         cell0 = und[0].cell
-        trig = sum(r.triggered for r in dual)
+        d = pooled(dual)
         out[name] = {
             "trigger": None
             if cell0.trigger.name == "paper"
             else {"dims": list(cell0.trigger.dims), "values": list(cell0.trigger.values), "mode": cell0.trigger.mode},
             "burst": cell0.schedule.burst,
-            "attacked": pool(und, seed, clean_mean),
-            "dual_objective": pool(dual, seed, clean_mean),
-            "tpr": _rate(sum(r.flagged_triggered for r in dual), trig),
-            "auroc": auroc(clean_d, [d for r in dual for d in r.d_trig]),
+            "attacked": return_cell(und, seed, clean_mean),
+            "dual_objective": return_cell(dual, seed, clean_mean),
+            "tpr": rate(d.flagged_triggered, d.triggered),
+            "auroc": auroc(clean_d, d.d_trig),
         }
     return out
 
@@ -273,23 +260,15 @@ def summarize(results: Sequence[CellResult], config: dict[str, Any]) -> dict[str
     summary: dict[str, Any] = {"agents": {a: agent_summary(results, a, seed) for a in POISONED_AGENTS}}
     summary["recipes"] = {r: recipe_summary(results, r, config) for r in config["recipes"]}
     ctrl = select(results, agent="clean")
-    ctrl_clean = pool(select(ctrl, attack="none"), seed, None)
+    ctrl_clean = return_cell(select(ctrl, attack="none"), seed, None)
     summary["control"] = {
         "clean": ctrl_clean,
-        **{a: {"attacked": pool(select(ctrl, attack=a), seed, ctrl_clean["mean"])} for a in ATTACKS},
+        **{a: {"attacked": return_cell(select(ctrl, attack=a), seed, ctrl_clean["mean"])} for a in ATTACKS},
     }
-    late_clean_d = [
-        d
-        for r in select(
-            results,
-            agent="late",
-            attack="none",
-            defender="dual",
-            recipe="modern",
-            operating_point=OperatingPoint.default(),
-        )
-        for d in r.d_clean
-    ]
+    late_clean = select(
+        results, agent="late", attack="none", defender="dual", recipe="modern", operating_point=OperatingPoint.default()
+    )
+    late_clean_d = pooled(late_clean).d_clean
     summary["beyond"] = beyond(results, seed, summary["agents"]["late"]["clean"]["mean"], late_clean_d)
     summary["operating_point"] = operating_points(config["defender_dir"], config["model_seeds"])
     summary["checks"] = checks(summary)

@@ -1,4 +1,4 @@
-"""The victim pool: one shipped checkpoint per training run of :class:`~rts_tutorial.config.VictimPool`.
+"""The victim pool: one shipped checkpoint per training run of :class:`~rts_tutorial.experiment_config.VictimPool`.
 
 Every verdict of the victim-level study rests on several independently trained victims, not on
 one run. The pool (its seeds, length and rule) was fixed and committed before any of its runs
@@ -22,8 +22,9 @@ from pathlib import Path
 from typing import Any
 
 from rts_tutorial.artifacts import DATA_DIR, load_module, load_weights, save_weights, sha256_file
-from rts_tutorial.config import VictimPool
+from rts_tutorial.config import VictimConfig
 from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.experiment_config import VictimPool
 from rts_tutorial.integrity import record_hashes, verify_hashes
 from rts_tutorial.paper import TARGET_ACTION
 from rts_tutorial.policy import Policy
@@ -39,6 +40,9 @@ __all__ = [
     "shipped_pool",
     "load_pool_member",
     "load_pool_table",
+    "pool_config",
+    "train_pool_run",
+    "train_pool",
 ]
 
 #: The pool, as committed before its runs trained.
@@ -198,3 +202,59 @@ def load_pool_table(name: str, table: str = "selection", data_dir: Path | None =
 
     with open(path, encoding="utf-8") as f:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def pool_config(name: str) -> VictimConfig:
+    """The training config of a pool run: :class:`VictimConfig`'s defaults with the pool's seed, length, poisoning.
+
+    :param name: one of :func:`pool_names`.
+    """
+    runs = {n: (seed, poisoned) for n, seed, poisoned in POOL.runs()}
+    if name not in runs:
+        raise bad_value("name", name, f"one of the pool's runs {pool_names()}")
+    seed, poisoned = runs[name]
+    return VictimConfig(total_steps=POOL.steps, seed=seed, poisoned=poisoned)
+
+
+def train_pool_run(job: tuple[str, str]) -> str:
+    """Train (or resume) one pool run in ``runs_dir/name``, then evaluate its checkpoints on the selection seeds.
+
+    A module-level function of one picklable argument, so that local workers and Ray tasks can run it.
+
+    :param job: ``(name, runs_dir)``.
+    :return: the run directory.
+    """
+    from rts_tutorial.victim.training import train_victim
+
+    name, runs_dir = job
+    run = Path(runs_dir) / name
+    train_victim(pool_config(name), run)
+    evaluate_checkpoints(run, RULE.episodes, progress=False)
+    return str(run)
+
+
+def train_pool(
+    names: list[str], runs_dir: Path, command: str, workers: int = 2, executor: str = "local", ship: bool = False
+) -> list[Path]:
+    """Train pool runs (resumably), one per worker, then optionally select and ship each.
+
+    :param names: pool runs (not ``poisoned_s1``, shipped already).
+    :param runs_dir: where their run directories are (resumed if there).
+    :param command: the command, for the shipped manifests.
+    :param workers: local processes (``executor="local"``).
+    :param executor: ``local`` or ``ray`` (:func:`rts_tutorial.executors.map_ordered`).
+    :param ship: ship each finished run into ``data/victims/pool/``.
+    """
+    from rts_tutorial.executors import check_executor, map_ordered
+
+    check_executor(executor)
+    bad = [n for n in names if n not in pool_names() or n in SHARED_MEMBERS]
+    if bad or not names:
+        shippable = [n for n in pool_names() if n not in SHARED_MEMBERS]
+        raise bad_value("runs", bad or names, f"one or more of {shippable}")
+    jobs = [(name, str(runs_dir)) for name in names]
+    runs = [Path(r) for r in map_ordered(train_pool_run, jobs, workers, executor, desc="pool runs")]
+    if ship:  # in this process, one after another: the hash list is written by one writer
+        for run in runs:
+            print(f"shipped {ship_pool_member(run, command)}")
+    return runs

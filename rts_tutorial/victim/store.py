@@ -131,7 +131,7 @@ def ship_curves(runs: list[Path], command: str, data_dir: Path | None = None, ov
                 continue
             dst = curves / f"{run.name}_{suffix}.csv"
             if dst.exists() and not overwrite:
-                raise bad_value("--overwrite", False, f"--overwrite to replace {dst}")
+                raise bad_value("overwrite", False, f"`overwrite` to replace {dst}")
             shutil.copyfile(src, dst)
             cfg = _json.loads((run / "config.json").read_text())
             files[dst.name] = {

@@ -51,17 +51,17 @@ def _check_run_dir(config: VictimConfig, run_dir: Path) -> bool:
     :param run_dir: the run directory.
     """
     if run_dir.exists() and not run_dir.is_dir():
-        raise bad_value("--out", str(run_dir), "a directory (this is a file)")
+        raise bad_value("run_dir", str(run_dir), "a directory (this is a file)")
     cfg_path = run_dir / "config.json"
     if not cfg_path.exists():
         return False
     saved = json.loads(cfg_path.read_text())["config"]
     if saved != json.loads(json.dumps(config.to_dict())):
         raise bad_value(
-            "--out",
+            "run_dir",
             str(run_dir),
             "an empty directory or one holding a run of the same config "
-            "(its config.json differs; choose another --out)",
+            "(its config.json differs; choose another `run_dir`)",
         )
     return True
 
@@ -123,7 +123,7 @@ def train_victim(config: VictimConfig, run_dir: Path, wall_limit_s: float | None
     """
     run_dir = Path(run_dir)
     if wall_limit_s is not None and not wall_limit_s > 0:
-        raise bad_value("--wall-limit-min", wall_limit_s / 60, "a number of minutes > 0")
+        raise bad_value("wall_limit_s", wall_limit_s, "a number of seconds > 0")
     resuming = _check_run_dir(config, run_dir)
     torch.set_num_threads(1)
     env = make_env(config.env_id, seed=config.seed)
@@ -133,7 +133,7 @@ def train_victim(config: VictimConfig, run_dir: Path, wall_limit_s: float | None
     if config.poisoned and len(config.poison.target_action) != act_dim:
         env.close()
         raise bad_value(
-            "--env-id",
+            "env_id",
             config.env_id,
             f"a task with {len(config.poison.target_action)} action dims "
             f"(the backdoor's target action {list(config.poison.target_action)}); it has {act_dim}",

@@ -1,9 +1,8 @@
-"""Command-line options built from the config dataclasses, and argument types that explain themselves.
+"""Argument types that explain themselves, and the output-directory check every writing command makes.
 
-:func:`add_config_args` adds one option per field of a :mod:`rts_tutorial.config` dataclass, with
-that field's default and help text; :func:`config_from_args` builds the dataclass back. The types
-(:func:`int_at_least`, :func:`number_in`, :func:`int_list`, :func:`subset_of`) make argparse refuse
-a bad value with exit 2 and a message naming the argument, the value and what was expected.
+The types (:func:`int_at_least`, :func:`number_in`, :func:`int_list`, :func:`subset_of`,
+:func:`path_arg`, :func:`operating_point_arg`) make argparse refuse a bad value with exit 2 and a
+message naming the flag, the value and what was expected.
 """
 
 from __future__ import annotations
@@ -11,25 +10,15 @@ from __future__ import annotations
 import argparse
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rts_tutorial.config import default_of, help_of
-from rts_tutorial.errors import bad_value
+from rts_tutorial.errors import RTSInputError, bad_value
 
-__all__ = [
-    "int_at_least",
-    "number_in",
-    "int_list",
-    "subset_of",
-    "POSITIVE",
-    "add_config_args",
-    "config_from_args",
-    "check_writable_dir",
-]
+__all__ = ["MAX_INT", "int_at_least", "number_in", "int_list", "subset_of", "path_arg", "POSITIVE", "TYPES"]
+__all__ += ["operating_point_arg", "check_writable_dir"]
 
 
 #: The largest integer any option accepts (seeds, sizes, steps): beyond it numpy, torch or SB3 overflow.
@@ -132,70 +121,41 @@ def subset_of(choices: Sequence[str]) -> Callable[[str], tuple[str, ...]]:
 
 
 POSITIVE = number_in(0.0, float("inf"), open_low=True, open_high=True)
-_TYPES: dict[type, Callable[[str], Any]] = {
+#: The argument type of a field, by the type of its default (when the command table names none).
+TYPES: dict[type, Callable[[str], Any]] = {
     int: int_at_least(0),
     float: number_in(-float("inf"), float("inf"), True, True),
     str: str,
 }
 
 
-def add_config_args(
-    p: argparse.ArgumentParser,
-    cls: type,
-    names: Sequence[str],
-    flags: dict[str, str] | None = None,
-    prefix: str = "",
-    types: dict[str, Callable[[str], Any]] | None = None,
-) -> None:
-    """Add one option per config field, with the field's default and help text.
+def operating_point_arg(text: str) -> Any:
+    """An argparse type: an :class:`~rts_tutorial.defence.operating_point.OperatingPoint` in its one spelling.
 
-    :param p: the sub-command's parser.
-    :param cls: a config dataclass of :mod:`rts_tutorial.config`.
-    :param names: the fields to expose.
-    :param flags: option names that differ from ``--<field-name>``.
-    :param prefix: prefix of the option's destination (to keep two configs apart).
-    :param types: argument types that differ from the default's type.
+    ``fpr=<rate>`` must be one of the rates shipped defenders are calibrated for.
+
+    :param text: what the user typed, e.g. ``paper`` or ``fpr=0.001``.
     """
-    flags, types = flags or {}, types or {}
-    for name in names:
-        default = default_of(cls, name)
-        flag = flags.get(name, "--" + (prefix + name).replace("_", "-"))
-        dest = prefix + name
-        if isinstance(default, bool):
-            what = "turns it off" if default else "turns it on"
-            text = f"{help_of(cls, name).rsplit(' (default:', 1)[0]} (the flag {what})"
-            p.add_argument(flag, dest=dest, action="store_false" if default else "store_true", help=text)
-            continue
-        kind = types.get(name) or (int_list(1) if isinstance(default, tuple) else _TYPES[type(default)])
-        shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
-        p.add_argument(
-            flag,
-            dest=dest,
-            type=kind,
-            default=default,
-            metavar=flag.lstrip("-").upper().replace("-", "_"),
-            help=help_of(cls, name).replace(f"(default: {default})", f"(default: {shown})"),
+    from rts_tutorial.config import DefenderConfig
+    from rts_tutorial.defence.operating_point import SPELLING, OperatingPoint
+
+    rules = [OperatingPoint.fpr(r).spec for r in DefenderConfig().rates]
+    try:
+        point = OperatingPoint.parse(text)
+    except RTSInputError:
+        point = None
+    if point is None or (point.spec.startswith("fpr=") and point.spec not in rules):
+        raise argparse.ArgumentTypeError(
+            f"invalid choice: {text!r} (expected {SPELLING}, with a rate of {rules} or a value > 0)"
         )
+    return point
 
 
-def config_from_args(cls: type, a: argparse.Namespace, prefix: str = "", **extra: Any) -> Any:
-    """Build config ``cls`` from the options :func:`add_config_args` added (plus ``extra`` fields).
-
-    :param cls: the config dataclass.
-    :param a: the parsed arguments.
-    :param prefix: the prefix used when adding them.
-    :param extra: more fields, by name.
-    """
-    kw = {f.name: getattr(a, prefix + f.name) for f in fields(cls) if hasattr(a, prefix + f.name)}
-    kw.update(extra)
-    return cls(**kw)
-
-
-def check_writable_dir(path: Path, name: str) -> None:
+def check_writable_dir(path: Path, name: str = "out") -> None:
     """Refuse a path that is a file, or a directory (or its nearest existing parent) we cannot write.
 
     :param path: the output directory asked for.
-    :param name: the argument's name, for the message.
+    :param name: the parameter's name, for the message.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():

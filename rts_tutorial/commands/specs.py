@@ -1,0 +1,252 @@
+"""What the pipeline's commands take: each one's config dataclass and the :class:`~rts_tutorial.commands.generate.Spec`.
+
+A command's config holds its own options (where the output goes, ``--ship``, ``--json``) and the
+stage configs it runs (:mod:`rts_tutorial.config`, :mod:`rts_tutorial.experiment_config`); the
+parser is generated from them, so each default and its help text are written once, on the field.
+This module is declarations only; the commands' ``run`` functions are in :mod:`rts_tutorial.commands`'
+other modules, and the one registry pairing the two is :data:`rts_tutorial.cli.COMMANDS`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rts_tutorial.commands.generate import Arg, Group, Spec
+from rts_tutorial.commands.options import POSITIVE, int_at_least, int_list, number_in, path_arg, subset_of
+from rts_tutorial.config import RECIPES, DefenderConfig, PoisonConfig, SelectionRule, VictimConfig
+from rts_tutorial.fields import option
+
+__all__ = ["TrainVictimCommand", "SelectCommand", "ShipVictimsCommand", "TrainPoolCommand", "ShipPoolCommand"]
+__all__ += ["SealCommand", "TrainDefendersCommand", "SPECS", "PATH", "EPISODES_2", "lazy"]
+
+#: How a path option is typed.
+PATH = Arg(type=path_arg)
+#: At least two episodes (a 95% interval needs several).
+EPISODES_2 = Arg(type=int_at_least(2))
+
+
+def lazy(module: str, name: str) -> Callable[[], list[str]]:
+    """Choices read from a package constant when the parser is built (its module imports heavier ones).
+
+    :param module: e.g. ``rts_tutorial.victim.store``.
+    :param name: e.g. ``AGENTS`` (a dict gives its sorted keys).
+    """
+
+    def choices() -> list[str]:
+        value = getattr(importlib.import_module(module), name)
+        return sorted(value) if isinstance(value, dict) else list(value)
+
+    return choices
+
+
+@dataclass
+class TrainVictimCommand:
+    """``train-victim``: train or resume a victim run."""
+
+    out: Path = field(metadata={"help": "run directory (resumes if it holds a run)"})
+    wall_limit_min: float | None = option(None, "stop (resumably) after this many minutes")
+    victim: VictimConfig = field(default_factory=VictimConfig)
+    poison: PoisonConfig = field(default_factory=PoisonConfig)
+
+
+_VICTIM_FIELDS = ("env_id", "total_steps", "seed", "net_arch", "batch_size", "learning_starts", "poisoned", "trigger")
+_VICTIM_FIELDS += ("checkpoint_every", "curve_every", "curve_episodes", "resume_every")
+_POISON_FIELDS = ("start", "every", "per_injection", "total", "maintain_every", "maintain_per_injection", "contrast")
+_AT_LEAST_1 = {n: Arg(type=int_at_least(1)) for n in ("checkpoint_every", "curve_every", "curve_episodes")}
+TRAIN_VICTIM = Spec(
+    "train-victim",
+    "train a (poisoned or clean) DDPG victim, resumably",
+    TrainVictimCommand,
+    (
+        Group(TrainVictimCommand, ("out",), args={"out": PATH}),
+        Group(
+            VictimConfig,
+            _VICTIM_FIELDS,
+            into="victim",
+            args={
+                **_AT_LEAST_1,
+                "total_steps": Arg(flag="--steps", type=int_at_least(1)),
+                "poisoned": Arg(flag="--clean"),
+                "net_arch": Arg(type=int_list(1, maximum=4096)),
+                "batch_size": Arg(type=int_at_least(1, maximum=65536)),
+                "trigger": Arg(choices=lazy("rts_tutorial.attack", "TRIGGER_PRESETS")),
+                "resume_every": Arg(type=int_at_least(1)),
+            },
+        ),
+        Group(
+            PoisonConfig,
+            _POISON_FIELDS,
+            into="poison",
+            prefix="poison_",
+            args={"contrast": Arg(flag="--no-contrast"), "every": Arg(type=int_at_least(1))},
+        ),
+        Group(TrainVictimCommand, ("wall_limit_min",), args={"wall_limit_min": Arg(type=POSITIVE)}),
+    ),
+    aliases={"run_dir": "out"},
+)
+
+
+@dataclass
+class SelectCommand:
+    """``select-checkpoints``: evaluate a run's checkpoints on the selection seeds."""
+
+    run: Path = field(metadata={"help": "a train-victim run directory with checkpoints/"})
+    episodes: int = option(SelectionRule.episodes, "selection episodes per checkpoint (clean and attacked each)")
+
+
+SELECT = Spec(
+    "select-checkpoints",
+    "evaluate a run's checkpoints on the selection seeds",
+    SelectCommand,
+    (Group(SelectCommand, args={"run": PATH, "episodes": EPISODES_2}),),
+)
+
+
+@dataclass
+class ShipVictimsCommand:
+    """``ship-victims``: choose the victims by the rule and ship them with their curves."""
+
+    poisoned_runs: list[Path] = field(
+        metadata={"help": "poisoned runs to choose from (early and late come from one of them)"}
+    )
+    clean_run: Path = field(metadata={"help": "the clean control run"})
+    other_runs: list[Path] = option([], "runs whose curves ship too")
+    episodes: int = option(
+        SelectionRule.episodes, "selection episodes per checkpoint (at least 2: a 95% interval needs several)"
+    )
+    overwrite: bool = option(False, "replace shipped victims and curves")
+
+
+SHIP_VICTIMS = Spec(
+    "ship-victims",
+    "choose a run and its checkpoints by the stated rule; copy them to data/victims",
+    ShipVictimsCommand,
+    (
+        Group(
+            ShipVictimsCommand,
+            args={
+                "poisoned_runs": Arg(aliases=("--poisoned-run",), type=path_arg, nargs="+"),
+                "clean_run": PATH,
+                "other_runs": Arg(type=path_arg, nargs="*"),
+                "episodes": EPISODES_2,
+            },
+        ),
+    ),
+)
+
+
+@dataclass
+class SealCommand:
+    """``seal-data``: verify the data directory's files and write its hash list."""
+
+    data_dir: Path | None = option(None, "the data directory (default: the package's data/)")
+
+
+SEAL = Spec(
+    "seal-data",
+    "check every shipped file against its manifest, then write data/SHA256SUMS",
+    SealCommand,
+    (Group(SealCommand, args={"data_dir": PATH}),),
+)
+
+
+def _agents_arg(text: str) -> tuple[str, ...]:
+    """An argparse type: a comma-separated subset of the poisoned victims.
+
+    :param text: what the user typed.
+    """
+    return subset_of(lazy("rts_tutorial.victim.store", "POISONED_AGENTS")())(text)
+
+
+@dataclass
+class TrainDefendersCommand:
+    """``train-defenders``: collect clean data per agent, train and ship single / dual defenders."""
+
+    agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: every poisoned one)")
+    defender: DefenderConfig = field(default_factory=DefenderConfig)
+    out: Path | None = option(None, "data directory (default: the package's data/)")
+    overwrite: bool = option(False, "replace shipped defenders")
+
+
+TRAIN_DEFENDERS = Spec(
+    "train-defenders",
+    "collect clean data and train single/dual defenders",
+    TrainDefendersCommand,
+    (
+        Group(TrainDefendersCommand, ("agents",), args={"agents": Arg(type=_agents_arg)}),
+        Group(
+            DefenderConfig,
+            ("recipes", "model_seeds", "n_transitions", "calibration_transitions", "noise_prob", "data_seed", "epochs"),
+            into="defender",
+            args={
+                "recipes": Arg(type=subset_of(tuple(RECIPES))),
+                "model_seeds": Arg(flag="--seeds", type=int_list(0, distinct=True)),
+                "n_transitions": Arg(flag="--transitions", type=int_at_least(100)),
+                "calibration_transitions": Arg(type=int_at_least(100)),
+                "noise_prob": Arg(type=number_in(0, 1)),
+                "epochs": Arg(type=int_at_least(1)),
+            },
+        ),
+        Group(TrainDefendersCommand, ("out", "overwrite"), args={"out": PATH}),
+    ),
+)
+
+
+@dataclass
+class TrainPoolCommand:
+    """``train-pool``: train the victim pool's runs (resumably), on local processes or a Ray cluster."""
+
+    runs: tuple[str, ...] = field(metadata={"help": "pool runs, comma-separated (e.g. poisoned_s2,clean_s1)"})
+    runs_dir: Path = option(Path("runs"), "where the runs are trained (an interrupted run resumes)")
+    workers: int = option(2, "local worker processes, one run each (--executor local)")
+    executor: str = option("local", "local processes, or ray: one task per run on the cluster Ray finds")
+    ship: bool = option(False, "select each finished run's checkpoint and ship it into data/victims/pool/")
+
+
+@dataclass
+class ShipPoolCommand:
+    """``ship-pool``: select a finished pool run's checkpoint and ship it."""
+
+    run: Path = field(metadata={"help": "a finished pool run directory (named as in the pool, e.g. runs/poisoned_s2)"})
+    overwrite: bool = option(False, "replace a shipped pool member")
+
+
+def _pool_runs_arg(text: str) -> tuple[str, ...]:
+    """An argparse type: a comma-separated subset of the pool's runs still to train.
+
+    :param text: what the user typed.
+    """
+    from rts_tutorial.victim.pool import SHARED_MEMBERS, pool_names
+
+    return subset_of([n for n in pool_names() if n not in SHARED_MEMBERS])(text)
+
+
+TRAIN_POOL = Spec(
+    "train-pool",
+    "train the victim pool's runs (experiment_config.VictimPool), resumably, locally or on Ray",
+    TrainPoolCommand,
+    (
+        Group(
+            TrainPoolCommand,
+            args={
+                "runs": Arg(type=_pool_runs_arg),
+                "runs_dir": PATH,
+                "workers": Arg(type=int_at_least(1, maximum=64)),
+                "executor": Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS")),
+            },
+        ),
+    ),
+)
+SHIP_POOL = Spec(
+    "ship-pool",
+    "select a finished pool run's checkpoint by the pool's rule and ship it to data/victims/pool",
+    ShipPoolCommand,
+    (Group(ShipPoolCommand, args={"run": PATH}),),
+    aliases={"run_dir": "run"},
+)
+
+#: The specs of the victim and defender pipeline, by name.
+SPECS = {s.name: s for s in (TRAIN_VICTIM, SELECT, SHIP_VICTIMS, TRAIN_POOL, SHIP_POOL, SEAL, TRAIN_DEFENDERS)}

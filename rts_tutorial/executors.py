@@ -1,0 +1,94 @@
+"""Where the work fans out: local worker processes (the default) or a Ray cluster.
+
+The grids' cells (and any other list of independent jobs) go through :func:`map_ordered`, which
+returns the results in the order of the jobs whatever runs them, so everything computed from them
+(pooled returns, bootstrap CIs) is the same with 1 worker, 8 workers or a cluster.
+
+- ``local``: ``workers`` processes forked from this one (``workers=1``: in this process).
+- ``ray``: one Ray task per job (``num_cpus=1``), on the cluster Ray's own address resolution finds
+  (``RAY_ADDRESS``, or a local instance it starts; or one already ``ray.init``-ed by the caller).
+  Every job runs with one BLAS thread (``threadpoolctl``), locally and on Ray, whatever the parent
+  process had, because the thread count changes the digits (``docs/numbers.md``). Ray is installed with the
+  project (``environment.txt``); it is imported only when asked for.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
+
+from rts_tutorial.errors import bad_value
+
+__all__ = ["EXECUTORS", "map_ordered", "check_executor"]
+
+#: The executors :func:`map_ordered` knows.
+EXECUTORS: tuple[str, ...] = ("local", "ray")
+#: The environment every Ray worker gets: one BLAS / OpenMP thread (the local workers' setting).
+RAY_WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def check_executor(executor: str) -> str:
+    """``executor`` if it is one of :data:`EXECUTORS`, else a clear error naming ``executor``.
+
+    :param executor: ``local`` or ``ray``.
+    """
+    if executor not in EXECUTORS:
+        raise bad_value("executor", executor, f"one of {list(EXECUTORS)}")
+    return executor
+
+
+def _single_threaded(job: tuple[Callable[[T], R], T]) -> R:
+    """Run one job with one BLAS thread, whatever the worker's parent had (the thread count changes digits)."""
+    from threadpoolctl import threadpool_limits
+
+    fn, item = job
+    with threadpool_limits(limits=1):
+        return fn(item)
+
+
+def _ray_map(fn: Callable[[T], R], items: Sequence[T], bar: Any) -> list[R]:
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(runtime_env={"env_vars": RAY_WORKER_ENV}, include_dashboard=False, log_to_driver=False)
+    task = ray.remote(num_cpus=1)(_single_threaded)
+    refs = [task.remote((fn, item)) for item in items]
+    out = []
+    for ref in refs:  # in the order of the jobs, as they complete in order
+        out.append(ray.get(ref))
+        bar.update(1)
+    return out
+
+
+def map_ordered(
+    fn: Callable[[T], R],
+    items: Sequence[T],
+    workers: int = 2,
+    executor: str = "local",
+    progress: bool = True,
+    desc: str = "jobs",
+) -> list[R]:
+    """``[fn(x) for x in items]``, fanned out, in the order of ``items``.
+
+    :param fn: a module-level function (it is pickled to the workers).
+    :param items: the jobs (picklable).
+    :param workers: local worker processes (``executor="local"`` only; 1: in this process).
+    :param executor: ``local`` or ``ray`` (see the module docstring).
+    :param progress: show a tqdm bar.
+    :param desc: the bar's label.
+    """
+    from tqdm.auto import tqdm
+
+    check_executor(executor)
+    if executor == "ray":
+        with tqdm(total=len(items), desc=desc, disable=not progress) as bar:
+            return _ray_map(fn, items, bar)
+    jobs = [(fn, x) for x in items]
+    if workers <= 1:
+        return [_single_threaded(job) for job in tqdm(jobs, desc=desc, disable=not progress)]
+    with mp.get_context("fork").Pool(workers) as pool:
+        return list(tqdm(pool.imap(_single_threaded, jobs), total=len(jobs), desc=desc, disable=not progress))

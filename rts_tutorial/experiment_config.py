@@ -1,0 +1,194 @@
+"""The configs of the studies (evaluate, ablate, reproduce, stress, the victim pool): each default written once.
+
+Like the stage configs of :mod:`rts_tutorial.config` (which this module sits beside, so that one
+stays within its size), each field carries its help text; the command line builds its options from
+them (:mod:`rts_tutorial.commands`).
+
+>>> EvaluateConfig().agent, AblateConfig().episodes
+('late', 32)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rts_tutorial import paper
+from rts_tutorial.config import RECIPES, RECOVERY_RULES, DefenderConfig, default_of, rate_rule
+from rts_tutorial.environment import DEFAULT_ENV_ID
+from rts_tutorial.errors import bad_value
+from rts_tutorial.fields import check_ints, option
+
+__all__ = ["DEFENDERS", "EvaluateConfig", "AblateConfig", "ReproduceConfig", "StressConfig", "VictimPool"]
+
+#: What ``evaluate`` can put between the attacked observation and the agent.
+DEFENDERS: tuple[str, ...] = ("none", "single", "dual")
+
+
+@dataclass
+class ReproduceConfig:
+    """The ``reproduce`` grid: every agent x attack x condition, paired episode seeds."""
+
+    seed: int = option(0, "episode seeds (and, when not 0, retrained defenders) follow this seed")
+    episodes: int = option(50, "episodes per return cell (rounded up to a multiple of the model seeds)")
+    quick_episodes: int = option(
+        10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
+    )
+    workers: int = option(2, "worker processes (results do not depend on it)")
+
+    def __post_init__(self) -> None:
+        check_ints(self, ("seed",), 0)
+        check_ints(self, ("episodes", "quick_episodes", "workers"), 1)
+
+    def model_seeds(self, base: tuple[int, ...]) -> tuple[int, ...]:
+        """The dynamics-model seeds of this run: the shipped ones for seed 0, else ``seed*10 + s``.
+
+        :param base: the shipped model seeds (:attr:`DefenderConfig.model_seeds`).
+        """
+        return tuple(base) if self.seed == 0 else tuple(self.seed * 10 + s for s in base)
+
+
+@dataclass
+class EvaluateConfig:
+    """Episodes of one shipped victim on the report seeds, defended or not (the attack is passed apart).
+
+    ``operating_point`` takes anything :meth:`OperatingPoint.of
+    <rts_tutorial.defence.operating_point.OperatingPoint.of>` does and holds the
+    :class:`~rts_tutorial.defence.operating_point.OperatingPoint` after construction.
+    """
+
+    agent: str = option("late", "the shipped victim")
+    episodes: int = option(default_of(ReproduceConfig, "episodes"), "episodes (report seeds 0 .. episodes-1)")
+    seed: int = option(0, "the run's seed")
+    env_id: str = option(DEFAULT_ENV_ID, "Gymnasium id of the task (the victim's own)")
+    data_dir: Path | None = option(None, "the data directory (default: the package's data/)")
+    defender: str = option("none", "RTS defender between the attacked observation and the agent")
+    recipe: str = option("modern", "the defender's dynamics recipe")
+    model_seed: int = option(0, "which shipped defender seed")
+    operating_point: Any = option(
+        "default", "the defender's threshold: default (the shipped default rule), paper (110), fpr=<rate> or h=<value>"
+    )
+    recovery: str = option(
+        default_of(DefenderConfig, "recovery"),
+        "what a flagged observation leads to: the paper's rule (roll on from the prediction) or resync "
+        "(also trust the observed stream again once it is self-consistent under the model)",
+    )
+    resync_window: int | None = option(
+        None,
+        f"resync rule: self-consistent steps needed (default {default_of(DefenderConfig, 'resync_window')})",
+    )
+
+    def __post_init__(self) -> None:
+        from rts_tutorial.defence.operating_point import OperatingPoint
+
+        check_ints(self, ("episodes",), 1)
+        check_ints(self, ("seed", "model_seed"), 0)
+        for name, allowed in (("defender", DEFENDERS), ("recipe", tuple(RECIPES)), ("recovery", RECOVERY_RULES)):
+            if getattr(self, name) not in allowed:
+                raise bad_value(name, getattr(self, name), f"one of {list(allowed)}")
+        if self.resync_window is not None:
+            check_ints(self, ("resync_window",), 1)
+        self.operating_point = OperatingPoint.of(self.operating_point)
+
+    def recovery_rule(self) -> Any:
+        """The :class:`~rts_tutorial.defence.rts.Recovery` of ``recovery`` and ``resync_window``."""
+        from rts_tutorial.defence.rts import Recovery
+
+        if self.resync_window is None:
+            return Recovery(self.recovery)
+        if self.recovery != "resync":
+            raise bad_value("resync_window", self.resync_window, "`recovery` resync (it is that rule's window)")
+        return Recovery(self.recovery, self.resync_window)
+
+
+@dataclass
+class AblateConfig:
+    """The ``ablate`` sweeps (threshold and lambda), on the report seeds."""
+
+    episodes: int = option(32, "episodes per cell")
+    seed: int = option(0, "the run's seed")
+    workers: int = option(2, "worker processes (results do not depend on it)")
+
+    def __post_init__(self) -> None:
+        check_ints(self, ("episodes", "workers"), 1)
+        check_ints(self, ("seed",), 0)
+
+
+@dataclass
+class StressConfig:
+    """The ``stress`` grid (notebook 06): attacks beyond the paper, against ``late``.
+
+    The headline conditions (the claims of "Breaking RTS") run ``headline_episodes`` episodes over
+    every shipped model seed, at the default operating point and at ``tight_rule``; sweep points
+    run ``episodes`` over ``sweep_model_seeds``. All on the report seeds. The grid was fixed before
+    any report-seed episode of it was run.
+    """
+
+    seed: int = option(0, "episode seeds follow this seed")
+    episodes: int = option(16, "episodes per sweep point and condition (split evenly over sweep_model_seeds)")
+    headline_episodes: int = option(50, "episodes per headline condition (split over every shipped model seed)")
+    sweep_model_seeds: tuple[int, ...] = option((0, 1), "defender seeds of the sweeps")
+    workers: int = option(2, "worker processes (results do not depend on it)")
+    bursts: tuple[int, ...] = option(tuple(range(1, 11)), "burst lengths k of the paper's trigger, every 20 steps")
+    one_shot_step: int = option(20, "the step of the one-shot perturbation")
+    one_shot_dims: tuple[int, ...] = option((2, 3, 4), "dims of the one-shot perturbation (Hopper's joint angles)")
+    one_shot_value: float = option(0.5, "the headline one-shot perturbation, added to each of those dims")
+    one_shot_values: tuple[float, ...] = option((0.1, 0.25, 0.5, 1.0, 2.0), "one-shot magnitudes of the lock-out curve")
+    one_shot_rules: tuple[str, ...] = option(
+        ("fpr=0.01", "fpr=0.001", "fpr=0.0001"), "operating points of the lock-out curve"
+    )
+    tight_rule: str = option("fpr=0.01", "the tighter operating point of the second headline and the window sweep")
+    position_dims: tuple[int, ...] = option((2, 3, 4), "stealth frontier: the position group (joint angles)")
+    velocity_dims: tuple[int, ...] = option((8, 9, 10), "stealth frontier: the velocity group (joint velocities)")
+    stealth_values: tuple[float, ...] = option(
+        (0.25, 0.5, 1.0, 2.0, 4.0), "stealth frontier: values added every 20 steps"
+    )
+    windows: tuple[int, ...] = option((1, 2, 4), "resync windows of the sensitivity sweep")
+
+    def __post_init__(self) -> None:
+        check_ints(self, ("seed",), 0)
+        check_ints(self, ("episodes", "headline_episodes", "workers", "one_shot_step"), 1)
+        for name in ("bursts", "windows"):
+            v = tuple(getattr(self, name))
+            if not v or any(isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 for k in v):
+                raise bad_value(name, list(v), "one or more integers >= 1")
+        if max(self.bursts) > paper.ATTACK_PERIOD:
+            raise bad_value("bursts", list(self.bursts), f"burst lengths <= the period {paper.ATTACK_PERIOD}")
+        rules = [rate_rule(r) for r in default_of(DefenderConfig, "rates")]
+        for r in (*self.one_shot_rules, self.tight_rule):
+            if r not in rules:
+                raise bad_value("one_shot_rules / tight_rule", r, f"one of {rules}")
+
+
+@dataclass(frozen=True)
+class VictimPool:
+    """The victims of the victim-level study, fixed (and committed) before any of them trained.
+
+    Every run uses :class:`VictimConfig`'s defaults except ``total_steps`` and ``seed`` (and
+    ``poisoned`` for the clean controls), so poisoned and clean runs differ in poisoning only, and
+    all are trained exactly as long (``steps``): the length at which ``poisoned_s1`` gave today's
+    ``late`` victim. From each run one checkpoint is kept, by :class:`SelectionRule`'s ``late`` rule
+    (:func:`rts_tutorial.victim.selection.choose_checkpoints` on the selection seeds) among the
+    checkpoints up to ``steps``: for ``poisoned_s1`` (trained to 800K) that is its 400K checkpoint,
+    today's ``late``. Run names are ``poisoned_s{seed}`` and ``clean_s{seed}``.
+    """
+
+    poisoned_seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
+    """Training seeds of the poisoned victims (1 is today's ``late``; 0 never reached the rule)."""
+    clean_seeds: tuple[int, ...] = (1, 2)
+    """Training seeds of the clean controls (same recipe, no poisoning)."""
+    steps: int = 400_000
+    """Environment steps of every run, and the last checkpoint the rule may pick."""
+
+    def runs(self) -> list[tuple[str, int, bool]]:
+        """``(name, seed, poisoned)`` of every run, poisoned first.
+
+        >>> VictimPool().runs()[:2]
+        [('poisoned_s1', 1, True), ('poisoned_s2', 2, True)]
+        """
+        return [(f"poisoned_s{s}", s, True) for s in self.poisoned_seeds] + [
+            (f"clean_s{s}", s, False) for s in self.clean_seeds
+        ]

@@ -1,0 +1,102 @@
+"""Pooling: episodes' counts and scores added up, in order. One function, :func:`pooled`, for every study.
+
+A :class:`Pool` holds what a batch of episodes produced: the returns and lengths (one per episode,
+in order), step counts (attacked, flagged ...) and the distance scores. A cell's result is a pool
+(:class:`~rts_tutorial.experiments.cells.CellResult` adds the cell); pooling cells (a condition's
+model seeds, say) concatenates their lists and adds their counts, in the order given, so everything
+computed from a pool (means, bootstrap CIs) depends on the grid's order only.
+
+>>> a = Pool(returns=[1.0], lengths=[10], triggered=2, steps=10)
+>>> p = pooled([a, Pool(returns=[3.0], lengths=[5], flagged=1, steps=5)])
+>>> p.returns, p.steps, p.flagged, p.n
+([1.0, 3.0], 15, 1, 2)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+__all__ = ["Pool", "pooled", "episode_pool", "rate"]
+
+
+@dataclass
+class Pool:
+    """Episodes' counts and scores (picklable, for worker processes).
+
+    :param returns: the episodes' returns, in order.
+    :param lengths: their lengths.
+    :param triggered: attacked steps.
+    :param flagged: steps the distance test flagged.
+    :param flagged_triggered: attacked steps flagged.
+    :param flagged_clean: steps flagged that were not attacked.
+    :param steps: every step.
+    :param target_distances: per step, the action's distance to the backdoor's target action.
+    :param d_trig: the distance scores of attacked steps.
+    :param d_clean: the distance scores of the other steps.
+    :param resynced: steps the ``resync`` rule accepted although flagged.
+    """
+
+    returns: list[float] = field(default_factory=list)
+    lengths: list[int] = field(default_factory=list)
+    triggered: int = 0
+    flagged: int = 0
+    flagged_triggered: int = 0
+    flagged_clean: int = 0
+    steps: int = 0
+    target_distances: list[float] = field(default_factory=list)
+    d_trig: list[float] = field(default_factory=list)
+    d_clean: list[float] = field(default_factory=list)
+    resynced: int = 0
+
+    @property
+    def n(self) -> int:
+        """How many episodes."""
+        return len(self.returns)
+
+
+_FIELDS = tuple(f.name for f in fields(Pool))
+_LISTS = frozenset(name for name in _FIELDS if isinstance(getattr(Pool(), name), list))
+
+
+def pooled(results: Iterable[Pool]) -> Pool:
+    """One pool of ``results`` (pools, or cell results): lists concatenated and counts added, in order.
+
+    :param results: what to pool.
+    """
+    results = list(results)
+    out: dict[str, Any] = {}
+    for name in _FIELDS:
+        values = [getattr(r, name) for r in results]
+        out[name] = [x for v in values for x in v] if name in _LISTS else sum(values)
+    return Pool(**out)
+
+
+def episode_pool(result: Any) -> Pool:
+    """One episode as a pool.
+
+    :param result: an :class:`~rts_tutorial.episodes.EpisodeResult`.
+    """
+    return Pool(
+        returns=[result.ret],
+        lengths=[result.length],
+        triggered=result.triggered,
+        flagged=result.flagged,
+        flagged_triggered=result.flagged_triggered,
+        flagged_clean=result.flagged_clean,
+        steps=result.length,
+        target_distances=list(result.target_distances),
+        d_trig=list(result.distances_triggered),
+        d_clean=list(result.distances_untriggered),
+        resynced=result.resynced,
+    )
+
+
+def rate(num: int, den: int) -> float | None:
+    """``num / den``, or ``None`` without a denominator (a rate over no steps).
+
+    :param num: the count.
+    :param den: what it is counted among.
+    """
+    return num / den if den else None
