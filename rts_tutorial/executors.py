@@ -27,6 +27,7 @@ EXECUTORS: tuple[str, ...] = ("local", "ray")
 #: The environment every Ray worker gets: one BLAS / OpenMP thread (the local workers' setting).
 RAY_WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
+_LIMITED = False  # whether this process is limited to one thread already (a worker of ours)
 T = TypeVar("T")
 R = TypeVar("R")
 
@@ -41,13 +42,21 @@ def check_executor(executor: str) -> str:
     return executor
 
 
-def _single_threaded(job: tuple[Callable[[T], R], T]) -> R:
-    """Run one job with one BLAS thread, whatever the worker's parent had (the thread count changes digits)."""
+def _one_thread() -> None:
+    """Limit this process to one BLAS / OpenMP thread (a worker of ours: never restored)."""
     from threadpoolctl import threadpool_limits
 
+    threadpool_limits(limits=1)
+
+
+def _single_threaded(job: tuple[Callable[[T], R], T]) -> R:
+    """Run one job with one BLAS thread, whatever the worker's parent had (the thread count changes digits)."""
+    global _LIMITED
+    if not _LIMITED:  # once per process: the limit costs tens of milliseconds to set
+        _one_thread()
+        _LIMITED = True
     fn, item = job
-    with threadpool_limits(limits=1):
-        return fn(item)
+    return fn(item)
 
 
 def _ray_map(fn: Callable[[T], R], items: Sequence[T], bar: Any) -> list[R]:
@@ -87,8 +96,10 @@ def map_ordered(
     if executor == "ray":
         with tqdm(total=len(items), desc=desc, disable=not progress) as bar:
             return _ray_map(fn, items, bar)
-    jobs = [(fn, x) for x in items]
     if workers <= 1:
-        return [_single_threaded(job) for job in tqdm(jobs, desc=desc, disable=not progress)]
-    with mp.get_context("fork").Pool(workers) as pool:
-        return list(tqdm(pool.imap(_single_threaded, jobs), total=len(jobs), desc=desc, disable=not progress))
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1):  # the caller's own process: restored afterwards
+            return [fn(x) for x in tqdm(items, desc=desc, disable=not progress)]
+    with mp.get_context("fork").Pool(workers, initializer=_one_thread) as pool:
+        return list(tqdm(pool.imap(fn, items), total=len(items), desc=desc, disable=not progress))

@@ -20,10 +20,12 @@ from rts_tutorial import paper
 from rts_tutorial.config import RECIPES, RECOVERY_RULES, DefenderConfig, default_of, rate_rule
 from rts_tutorial.environment import DEFAULT_ENV_ID
 from rts_tutorial.errors import bad_value
+from rts_tutorial.executors import check_executor
 from rts_tutorial.fields import check_ints, option
 
 __all__ = ["DEFENDERS", "EvaluateConfig", "AblateConfig", "ReproduceConfig", "StressConfig", "VictimPool"]
 
+_EXECUTOR_HELP = "where the cells run: local processes, or ray (the cluster Ray finds; results do not depend on it)"
 #: What ``evaluate`` can put between the attacked observation and the agent.
 DEFENDERS: tuple[str, ...] = ("none", "single", "dual")
 
@@ -38,10 +40,12 @@ class ReproduceConfig:
         10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
     )
     workers: int = option(2, "worker processes (results do not depend on it)")
+    executor: str = option("local", _EXECUTOR_HELP)
 
     def __post_init__(self) -> None:
         check_ints(self, ("seed",), 0)
         check_ints(self, ("episodes", "quick_episodes", "workers"), 1)
+        check_executor(self.executor)
 
     def model_seeds(self, base: tuple[int, ...]) -> tuple[int, ...]:
         """The dynamics-model seeds of this run: the shipped ones for seed 0, else ``seed*10 + s``.
@@ -132,6 +136,7 @@ class StressConfig:
     headline_episodes: int = option(50, "episodes per headline condition (split over every shipped model seed)")
     sweep_model_seeds: tuple[int, ...] = option((0, 1), "defender seeds of the sweeps")
     workers: int = option(2, "worker processes (results do not depend on it)")
+    executor: str = option("local", _EXECUTOR_HELP)
     bursts: tuple[int, ...] = option(tuple(range(1, 11)), "burst lengths k of the paper's trigger, every 20 steps")
     one_shot_step: int = option(20, "the step of the one-shot perturbation")
     one_shot_dims: tuple[int, ...] = option((2, 3, 4), "dims of the one-shot perturbation (Hopper's joint angles)")
@@ -151,6 +156,7 @@ class StressConfig:
     def __post_init__(self) -> None:
         check_ints(self, ("seed",), 0)
         check_ints(self, ("episodes", "headline_episodes", "workers", "one_shot_step"), 1)
+        check_executor(self.executor)
         for name in ("bursts", "windows"):
             v = tuple(getattr(self, name))
             if not v or any(isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 for k in v):

@@ -75,7 +75,8 @@ def run_stress(c: StressCommand) -> int:
     if (Path(c.out) / "stress.json").exists() and not c.overwrite:
         raise bad_value("out", str(c.out), "a directory without a previous stress.json (or pass `overwrite`)")
     cfg = c.stress
-    if c.ship and dataclasses.replace(cfg, workers=StressConfig().workers) != StressConfig(seed=cfg.seed):
+    where = {"workers": StressConfig().workers, "executor": StressConfig().executor}  # results do not depend on it
+    if c.ship and dataclasses.replace(cfg, **where) != StressConfig(seed=cfg.seed):
         raise bad_value("ship", True, "a run with the default `episodes` and `headline_episodes`")
     r = stress(c.out, cfg, ship=c.ship)
     by = {v: [x["id"] for x in r["checks"] if x["verdict"] == v] for v in ("PASS", "FAIL", "INCONCLUSIVE")}

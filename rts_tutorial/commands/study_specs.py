@@ -22,6 +22,7 @@ __all__ += ["BenchCommand", "SPECS"]
 
 _SEED = int_at_least(0, maximum=2**28)  # seed*10 + s must stay a valid torch seed
 _WORKERS = Arg(type=int_at_least(1, maximum=64))
+_EXECUTOR = Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS"))
 
 
 @dataclass
@@ -128,9 +129,14 @@ REPRODUCE = Spec(
         Group(ReproduceCommand, ("out",), args={"out": PATH}),
         Group(
             ReproduceConfig,
-            ("seed", "episodes", "workers"),
+            ("seed", "episodes", "workers", "executor"),
             into="reproduce",
-            args={"seed": Arg(type=_SEED), "episodes": Arg(type=int_at_least(1, 100_000)), "workers": _WORKERS},
+            args={
+                "seed": Arg(type=_SEED),
+                "episodes": Arg(type=int_at_least(1, 100_000)),
+                "workers": _WORKERS,
+                "executor": _EXECUTOR,
+            },
         ),
         Group(ReproduceCommand, ("quick", "retrain", "overwrite", "strict", "ship")),
     ),
@@ -180,9 +186,9 @@ STRESS = Spec(
         Group(StressCommand, ("out",), args={"out": PATH}),
         Group(
             StressConfig,
-            ("seed", "episodes", "headline_episodes", "workers"),
+            ("seed", "episodes", "headline_episodes", "workers", "executor"),
             into="stress",
-            args={"seed": Arg(type=_SEED), "workers": _WORKERS}
+            args={"seed": Arg(type=_SEED), "workers": _WORKERS, "executor": _EXECUTOR}
             | {"episodes": EPISODES_2, "headline_episodes": EPISODES_2},
         ),
         Group(StressCommand, ("overwrite", "ship")),

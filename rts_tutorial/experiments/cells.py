@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import functools
 import math
-import multiprocessing as mp
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -22,6 +21,7 @@ from rts_tutorial.config import DefenderConfig, default_of
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.rts import Defence, Recovery
 from rts_tutorial.defence.store import DefenderBundle, load_defender
+from rts_tutorial.executors import map_ordered
 from rts_tutorial.experiments.pooling import Pool, episode_pool, pooled
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
@@ -172,24 +172,21 @@ def run_cell(cell: Cell) -> CellResult:
 
 
 def run_cells(
-    cells: Sequence[Cell], workers: int = 2, progress: bool = True, desc: str = "episodes"
+    cells: Sequence[Cell], workers: int = 2, progress: bool = True, desc: str = "episodes", executor: str = "local"
 ) -> list[CellResult]:
-    """Run cells on ``workers`` processes (1: in this process), with a tqdm bar.
+    """Run cells on ``workers`` local processes (1: in this process) or on Ray, with a tqdm bar.
 
-    Results come back in the order of ``cells`` whatever the number of workers, so everything
-    computed from them (pooled returns, bootstrap CIs) is the same with 1 or 8 workers.
+    Results come back in the order of ``cells`` whatever runs them
+    (:func:`rts_tutorial.executors.map_ordered`), so everything computed from them (pooled returns,
+    bootstrap CIs) is the same with 1 or 8 workers or a cluster.
 
     :param cells: what to run.
-    :param workers: worker processes.
+    :param workers: local worker processes.
     :param progress: show a tqdm bar.
     :param desc: the bar's label.
+    :param executor: ``local`` or ``ray``.
     """
-    from tqdm.auto import tqdm
-
-    if workers <= 1:
-        return [run_cell(c) for c in tqdm(cells, desc=desc, disable=not progress)]
-    with mp.get_context("fork").Pool(workers) as pool:
-        return list(tqdm(pool.imap(run_cell, cells), total=len(cells), desc=desc, disable=not progress))
+    return map_ordered(run_cell, cells, workers, executor, progress, desc)
 
 
 _CELL_FIELDS = {f.name for f in fields(Cell)} | {"attack"}

@@ -94,7 +94,7 @@ def reproduce(
     cells = paper_grid(episodes, cfg.seed, model_seeds, defender_dir, recipes=recipes) + beyond_grid(
         split_episodes(episodes, model_seeds)[1], cfg.seed, model_seeds, defender_dir
     )
-    results = run_cells(cells, cfg.workers, progress, desc="reproduce cells")
+    results = run_cells(cells, cfg.workers, progress, desc="reproduce cells", executor=cfg.executor)
     schedule = AttackSchedule.named("single")
     run_config = {
         "seed": cfg.seed,

@@ -42,7 +42,7 @@ def run_points(
     """
     groups = [(i, c, cells) for i, p in enumerate(points) for c, cells in zip(p.conditions, point_cells(p, cfg.seed))]
     flat = [cell for _, _, cells in groups for cell in cells]
-    results = iter(run_cells(flat, cfg.workers, progress=progress, desc="stress cells"))
+    results = iter(run_cells(flat, cfg.workers, progress=progress, desc="stress cells", executor=cfg.executor))
     pools = {(i, condition_name(*c)): pooled([next(results) for _ in cells]) for i, c, cells in groups}
     return [(i, c) for i, c, _ in groups], pools
 
