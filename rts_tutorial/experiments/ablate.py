@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.artifacts import DATA_DIR, package_versions, ship_outputs, write_json_new
-from rts_tutorial.attack import AttackSchedule, in_range_trigger, paper_trigger
+from rts_tutorial.attack import AttackSchedule, paper_trigger, registry
 from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, dynamics_recipe
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import AblateConfig
@@ -47,12 +47,15 @@ THRESHOLDS: tuple[float, ...] = (1.0, 3.0, 10.0, 30.0, 110.0, 300.0, 1000.0, 300
 LAMBDAS: tuple[float, ...] = (0.0, 0.1, 1.0, 10.0, 100.0)
 #: name -> (trigger, schedule) of the sweep's conditions (``clean``: no attack)
 ATTACKERS = {
-    "clean": (paper_trigger(), None),
-    "single": (paper_trigger(), AttackSchedule.named("single")),
-    "two-step": (paper_trigger(), AttackSchedule.named("two-step")),
-    "in_range": (in_range_trigger(), AttackSchedule.named("single")),
-    "burst5": (paper_trigger(), AttackSchedule.named("single", burst=5)),
-}
+    name: (a.trigger, a.schedule)
+    for name, a in (
+        ("clean", registry.clean()),
+        ("single", registry.paper_attack("single")),
+        ("two-step", registry.paper_attack("two-step")),
+        ("in_range", registry.in_range()),
+        ("burst5", registry.burst(5)),
+    )
+}  # every attack defined once, in rts_tutorial.attack.registry
 
 
 def _cells(episodes: int, seed: int) -> list[Cell]:
