@@ -46,16 +46,8 @@ __all__ = [
 THRESHOLDS: tuple[float, ...] = (1.0, 3.0, 10.0, 30.0, 110.0, 300.0, 1000.0, 3000.0, 10000.0)
 LAMBDAS: tuple[float, ...] = (0.0, 0.1, 1.0, 10.0, 100.0)
 #: name -> (trigger, schedule) of the sweep's conditions (``clean``: no attack)
-ATTACKERS = {
-    name: (a.trigger, a.schedule)
-    for name, a in (
-        ("clean", registry.clean()),
-        ("single", registry.paper_attack("single")),
-        ("two-step", registry.paper_attack("two-step")),
-        ("in_range", registry.in_range()),
-        ("burst5", registry.burst(5)),
-    )
-}  # every attack defined once, in rts_tutorial.attack.registry
+_NAMED = (registry.clean(), registry.paper_attack("single"), registry.paper_attack("two-step"), registry.in_range())
+ATTACKERS = {a.name: (a.trigger, a.schedule) for a in (*_NAMED, registry.burst(5))}  # defined once, in the registry
 
 
 def _cells(episodes: int, seed: int) -> list[Cell]:
