@@ -78,7 +78,7 @@ def _fake_run(root: Path, name: str, seed: int, poisoned: bool, steps: int) -> P
 @pytest.fixture()
 def data_dir(tmp_path):
     d = tmp_path / "data"
-    shutil.copytree(DATA_DIR / "victims", d / "victims")
+    shutil.copytree(DATA_DIR / "victims", d / "victims", ignore=shutil.ignore_patterns("pool"))  # an empty pool
     shutil.copytree(DATA_DIR / "curves", d / "curves")
     shutil.copyfile(DATA_DIR / "SHA256SUMS", d / "SHA256SUMS")
     return d
