@@ -20,7 +20,7 @@ from typing import Any, TypeVar
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["EXECUTORS", "map_ordered", "check_executor"]
+__all__ = ["EXECUTORS", "map_ordered", "check_executor", "ray_runtime_env"]
 
 #: The executors :func:`map_ordered` knows.
 EXECUTORS: tuple[str, ...] = ("local", "ray")
@@ -59,11 +59,21 @@ def _single_threaded(job: tuple[Callable[[T], R], T]) -> R:
     return fn(item)
 
 
+def ray_runtime_env() -> dict[str, Any]:
+    """The Ray workers' environment: one thread each, and this process's kernel choices (``OPENBLAS_CORETYPE`` ...)."""
+    import os
+
+    from rts_tutorial.numerics import KERNEL_VARIABLES
+
+    kernels = {k: os.environ[k] for k in KERNEL_VARIABLES if k in os.environ}
+    return {"env_vars": {**RAY_WORKER_ENV, **kernels}}
+
+
 def _ray_map(fn: Callable[[T], R], items: Sequence[T], bar: Any) -> list[R]:
     import ray
 
     if not ray.is_initialized():
-        ray.init(runtime_env={"env_vars": RAY_WORKER_ENV}, include_dashboard=False, log_to_driver=False)
+        ray.init(runtime_env=ray_runtime_env(), include_dashboard=False, log_to_driver=False)
     task = ray.remote(num_cpus=1)(_single_threaded)
     refs = [task.remote((fn, item)) for item in items]
     out = []
