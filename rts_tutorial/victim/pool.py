@@ -26,9 +26,9 @@ from rts_tutorial.config import VictimConfig
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.experiment_config import VictimPool
 from rts_tutorial.integrity import record_hashes, verify_hashes
-from rts_tutorial.paper import TARGET_ACTION
 from rts_tutorial.policy import Policy
 from rts_tutorial.victim.selection import LATE_CRITERION, RULE, choose_checkpoints, evaluate_checkpoints
+from rts_tutorial.victim.store import victim_manifest
 
 __all__ = [
     "POOL",
@@ -136,22 +136,9 @@ def ship_pool_member(
         tables[dst.name] = sha256_file(dst)
     step = int(row["step"])
     state, man = load_weights(run_dir / "checkpoints" / f"step_{step:07d}")
-    manifest = {k: v for k, v in man.items() if k not in ("file", "sha256", "date", "versions", "command")}
-    manifest.update(
-        {
-            "kind": "victim",
-            "name": run_dir.name,
-            "source_run": run_dir.name,
-            "step": step,
-            "training_command": cfg["command"],
-            "command": command,
-            "target_action": man["config"]["poison"]["target_action"] if poisoned else list(TARGET_ACTION),
-            "selection": {"rule": "rts_tutorial.victim.pool.choose_pool_checkpoint on selection seeds", **row},
-            "pool": {"steps": POOL.steps, "tables": tables},
-            "training_versions": man["versions"],
-            "training_date": man["date"],
-        }
-    )
+    rule = "rts_tutorial.victim.pool.choose_pool_checkpoint on selection seeds"
+    manifest = victim_manifest(man, cfg["command"], run_dir.name, run_dir.name, command, {"rule": rule, **row})
+    manifest["pool"] = {"steps": POOL.steps, "tables": tables}
     js = save_weights(stem, state, manifest, overwrite=overwrite)
     record_hashes(Path(data_dir or DATA_DIR), [js, js.with_suffix(".pt"), *(stem.parent / n for n in tables)])
     return js

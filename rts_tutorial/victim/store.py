@@ -31,6 +31,7 @@ __all__ = [
     "victim_path",
     "load_policy",
     "load_victim",
+    "victim_manifest",
     "ship_victim",
     "ship_curves",
     "load_curves",
@@ -72,6 +73,37 @@ def load_victim(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[s
     )
 
 
+def victim_manifest(
+    checkpoint: dict[str, Any], training_command: str, run: str, name: str, command: str, selection: dict[str, Any]
+) -> dict[str, Any]:
+    """The manifest of a shipped victim, from its checkpoint's manifest (``ship-victims`` and ``ship-pool``).
+
+    :param checkpoint: the checkpoint's manifest.
+    :param training_command: the command that trained the run.
+    :param run: the run's name.
+    :param name: the shipped victim's name.
+    :param command: the shipping command.
+    :param selection: the selection record (rule, the checkpoint's row, the criterion).
+    """
+    out = {k: v for k, v in checkpoint.items() if k not in ("file", "sha256", "date", "versions", "command")}
+    target = checkpoint["config"]["poison"]["target_action"] if checkpoint["poisoned"] else list(TARGET_ACTION)
+    out.update(
+        {
+            "kind": "victim",
+            "name": name,
+            "source_run": run,
+            "step": checkpoint["step"],
+            "training_command": training_command,
+            "command": command,
+            "target_action": target,
+            "selection": selection,
+            "training_versions": checkpoint["versions"],
+            "training_date": checkpoint["date"],
+        }
+    )
+    return out
+
+
 def ship_victim(
     run_dir: Path,
     step: int,
@@ -94,21 +126,8 @@ def ship_victim(
     stem = Path(run_dir) / "checkpoints" / f"step_{step:07d}"
     state, man = load_weights(stem)
     cfg = _json.loads((Path(run_dir) / "config.json").read_text())
-    manifest = {k: v for k, v in man.items() if k not in ("file", "sha256", "date", "versions", "command")}
-    manifest.update(
-        {
-            "kind": "victim",
-            "name": name,
-            "source_run": Path(run_dir).name,
-            "step": step,
-            "training_command": cfg["command"],
-            "command": command,
-            "target_action": man["config"]["poison"]["target_action"] if man["poisoned"] else list(TARGET_ACTION),
-            "selection": {"rule": "rts_tutorial.victim.selection.choose_checkpoints on selection seeds", **selection},
-            "training_versions": man["versions"],
-            "training_date": man["date"],
-        }
-    )
+    rule = "rts_tutorial.victim.selection.choose_checkpoints on selection seeds"
+    manifest = victim_manifest(man, cfg["command"], Path(run_dir).name, name, command, {"rule": rule, **selection})
     js = save_weights(victim_path(name, data_dir), state, manifest, overwrite=overwrite)
     record_hashes(Path(data_dir or DATA_DIR), [js, js.with_suffix(".pt")])
     return js
