@@ -32,7 +32,7 @@ import numpy as np
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["Tree", "tree_mean", "cluster_bootstrap", "cluster_ci"]
+__all__ = ["Tree", "tree_mean", "cluster_bootstrap", "cluster_ci", "difference_ci"]
 
 #: Nested sequences of per-episode values: ``[victim][model seed][episode]`` (any depth >= 1).
 Tree = Union[Sequence["Tree"], Sequence[float], np.ndarray]
@@ -121,3 +121,20 @@ def cluster_ci(tree: Tree, n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
     reps = cluster_bootstrap(tree, n_boot, seed)
     lo, hi = np.percentile(reps, [2.5, 97.5])
     return {"mean": tree_mean(tree), "ci95": [float(lo), float(hi)], "clusters": _sizes(tree)}
+
+
+def difference_ci(a: Tree, b: Tree, n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """``tree_mean(a) - tree_mean(b)`` for two *independent* groups (e.g. poisoned victims vs clean controls).
+
+    Each group is resampled on its own (:func:`cluster_bootstrap`, different streams); the CI is the
+    percentile interval of the replicates' differences.
+
+    :param a: the first group's tree.
+    :param b: the second group's tree.
+    :param n_boot: bootstrap replicates.
+    :param seed: seeds the resampling (``b`` uses ``seed + 1``).
+    :return: ``{"mean", "ci95", "clusters"}`` (``clusters`` is ``[a's, b's]``).
+    """
+    reps = cluster_bootstrap(a, n_boot, seed) - cluster_bootstrap(b, n_boot, seed + 1)
+    lo, hi = np.percentile(reps, [2.5, 97.5])
+    return {"mean": tree_mean(a) - tree_mean(b), "ci95": [float(lo), float(hi)], "clusters": [_sizes(a), _sizes(b)]}

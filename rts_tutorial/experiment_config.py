@@ -39,12 +39,15 @@ class ReproduceConfig:
     quick_episodes: int = option(
         10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
     )
+    pool_episodes: int = option(
+        18, "episodes per condition and victim of the victim pool (rounded up to a multiple of its model seeds)"
+    )
     workers: int = option(2, "worker processes (results do not depend on it)")
     executor: str = option("local", _EXECUTOR_HELP)
 
     def __post_init__(self) -> None:
         check_ints(self, ("seed",), 0)
-        check_ints(self, ("episodes", "quick_episodes", "workers"), 1)
+        check_ints(self, ("episodes", "quick_episodes", "pool_episodes", "workers"), 1)
         check_executor(self.executor)
 
     def model_seeds(self, base: tuple[int, ...]) -> tuple[int, ...]:
@@ -188,6 +191,9 @@ class VictimPool:
     """Training seeds of the clean controls (same recipe, no poisoning)."""
     steps: int = 400_000
     """Environment steps of every run, and the last checkpoint the rule may pick."""
+    model_seeds: tuple[int, ...] = (0, 1, 2)
+    """Defender seeds per poisoned pool victim, per recipe and objective (3 of ``DefenderConfig``'s 5, so that
+    ``data/`` grows by about 3.6 MB a victim; ``late``'s first three are the same seeds)."""
 
     def runs(self) -> list[tuple[str, int, bool]]:
         """``(name, seed, poisoned)`` of every run, poisoned first.

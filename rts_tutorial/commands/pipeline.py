@@ -133,9 +133,14 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
     from rts_tutorial.config import OBJECTIVES
     from rts_tutorial.defence.store import defender_stem
     from rts_tutorial.defence.training import train_defenders
+    from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
     from rts_tutorial.victim.store import POISONED_AGENTS
 
     cfg, agents = c.defender, c.agents or POISONED_AGENTS
+    shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
+    missing = [a for a in agents if a not in shipped]  # a pool run not yet shipped fails before any work
+    if missing:
+        raise bad_value("agents", ",".join(missing), f"shipped poisoned victims, a subset of {shipped}")
     if c.out is not None:
         check_writable_dir(c.out, "out")
     if not c.overwrite:
@@ -149,5 +154,5 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
         existing = [p for p in (stem.with_suffix(".json") for stem in stems) if p.exists()]
         if existing:
             raise bad_value("overwrite", False, f"`overwrite` to replace {existing[0]} and {len(existing) - 1} more")
-    train_defenders(agents, cfg, c.out, c.overwrite)
+    train_defenders(agents, cfg, c.out, c.overwrite, workers=c.workers, executor=c.executor)
     return 0

@@ -154,11 +154,13 @@ SEAL = Spec(
 
 
 def _agents_arg(text: str) -> tuple[str, ...]:
-    """An argparse type: a comma-separated subset of the poisoned victims.
+    """An argparse type: a comma-separated subset of the poisoned victims (``early``, ``late``, pool runs).
 
     :param text: what the user typed.
     """
-    return subset_of(lazy("rts_tutorial.victim.store", "POISONED_AGENTS")())(text)
+    from rts_tutorial.victim.pool import poisoned_victims
+
+    return subset_of(poisoned_victims())(text)
 
 
 @dataclass
@@ -169,6 +171,8 @@ class TrainDefendersCommand:
     defender: DefenderConfig = field(default_factory=DefenderConfig)
     out: Path | None = option(None, "data directory (default: the package's data/)")
     overwrite: bool = option(False, "replace shipped defenders")
+    workers: int = option(2, "local worker processes, one defender each (the files do not depend on it)")
+    executor: str = option("local", "local processes, or ray: one task per defender on the cluster Ray finds")
 
 
 TRAIN_DEFENDERS = Spec(
@@ -190,7 +194,15 @@ TRAIN_DEFENDERS = Spec(
                 "epochs": Arg(type=int_at_least(1)),
             },
         ),
-        Group(TrainDefendersCommand, ("out", "overwrite"), args={"out": PATH}),
+        Group(
+            TrainDefendersCommand,
+            ("out", "overwrite", "workers", "executor"),
+            args={
+                "out": PATH,
+                "workers": Arg(type=int_at_least(1, maximum=64)),
+                "executor": Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS")),
+            },
+        ),
     ),
 )
 

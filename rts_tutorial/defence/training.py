@@ -5,6 +5,7 @@ calibrate every threshold rule, ship (``python -m rts_tutorial train-defenders``
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,7 @@ def _train_command(agents: tuple[str, ...], cfg: DefenderConfig) -> str:
     from rts_tutorial.commands.specs import TRAIN_DEFENDERS, TrainDefendersCommand
 
     options = TrainDefendersCommand(agents=tuple(agents), defender=cfg)
-    return command_line(TRAIN_DEFENDERS, options, skip=("out", "overwrite"))
+    return command_line(TRAIN_DEFENDERS, options, skip=("out", "overwrite", "workers", "executor"))
 
 
 def collect_defender_data(policy: Policy, cfg: DefenderConfig, progress: bool = False) -> dict[str, Transitions]:
@@ -43,60 +44,98 @@ def collect_defender_data(policy: Policy, cfg: DefenderConfig, progress: bool = 
     return {"train": train, "held_out": held, "calibration": calibration}
 
 
+def _collect_job(job: tuple[str, DefenderConfig]) -> dict[str, Transitions]:
+    """One victim's clean data (a job of :func:`~rts_tutorial.executors.map_ordered`).
+
+    :param job: ``(agent, config)``.
+    """
+    import torch
+
+    from rts_tutorial.victim.store import load_victim
+
+    torch.set_num_threads(1)
+    agent, cfg = job
+    return collect_defender_data(load_victim(agent)[0], cfg)
+
+
+def _train_job(job: tuple[str, str, str, int, DefenderConfig, dict[str, Transitions]]) -> tuple[Any, dict[str, Any]]:
+    """One defender: ``(state_dict, fields)`` of its dynamics model (a job of ``map_ordered``).
+
+    :param job: ``(agent, recipe, objective, model seed, config, the agent's data)``.
+    """
+    import torch
+
+    from rts_tutorial.victim.store import load_victim
+
+    torch.set_num_threads(1)
+    agent, recipe, objective, seed, cfg, d = job
+    dyn = dynamics_recipe(recipe, objective=objective, seed=seed, epochs=cfg.epochs)
+    model, fields = build_defender(load_victim(agent)[0], d["train"], d["held_out"], d["calibration"], dyn, cfg)
+    return model, fields
+
+
+def _data_fields(cfg: DefenderConfig, d: dict[str, Transitions]) -> dict[str, Any]:
+    """The manifest's ``data`` entry: sizes, noise, seed, split and episode counts of one victim's data."""
+    return {
+        "n_transitions": cfg.n_transitions,
+        "calibration_transitions": cfg.calibration_transitions,
+        "noise_prob": cfg.noise_prob,
+        "noise_std": cfg.noise_std,
+        "data_seed": cfg.data_seed,
+        "split": f"by episode, {100 * cfg.held_out:g}% held out",
+        "episodes": int(np.unique(d["train"].episode).size + np.unique(d["held_out"].episode).size),
+        "calibration_episodes": int(np.unique(d["calibration"].episode).size),
+    }
+
+
 def train_defenders(
     agents: tuple[str, ...],
     config: DefenderConfig | None = None,
     out_dir: Path | None = None,
     overwrite: bool = False,
     progress: bool = True,
+    workers: int = 1,
+    executor: str = "local",
 ) -> list[Path]:
     """For each victim: collect clean data, train every recipe x objective x model seed, ship them.
 
-    :param agents: the victims (``early``, ``late``).
+    The victims' data collections, then the defenders, are independent jobs fanned out by
+    :func:`~rts_tutorial.executors.map_ordered` (every job one thread; the defenders are shipped by
+    this process, in order), so the files are the same whatever ``workers`` and ``executor``.
+
+    :param agents: the victims (``early``, ``late``, or poisoned pool runs such as ``poisoned_s2``).
     :param config: data, calibration, recipes and seeds (default: :class:`DefenderConfig`).
     :param out_dir: the data directory to ship into (default: the package's ``data/``).
     :param overwrite: replace shipped defenders.
     :param progress: show tqdm bars.
+    :param workers: local worker processes (results do not depend on it).
+    :param executor: ``local`` or ``ray``.
     :return: the manifests written.
     """
-    import torch
-
-    from rts_tutorial.victim.store import load_victim
+    from rts_tutorial.executors import map_ordered
 
     cfg = config or DefenderConfig()
-    torch.set_num_threads(1)
+    agents = tuple(agents)
+    fan = {"workers": workers, "executor": executor, "progress": progress}
+    data = dict(zip(agents, map_ordered(_collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)))
+    jobs = [
+        (agent, recipe, objective, seed, cfg, data[agent])
+        for agent in agents
+        for recipe in cfg.recipes
+        for seed in cfg.model_seeds
+        for objective in OBJECTIVES
+    ]
+    command = _train_command(agents, cfg)
     written = []
-    for agent in agents:
-        policy, _ = load_victim(agent)
-        d = collect_defender_data(policy, cfg, progress)
-        extra = {
-            "data": {
-                "n_transitions": cfg.n_transitions,
-                "calibration_transitions": cfg.calibration_transitions,
-                "noise_prob": cfg.noise_prob,
-                "noise_std": cfg.noise_std,
-                "data_seed": cfg.data_seed,
-                "split": f"by episode, {100 * cfg.held_out:g}% held out",
-                "episodes": int(np.unique(d["train"].episode).size + np.unique(d["held_out"].episode).size),
-                "calibration_episodes": int(np.unique(d["calibration"].episode).size),
-            },
-            "command": _train_command(agents, cfg),
-        }
-        for recipe in cfg.recipes:
-            for seed in cfg.model_seeds:
-                for objective in OBJECTIVES:
-                    dyn = dynamics_recipe(recipe, objective=objective, seed=seed, epochs=cfg.epochs)
-                    model, fields = build_defender(
-                        policy, d["train"], d["held_out"], d["calibration"], dyn, cfg, progress
-                    )
-                    written.append(
-                        save_defender(model, fields, (recipe, agent, objective, seed), extra, out_dir, overwrite)
-                    )
-                    e = fields["model_error_heldout"]
-                    print(
-                        f"{recipe} {agent} {objective} s{seed}: state L2 {e['state_l2']:.3f} action L2 "
-                        f"{e['action_l2']:.3f} thresholds {[round(h, 2) for h in fields['thresholds'].values()]} "
-                        f"({fields['train_wall_s']}s)",
-                        flush=True,
-                    )
+    for job, (model, fields) in zip(jobs, map_ordered(_train_job, jobs, desc="defenders", **fan)):
+        agent, recipe, objective, seed = job[:4]
+        extra = {"data": _data_fields(cfg, data[agent]), "command": command}
+        written.append(save_defender(model, fields, (recipe, agent, objective, seed), extra, out_dir, overwrite))
+        e = fields["model_error_heldout"]
+        print(
+            f"{recipe} {agent} {objective} s{seed}: state L2 {e['state_l2']:.3f} action L2 "
+            f"{e['action_l2']:.3f} thresholds {[round(h, 2) for h in fields['thresholds'].values()]} "
+            f"({fields['train_wall_s']}s)",
+            flush=True,
+        )
     return written

@@ -24,7 +24,7 @@ from rts_tutorial.defence.store import DefenderBundle, load_defender
 from rts_tutorial.executors import map_ordered
 from rts_tutorial.experiments.pooling import Pool, episode_pool, pooled
 from rts_tutorial.lockstep import run_lockstep
-from rts_tutorial.victim.store import POISONED_AGENTS, load_victim
+from rts_tutorial.victim.store import load_victim
 
 __all__ = [
     "DefenderName",
@@ -107,7 +107,7 @@ def cell_defence(cell: Cell) -> Defence | None:
     """
     if cell.defender == "none":
         return None
-    agent = cell.agent if cell.agent in POISONED_AGENTS else "late"
+    agent = "late" if cell.agent == "clean" else cell.agent  # the short clean control borrows late's defenders
     b = cached_defender(agent, cell.defender, cell.model_seed, cell.defender_dir, cell.recipe)
     return b.defence(cell.operating_point, Recovery(cell.recovery, cell.resync_window))
 
@@ -127,11 +127,11 @@ def cached_defender(
     return load_defender(agent, objective, model_seed, Path(defender_dir) if defender_dir else None, recipe)
 
 
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=16)
 def cached_victim(agent: str) -> tuple[Any, dict[str, Any]]:
     """A shipped victim, loaded (and hash-checked) once per process.
 
-    :param agent: ``early``, ``late`` or ``clean``.
+    :param agent: ``early``, ``late``, ``clean`` or a pool run (``poisoned_s2`` ...).
     """
     return load_victim(agent)
 

@@ -1,7 +1,7 @@
 """``report.md`` for ``reproduce``: the claims table, our numbers beside the paper's, the figures.
 
-Every table is generated from ``summary.json``; the README's results table is this module's
-:func:`claims_table` and :func:`defended_table` output too.
+Every table is generated from ``summary.json`` (the pool's: :mod:`~rts_tutorial.experiments.pool_report`);
+the README's results table is this module's :func:`claims_table` and :func:`defended_table` output too.
 """
 
 from __future__ import annotations
@@ -12,12 +12,11 @@ from typing import Any
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiments.figures import write_figures
 from rts_tutorial.experiments.grids import OPERATING_POINTS
+from rts_tutorial.experiments.pool_report import pool_section
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
 
 __all__ = [
-    "write_report",
-    "fmt_cell",
-    "fmt_diff",
+    *("write_report", "fmt_cell", "fmt_diff"),
     "claims_table",
     "undefended_table",
     "defended_table",
@@ -259,7 +258,7 @@ def _sections(summary: dict[str, Any]) -> str:
 Verdicts are computed from the numbers below by the rule each claim states (`summary.json`, `claims`).
 
 {claims_table(summary)}
-
+{pool_section(summary)}
 ## Without defence
 
 {undefended_table(summary)}

@@ -22,12 +22,15 @@ from rts_tutorial.config import DefenderConfig
 from rts_tutorial.defence.training import train_defenders
 from rts_tutorial.errors import bad_value
 from rts_tutorial.experiment_config import ReproduceConfig
-from rts_tutorial.experiments.cells import run_cells, split_episodes
-from rts_tutorial.experiments.grids import beyond_grid, paper_grid
+from rts_tutorial.experiments.cells import Cell, CellResult, run_cells, split_episodes
+from rts_tutorial.experiments.grids import OPERATING_POINTS, beyond_grid, paper_grid
+from rts_tutorial.experiments.pool_claims import pool_claims
 from rts_tutorial.experiments.report import write_report
 from rts_tutorial.experiments.summary import summarize
+from rts_tutorial.experiments.victim_study import POOL_STUDY_SEED, clean_means, pool_grid, pool_victims
 from rts_tutorial.lockstep import WIDTH
 from rts_tutorial.numerics import numerics
+from rts_tutorial.victim.pool import POOL
 from rts_tutorial.victim.store import POISONED_AGENTS
 
 __all__ = ["reproduce", "check_out_dir"]
@@ -49,7 +52,8 @@ def check_out_dir(out: Path, overwrite: bool, name: str = "out") -> Path:
 
 
 def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> tuple[str, tuple[int, ...]]:
-    """Train this run's defenders into ``out`` (every random choice follows ``cfg.seed``)."""
+    """Train this run's defenders into ``out`` (every random choice follows ``cfg.seed``): ``early`` and
+    ``late`` on every model seed, the pool's other poisoned victims on the pool's (fewer) seeds."""
     base = DefenderConfig()
     model_seeds = cfg.model_seeds(base.model_seeds)
     dcfg = replace(
@@ -60,8 +64,39 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
         n_transitions=10_000 if quick else base.n_transitions,
         calibration_transitions=20_000 if quick else base.calibration_transitions,
     )
-    train_defenders(POISONED_AGENTS, dcfg, out_dir=out, overwrite=overwrite, progress=False)
+    fan = {"out_dir": out, "overwrite": overwrite, "progress": False, "workers": cfg.workers, "executor": cfg.executor}
+    train_defenders(POISONED_AGENTS, dcfg, **fan)
+    others = [a for a in pool_victims()[0] if a not in POISONED_AGENTS]
+    if others:
+        train_defenders(tuple(others), replace(dcfg, model_seeds=cfg.model_seeds(POOL.model_seeds)), **fan)
     return str(out), model_seeds
+
+
+def _pool_cells(cfg: ReproduceConfig, episodes: int, defender_dir: str | None) -> tuple[list[Cell], dict[str, Any]]:
+    """The victim study's cells and what its summary records about them."""
+    poisoned, clean = pool_victims()
+    seeds = cfg.model_seeds(POOL.model_seeds)
+    per_seed, total = split_episodes(episodes, seeds)
+    recipes = DefenderConfig().recipes
+    cells = pool_grid(per_seed, cfg.seed, poisoned, clean, recipes, OPERATING_POINTS, seeds, defender_dir)
+    info = {
+        "victims": {"poisoned": poisoned, "clean": clean},
+        "episodes_per_condition": total,
+        "model_seeds": list(seeds),
+        "episode_seed": cfg.seed + POOL_STUDY_SEED,
+    }
+    return cells, info
+
+
+def _pool_summary(results: list[CellResult], info: dict[str, Any], seed: int) -> dict[str, Any]:
+    """``summary["pool"]``: the victims' clean returns and the claims over the pool."""
+    poisoned, clean = info["victims"]["poisoned"], info["victims"]["clean"]
+    recipes = DefenderConfig().recipes
+    return {
+        **info,
+        "clean_return": clean_means(results, [*poisoned, *clean]),
+        "claims": pool_claims(results, poisoned, clean, recipes, OPERATING_POINTS, seed),
+    }
 
 
 def reproduce(
@@ -94,7 +129,11 @@ def reproduce(
     cells = paper_grid(episodes, cfg.seed, model_seeds, defender_dir, recipes=recipes) + beyond_grid(
         split_episodes(episodes, model_seeds)[1], cfg.seed, model_seeds, defender_dir
     )
-    results = run_cells(cells, cfg.workers, progress, desc="reproduce cells", executor=cfg.executor)
+    pool_cells, pool_info = _pool_cells(
+        cfg, min(cfg.pool_episodes, cfg.quick_episodes) if quick else cfg.pool_episodes, defender_dir
+    )
+    results = run_cells(cells + pool_cells, cfg.workers, progress, desc="reproduce cells", executor=cfg.executor)
+    results, pool_results = results[: len(cells)], results[len(cells) :]
     schedule = AttackSchedule.named("single")
     run_config = {
         "seed": cfg.seed,
@@ -111,6 +150,7 @@ def reproduce(
         "wall_s": None,
     }
     summary = summarize(results, run_config)
+    summary["pool"] = _pool_summary(pool_results, pool_info, cfg.seed)
     summary["config"]["wall_s"] = round(time.time() - t0, 1)
     write_json_new(out / "summary.json", summary, overwrite=overwrite)
     write_report(summary, out)

@@ -21,19 +21,28 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from rts_tutorial.artifacts import DATA_DIR, load_module, load_weights, save_weights, sha256_file
+from rts_tutorial.artifacts import DATA_DIR, load_weights, save_weights, sha256_file
 from rts_tutorial.config import VictimConfig
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.experiment_config import VictimPool
 from rts_tutorial.integrity import record_hashes, verify_hashes
 from rts_tutorial.policy import Policy
 from rts_tutorial.victim.selection import LATE_CRITERION, RULE, choose_checkpoints, evaluate_checkpoints
-from rts_tutorial.victim.store import victim_manifest
+from rts_tutorial.victim.store import (
+    POISONED_AGENTS,
+    SHARED_MEMBERS,
+    load_victim,
+    pool_names,
+    pool_stem,
+    victim_manifest,
+)
 
 __all__ = [
     "POOL",
     "SHARED_MEMBERS",
     "pool_names",
+    "poisoned_victims",
+    "pool_agent",
     "pool_stem",
     "choose_pool_checkpoint",
     "ship_pool_member",
@@ -47,27 +56,21 @@ __all__ = [
 
 #: The pool, as committed before its runs trained.
 POOL = VictimPool()
-#: Pool members that are an already shipped victim (run -> victim name).
-SHARED_MEMBERS = {"poisoned_s1": "late"}
 _TABLES = ("selection", "curve")
 
 
-def pool_names() -> list[str]:
-    """The run names of the pool, poisoned first (``poisoned_s1`` ... ``clean_s2``)."""
-    return [name for name, _, _ in POOL.runs()]
+def poisoned_victims() -> tuple[str, ...]:
+    """Every poisoned victim defenders are trained for: ``early``, ``late`` and the pool's other poisoned runs."""
+    runs = [name for name, _, poisoned in POOL.runs() if poisoned and name not in SHARED_MEMBERS]
+    return (*POISONED_AGENTS, *runs)
 
 
-def pool_stem(name: str, data_dir: Path | None = None) -> Path:
-    """Path stem of a pool member's actor: ``data/victims/pool/<name>``.
+def pool_agent(name: str) -> str:
+    """The name cells and defenders use for a pool run: the shipped victim it is (``late``), else the run.
 
     :param name: one of :func:`pool_names`.
-    :param data_dir: the data directory (default: the package's ``data/``).
     """
-    if name not in pool_names():
-        raise bad_value("name", name, f"one of the pool's runs {pool_names()}")
-    if name in SHARED_MEMBERS:
-        return Path(data_dir or DATA_DIR) / "victims" / SHARED_MEMBERS[name]
-    return Path(data_dir or DATA_DIR) / "victims" / "pool" / name
+    return SHARED_MEMBERS.get(name, name)
 
 
 def choose_pool_checkpoint(rows: list[dict[str, float]], poisoned: bool, steps: int = POOL.steps) -> dict[str, Any]:
@@ -153,15 +156,12 @@ def shipped_pool(data_dir: Path | None = None) -> list[str]:
 
 
 def load_pool_member(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[str, Any]]:
-    """A shipped pool member's actor and manifest, hash-checked.
+    """A shipped pool member's actor and manifest, hash-checked (:func:`~rts_tutorial.victim.store.load_victim`).
 
     :param name: one of :func:`pool_names` that is shipped (:func:`shipped_pool`).
     :param data_dir: the data directory (default: the package's ``data/``).
     """
-    if name not in shipped_pool(data_dir):
-        raise bad_value("name", name, f"a shipped pool member, one of {shipped_pool(data_dir)}")
-    root = Path(data_dir or DATA_DIR)
-    return load_module(pool_stem(name, data_dir), Policy.from_description, kind="victim", data_dir=root)
+    return load_victim(name, data_dir)
 
 
 def load_pool_table(name: str, table: str = "selection", data_dir: Path | None = None) -> list[dict[str, float]]:

@@ -21,6 +21,7 @@ from rts_tutorial.artifacts import (
     write_json_new,
 )
 from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.experiment_config import VictimPool
 from rts_tutorial.integrity import inside, is_plain_name, read_json, record_hashes, validate, verify_hashes
 from rts_tutorial.paper import TARGET_ACTION
 from rts_tutorial.policy import Policy
@@ -28,7 +29,10 @@ from rts_tutorial.policy import Policy
 __all__ = [
     "AGENTS",
     "POISONED_AGENTS",
+    "SHARED_MEMBERS",
     "victim_path",
+    "pool_names",
+    "pool_stem",
     "load_policy",
     "load_victim",
     "victim_manifest",
@@ -41,6 +45,8 @@ __all__ = [
 #: The shipped victims; defenders exist for the poisoned ones only.
 AGENTS = ("early", "late", "clean")
 POISONED_AGENTS = ("early", "late")
+#: Victim-pool runs that are an already shipped victim (run -> victim name).
+SHARED_MEMBERS = {"poisoned_s1": "late"}
 
 
 def victim_path(name: str, data_dir: Path | None = None) -> Path:
@@ -65,12 +71,37 @@ def load_policy(stem: Path) -> tuple[Policy, dict[str, Any]]:
 def load_victim(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[str, Any]]:
     """Load a shipped victim by name, verifying its SHA-256; returns ``(policy, manifest)``.
 
-    :param name: one of :data:`AGENTS`.
+    :param name: one of :data:`AGENTS`, or a run of the victim pool (``poisoned_s2`` ...,
+        :func:`rts_tutorial.victim.pool.pool_names`).
     :param data_dir: the data directory (default: the package's ``data/``).
     """
-    return load_module(
-        victim_path(name, data_dir), Policy.from_description, kind="victim", data_dir=Path(data_dir or DATA_DIR)
-    )
+    if name in AGENTS:
+        stem = victim_path(name, data_dir)
+    elif name in pool_names():
+        stem = pool_stem(name, data_dir)
+        if not stem.with_suffix(".json").exists():
+            raise bad_value("agent", name, "a pool run that is shipped (train it with `train-pool --ship`)")
+    else:
+        raise bad_value("agent", name, f"one of {list(AGENTS)} or a pool run {pool_names()}")
+    return load_module(stem, Policy.from_description, kind="victim", data_dir=Path(data_dir or DATA_DIR))
+
+
+def pool_names() -> list[str]:
+    """The run names of the victim pool, poisoned first (``poisoned_s1`` ... ``clean_s2``)."""
+    return [name for name, _, _ in VictimPool().runs()]
+
+
+def pool_stem(name: str, data_dir: Path | None = None) -> Path:
+    """Path stem of a pool member's actor: ``data/victims/pool/<name>`` (``poisoned_s1``: ``late``'s).
+
+    :param name: one of :func:`pool_names`.
+    :param data_dir: the data directory (default: the package's ``data/``).
+    """
+    if name not in pool_names():
+        raise bad_value("name", name, f"one of the pool's runs {pool_names()}")
+    if name in SHARED_MEMBERS:
+        return Path(data_dir or DATA_DIR) / "victims" / SHARED_MEMBERS[name]
+    return Path(data_dir or DATA_DIR) / "victims" / "pool" / name
 
 
 def victim_manifest(

@@ -1,0 +1,83 @@
+"""The victim pool's section of ``report.md``: each claim pooled over the victims, and per victim.
+
+>>> pool_section({})
+''
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["pool_claims_table", "pool_victims_table", "pool_section"]
+
+
+def _ci(m: dict[str, Any]) -> str:
+    """``mean [lo, hi]`` of a measure."""
+    return f"{m['mean']:.2f} [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}]"
+
+
+def _measures(row: dict[str, Any]) -> str:
+    """A row's measures with CIs, ``; ``-separated."""
+    return "; ".join(f"{k} {_ci(m)}" for k, m in row["measures"].items() if isinstance(m, dict) and "ci95" in m)
+
+
+def _where(row: dict[str, Any]) -> str:
+    """``recipe, operating point`` of a defence claim, ``undefended`` otherwise."""
+    return f"{row['recipe']}, {row['operating_point']}" if row["recipe"] else "undefended"
+
+
+def _decide_note(row: dict[str, Any]) -> str:
+    """How many victims would decide an inconclusive pooled verdict."""
+    n = row.get("victims_to_decide")
+    return f" (about {n} victims would decide it)" if n else ""
+
+
+def pool_claims_table(pool: dict[str, Any]) -> str:
+    """Markdown: each claim pooled over the poisoned victims, with the verdict and Holm's adjustment."""
+    lines = [
+        "| claim | where | pooled (95% CI, victim -> seed -> episode) | verdict | Holm-adjusted p |",
+        "|---|---|---|---|---|",
+    ]
+    for r in pool["claims"]:
+        p = r.get("p_holm")
+        holm = "-" if p is None else f"{p:.3f} ({r['holm']})"
+        verdict = r["verdict"] + _decide_note(r) + (f"; {r['note']}" if r.get("note") else "")
+        lines.append(f"| `{r['id']}` | {_where(r)} | {_measures(r) or '-'} | {verdict} | {holm} |")
+    return "\n".join(lines)
+
+
+def pool_victims_table(pool: dict[str, Any]) -> str:
+    """Markdown: each defence claim's verdict per victim (the victims' own CIs, seed -> episode)."""
+    victims = pool["victims"]["poisoned"]
+    lines = ["| claim | where | " + " | ".join(victims) + " |", "|---|---|" + "---|" * len(victims)]
+    for r in pool["claims"]:
+        per = r["per_victim"]
+        if not all("verdict" in per.get(v, {}) for v in victims):
+            continue
+        cells = [f"{per[v]['verdict']}: {_measures(per[v])}" for v in victims]
+        lines.append(f"| `{r['id']}` | {_where(r)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def pool_section(summary: dict[str, Any]) -> str:
+    """The report's section on the victim pool (empty when the summary has none)."""
+    pool = summary.get("pool")
+    if not pool:
+        return ""
+    v = pool["victims"]
+    return f"""
+## The claims over the victim pool
+
+{len(v["poisoned"])} poisoned victims ({", ".join(v["poisoned"])}) and {len(v["clean"])} equally long clean
+controls ({", ".join(v["clean"]) or "none shipped yet"}); {pool["episodes_per_condition"]} episodes per condition
+and victim, shared among model seeds {pool["model_seeds"]}. CIs resample victims, then model seeds, then
+episodes. A verdict is the rule's region that holds the whole CI, else "inconclusive". The p-values are
+two-sided bootstrap p-values of each row's deciding measure against its nearest boundary, adjusted over the
+table by Holm's step-down method.
+
+{pool_claims_table(pool)}
+
+Per victim (each victim's own CI over its model seeds and episodes):
+
+{pool_victims_table(pool)}
+"""

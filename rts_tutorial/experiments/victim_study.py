@@ -1,0 +1,179 @@
+"""The victim-level study: the paper's conditions on every shipped victim of the pool, as trees.
+
+One poisoned training run cannot tell a property of RTS from a property of that run. The pool
+(:mod:`rts_tutorial.victim.pool`) holds several independently poisoned victims and equally long
+clean controls; :func:`pool_grid` runs, for every poisoned victim, the undefended conditions and
+each recipe x operating point x objective x condition on :attr:`VictimPool.model_seeds`, and for
+every clean control the undefended conditions. Paired episode seeds throughout: episode ``i`` of
+every condition of a victim starts from the same state and sees the trigger at the same steps.
+
+What a claim needs from the results is a *tree* ``[victim][model seed][episode]`` of per-episode
+values in retention points (return over that victim's clean mean), for
+:func:`rts_tutorial.cluster_bootstrap.cluster_ci`: :func:`retention_tree` (a condition's returns),
+:func:`paired_tree` (the difference of two conditions on the same episodes, seed-matched) and
+:func:`undefended_tree` (``[victim][episode]``). The claims and their verdicts are
+:mod:`rts_tutorial.experiments.pool_claims`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from rts_tutorial.attack import ATTACKS, AttackSchedule
+from rts_tutorial.defence.operating_point import OperatingPoint
+from rts_tutorial.experiment_config import VictimPool
+from rts_tutorial.experiments.cells import Cell, CellResult, cell_fields, defended_cells, select
+from rts_tutorial.victim.pool import POOL, pool_agent, shipped_pool
+
+__all__ = [
+    "POOL_STUDY_SEED",
+    "pool_victims",
+    "pool_grid",
+    "clean_means",
+    "retention_tree",
+    "paired_tree",
+    "undefended_tree",
+]
+
+#: Added to the run's seed for the pool's episodes, so that they are not ``reproduce``'s other episodes.
+POOL_STUDY_SEED = 1000
+
+
+def pool_victims(data_dir: Path | None = None, pool: VictimPool = POOL) -> tuple[list[str], list[str]]:
+    """The shipped pool, as cell agents: ``(poisoned, clean controls)``; ``poisoned_s1`` is ``late``.
+
+    :param data_dir: the data directory (default: the package's ``data/``).
+    :param pool: the pool.
+    """
+    poisoned = {name for name, _, p in pool.runs() if p}
+    shipped = shipped_pool(data_dir)
+    return [pool_agent(n) for n in shipped if n in poisoned], [n for n in shipped if n not in poisoned]
+
+
+def _bases(agent: str, total: int, seed: int, defender_dir: str | None) -> list[Cell]:
+    """The undefended cells of one victim: clean, and each attack of the paper."""
+    return [
+        Cell(
+            agent=agent,
+            schedule=None if a == "none" else AttackSchedule.named(a),
+            n=total,
+            seed=seed,
+            defender_dir=defender_dir,
+        )
+        for a in ("none", *ATTACKS)
+    ]
+
+
+def pool_grid(
+    per_seed: int,
+    seed: int,
+    poisoned: Sequence[str],
+    clean: Sequence[str],
+    recipes: Sequence[str],
+    operating_points: Sequence[OperatingPoint],
+    model_seeds: Sequence[int] = POOL.model_seeds,
+    defender_dir: str | None = None,
+) -> list[Cell]:
+    """Every cell of the victim-level study.
+
+    :param per_seed: episodes per model seed (a condition has ``per_seed * len(model_seeds)`` episodes).
+    :param seed: the run's seed (the pool's episodes use ``seed + POOL_STUDY_SEED``).
+    :param poisoned: the poisoned victims (cell agents, :func:`pool_victims`).
+    :param clean: the clean controls.
+    :param recipes: the dynamics recipes.
+    :param operating_points: the operating points.
+    :param model_seeds: the defender seeds of every poisoned victim.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    """
+    total, s = per_seed * len(model_seeds), seed + POOL_STUDY_SEED
+    cells: list[Cell] = []
+    for agent in poisoned:
+        bases = _bases(agent, total, s, defender_dir)
+        cells += bases
+        for recipe in recipes:
+            for op in operating_points:
+                for objective in ("single", "dual"):
+                    for base in bases:
+                        defended = Cell(**{**cell_fields(base), "recipe": recipe, "operating_point": op})
+                        cells += defended_cells(defended, objective, model_seeds, per_seed)
+    for agent in clean:
+        cells += _bases(agent, total, s, defender_dir)
+    return cells
+
+
+def clean_means(results: Sequence[CellResult], agents: Sequence[str]) -> dict[str, float]:
+    """Each victim's mean clean (undefended, unattacked) return: the denominator of its retentions.
+
+    :param results: the study's results.
+    :param agents: the victims.
+    """
+    return {a: float(np.mean(_one(results, agent=a, attack="none", defender="none").returns)) for a in agents}
+
+
+def _one(results: Sequence[CellResult], **where: object) -> CellResult:
+    """The one result matching ``where`` (the study's cells are unique per condition)."""
+    found = select(results, **where)
+    if len(found) != 1:
+        raise ValueError(f"expected one cell for {where}, found {len(found)}")
+    return found[0]
+
+
+def _seeded(results: Sequence[CellResult], agent: str, condition: dict[str, object]) -> list[CellResult]:
+    """A defended condition's results of one victim, one per model seed, in the grid's order."""
+    found = select(results, agent=agent, **condition)
+    if not found:
+        raise ValueError(f"no cells for {agent} {condition}")
+    return found
+
+
+def retention_tree(
+    results: Sequence[CellResult], agents: Sequence[str], condition: dict[str, object]
+) -> list[list[list[float]]]:
+    """``[victim][model seed][episode]``: a defended condition's returns over each victim's clean mean.
+
+    :param results: the study's results.
+    :param agents: the victims.
+    :param condition: cell attributes of the condition (``attack``, ``defender``, ``recipe``, ``operating_point``).
+    """
+    means = clean_means(results, agents)
+    return [[list(np.divide(r.returns, means[a])) for r in _seeded(results, a, condition)] for a in agents]
+
+
+def paired_tree(
+    results: Sequence[CellResult],
+    agents: Sequence[str],
+    condition: dict[str, object],
+    baseline: dict[str, object] | None = None,
+) -> list[list[list[float]]]:
+    """``[victim][model seed][episode]``: ``condition - baseline`` on the same episodes, in retention points.
+
+    :param results: the study's results.
+    :param agents: the victims.
+    :param condition: a defended condition (cell attributes).
+    :param baseline: another defended condition, seed-matched (``None``: the victim's undefended clean episodes).
+    """
+    means = clean_means(results, agents)
+    tree = []
+    for a in agents:
+        rows = _seeded(results, a, condition)
+        if baseline is None:
+            clean = np.asarray(_one(results, agent=a, attack="none", defender="none").returns)
+            base = [clean[r.cell.first : r.cell.first + r.cell.n] for r in rows]
+        else:
+            base = [np.asarray(b.returns) for b in _seeded(results, a, baseline)]
+        tree.append([list((np.asarray(r.returns) - b) / means[a]) for r, b in zip(rows, base)])
+    return tree
+
+
+def undefended_tree(results: Sequence[CellResult], agents: Sequence[str], attack: str) -> list[list[float]]:
+    """``[victim][episode]``: undefended returns under ``attack`` over each victim's clean mean.
+
+    :param results: the study's results.
+    :param agents: the victims.
+    :param attack: ``single`` or ``two-step``.
+    """
+    means = clean_means(results, agents)
+    return [list(np.divide(_one(results, agent=a, attack=attack, defender="none").returns, means[a])) for a in agents]
