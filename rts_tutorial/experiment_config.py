@@ -40,7 +40,9 @@ class ReproduceConfig:
         10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
     )
     pool_episodes: int = option(
-        18, "episodes per condition and victim of the victim pool (rounded up to a multiple of its model seeds)"
+        18,
+        "episodes per condition and victim of the victim pool, rounded up to a multiple of its model seeds "
+        "(--quick: one per model seed)",
     )
     workers: int = option(2, "worker processes (results do not depend on it)")
     executor: str = option("local", _EXECUTOR_HELP)

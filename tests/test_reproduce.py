@@ -8,6 +8,7 @@ import pytest
 
 from rts_tutorial.cli import main
 from rts_tutorial.experiments.claims import failed
+from rts_tutorial.experiments.pool_claims import POOL_CLAIMS
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim import load_victim
 
@@ -54,6 +55,15 @@ def test_reproduce_quick_writes_the_documented_schema(runs):
         "attack_alone_costs_most",
     }
     assert s["operating_point"]["rule"] == "fpr=0.0001" and s["config"]["quick"]
+    pool = s["pool"]
+    assert pool["victims"]["poisoned"][0] == "late" and pool["episodes_per_condition"] == 3
+    assert {r["id"] for r in pool["claims"]} == set(POOL_CLAIMS)
+    for r in pool["claims"]:
+        assert r["verdict"] in ("reproduces", "partly", "does not", "inconclusive")
+        assert all(m["ci95"][0] <= m["ci95"][1] for m in r["measures"].values() if isinstance(m, dict) and "ci95" in m)
+        if r["recipe"]:
+            assert set(r["per_victim"]) == set(pool["victims"]["poisoned"])
+    assert "The claims over the victim pool" in (d2 / "report.md").read_text()
     assert (d2 / "report.md").exists() and "Quick run" in (d2 / "report.md").read_text()
 
 

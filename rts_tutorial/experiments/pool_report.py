@@ -29,7 +29,7 @@ def _where(row: dict[str, Any]) -> str:
 def _decide_note(row: dict[str, Any]) -> str:
     """How many victims would decide an inconclusive pooled verdict."""
     n = row.get("victims_to_decide")
-    return f" (about {n} victims would decide it)" if n else ""
+    return f" (about {n} victims in all would decide it)" if n else ""
 
 
 def pool_claims_table(pool: dict[str, Any]) -> str:

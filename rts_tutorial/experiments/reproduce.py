@@ -129,9 +129,8 @@ def reproduce(
     cells = paper_grid(episodes, cfg.seed, model_seeds, defender_dir, recipes=recipes) + beyond_grid(
         split_episodes(episodes, model_seeds)[1], cfg.seed, model_seeds, defender_dir
     )
-    pool_cells, pool_info = _pool_cells(
-        cfg, min(cfg.pool_episodes, cfg.quick_episodes) if quick else cfg.pool_episodes, defender_dir
-    )
+    pool_episodes = len(POOL.model_seeds) if quick else cfg.pool_episodes  # --quick: one episode a model seed
+    pool_cells, pool_info = _pool_cells(cfg, pool_episodes, defender_dir)
     results = run_cells(cells + pool_cells, cfg.workers, progress, desc="reproduce cells", executor=cfg.executor)
     results, pool_results = results[: len(cells)], results[len(cells) :]
     schedule = AttackSchedule.named("single")
