@@ -131,6 +131,9 @@ def test_pool_names_follow_the_committed_pool():
         (["train-pool", "--runs", "poisoned_s2", "--executor", "dask"], "--executor"),
         (["train-pool", "--runs", "poisoned_s2", "--workers", "0"], "--workers"),
         (["ship-pool", "--run", "no/such/run"], "--run"),
+        (["train-defenders", "--agents", "poisoned_s1"], "--agents"),  # it is late
+        (["train-defenders", "--agents", "poisoned_s9"], "--agents"),  # not a pool run
+        (["train-defenders", "--agents", "late", "--workers", "0"], "--workers"),
     ],
 )
 def test_the_pool_commands_refuse_bad_input(argv, flag, capsys):
@@ -138,6 +141,17 @@ def test_the_pool_commands_refuse_bad_input(argv, flag, capsys):
 
     assert main(argv) == 2
     assert flag in capsys.readouterr().err
+
+
+def test_train_defenders_refuses_a_pool_run_not_shipped_before_any_work(capsys):
+    from rts_tutorial.cli import main
+    from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
+
+    unshipped = [v for v in poisoned_victims() if v.startswith("poisoned_") and v not in shipped_pool()]
+    if not unshipped:
+        pytest.skip("every poisoned pool run is shipped")
+    assert main(["train-defenders", "--agents", unshipped[0]]) == 2
+    assert "--agents" in capsys.readouterr().err
 
 
 def test_ship_pool_names_its_flag_for_a_run_the_pool_did_not_fix(tmp_path, capsys):

@@ -157,3 +157,14 @@ def test_defenders_train_to_the_same_bytes_on_one_or_two_workers(tmp_path):
     train_defenders(("late",), cfg, out_dir=tmp_path / "two", progress=False, workers=2)
     one, two = _digests(tmp_path / "one"), _digests(tmp_path / "two")
     assert len(one) == 4 and one == two
+
+
+def test_victims_without_their_defenders_are_left_out(tmp_path):
+    from rts_tutorial.experiments.victim_study import with_defenders
+
+    assert with_defenders(["late", "poisoned_s2"], ("modern",), (0, 1, 2), str(tmp_path)) == (
+        [],
+        ["late", "poisoned_s2"],
+    )
+    assert with_defenders(["late"], ("modern", "paper"), (0, 1, 2)) == (["late"], [])
+    assert with_defenders(["late"], ("modern",), (0, 1, 2, 99)) == ([], ["late"])

@@ -65,6 +65,8 @@ def pool_section(summary: dict[str, Any]) -> str:
     if not pool:
         return ""
     v = pool["victims"]
+    waiting = v.get("without_defenders") or []
+    left_out = f" Shipped but left out until their defenders are trained: {', '.join(waiting)}." if waiting else ""
     return f"""
 ## The claims over the victim pool
 
@@ -73,7 +75,7 @@ controls ({", ".join(v["clean"]) or "none shipped yet"}); {pool["episodes_per_co
 and victim, shared among model seeds {pool["model_seeds"]}. CIs resample victims, then model seeds, then
 episodes. A verdict is the rule's region that holds the whole CI, else "inconclusive". The p-values are
 two-sided bootstrap p-values of each row's deciding measure against its nearest boundary, adjusted over the
-table by Holm's step-down method.
+table by Holm's step-down method.{left_out}
 
 {pool_claims_table(pool)}
 

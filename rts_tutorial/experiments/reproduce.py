@@ -27,7 +27,13 @@ from rts_tutorial.experiments.grids import OPERATING_POINTS, beyond_grid, paper_
 from rts_tutorial.experiments.pool_claims import pool_claims
 from rts_tutorial.experiments.report import write_report
 from rts_tutorial.experiments.summary import summarize
-from rts_tutorial.experiments.victim_study import POOL_STUDY_SEED, clean_means, pool_grid, pool_victims
+from rts_tutorial.experiments.victim_study import (
+    POOL_STUDY_SEED,
+    clean_means,
+    pool_grid,
+    pool_victims,
+    with_defenders,
+)
 from rts_tutorial.lockstep import WIDTH
 from rts_tutorial.numerics import numerics
 from rts_tutorial.victim.pool import POOL
@@ -74,13 +80,13 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
 
 def _pool_cells(cfg: ReproduceConfig, episodes: int, defender_dir: str | None) -> tuple[list[Cell], dict[str, Any]]:
     """The victim study's cells and what its summary records about them."""
-    poisoned, clean = pool_victims()
-    seeds = cfg.model_seeds(POOL.model_seeds)
+    seeds, recipes = cfg.model_seeds(POOL.model_seeds), DefenderConfig().recipes
+    shipped, clean = pool_victims()
+    poisoned, waiting = with_defenders(shipped, recipes, seeds, defender_dir)
     per_seed, total = split_episodes(episodes, seeds)
-    recipes = DefenderConfig().recipes
     cells = pool_grid(per_seed, cfg.seed, poisoned, clean, recipes, OPERATING_POINTS, seeds, defender_dir)
     info = {
-        "victims": {"poisoned": poisoned, "clean": clean},
+        "victims": {"poisoned": poisoned, "clean": clean, "without_defenders": waiting},
         "episodes_per_condition": total,
         "model_seeds": list(seeds),
         "episode_seed": cfg.seed + POOL_STUDY_SEED,

@@ -31,6 +31,7 @@ from rts_tutorial.victim.pool import POOL, pool_agent, shipped_pool
 __all__ = [
     "POOL_STUDY_SEED",
     "pool_victims",
+    "with_defenders",
     "pool_grid",
     "clean_means",
     "retention_tree",
@@ -51,6 +52,31 @@ def pool_victims(data_dir: Path | None = None, pool: VictimPool = POOL) -> tuple
     poisoned = {name for name, _, p in pool.runs() if p}
     shipped = shipped_pool(data_dir)
     return [pool_agent(n) for n in shipped if n in poisoned], [n for n in shipped if n not in poisoned]
+
+
+def with_defenders(
+    agents: Sequence[str], recipes: Sequence[str], model_seeds: Sequence[int], defender_dir: str | None = None
+) -> tuple[list[str], list[str]]:
+    """``(defended, not yet)``: which victims have every defender the study needs in ``defender_dir``.
+
+    A pool victim is shipped before its defenders are trained (hours apart); until then the study
+    leaves it out and says so, rather than failing.
+
+    :param agents: the poisoned victims.
+    :param recipes: the dynamics recipes.
+    :param model_seeds: the defender seeds.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    """
+    from rts_tutorial.config import OBJECTIVES
+    from rts_tutorial.defence.store import defender_stem
+
+    root = Path(defender_dir) if defender_dir else None
+
+    def ready(agent: str) -> bool:
+        stems = [defender_stem(agent, o, s, root, r) for r in recipes for o in OBJECTIVES for s in model_seeds]
+        return all(stem.with_suffix(".json").exists() for stem in stems)
+
+    return [a for a in agents if ready(a)], [a for a in agents if not ready(a)]
 
 
 def _bases(agent: str, total: int, seed: int, defender_dir: str | None) -> list[Cell]:
