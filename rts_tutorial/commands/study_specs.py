@@ -111,7 +111,9 @@ class ReproduceCommand:
     out: Path = option(Path("reproduce_out"), "output directory (summary.json, report.md, figures)")
     reproduce: ReproduceConfig = field(default_factory=ReproduceConfig)
     quick: bool = option(
-        False, f"{ReproduceConfig.quick_episodes} episodes per condition (about 40 s); the report says so"
+        False,
+        f"{ReproduceConfig.quick_episodes} episodes per condition, one per model seed in the pool study "
+        "(a smoke test of a few minutes on 2 cores); the report says so",
     )
     retrain: bool = option(False, "retrain the defenders instead of loading data/")
     overwrite: bool = option(False, "replace a previous summary.json in --out")
@@ -129,11 +131,12 @@ REPRODUCE = Spec(
         Group(ReproduceCommand, ("out",), args={"out": PATH}),
         Group(
             ReproduceConfig,
-            ("seed", "episodes", "workers", "executor"),
+            ("seed", "episodes", "pool_episodes", "workers", "executor"),
             into="reproduce",
             args={
                 "seed": Arg(type=_SEED),
                 "episodes": Arg(type=int_at_least(1, 100_000)),
+                "pool_episodes": Arg(type=int_at_least(1, 100_000)),
                 "workers": _WORKERS,
                 "executor": _EXECUTOR,
             },
