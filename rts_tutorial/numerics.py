@@ -54,6 +54,7 @@ def numerics() -> dict[str, Any]:
     >>> sorted(numerics())
     ['blas', 'cpu', 'cpu_flags', 'kernel_variables', 'machine', 'torch_blas', 'torch_cpu_capability']
     """
+    import scipy.linalg  # noqa: F401  (loads scipy's own OpenBLAS: the list must not depend on what ran before)
     import torch
     from threadpoolctl import threadpool_info
 
