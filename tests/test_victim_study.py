@@ -127,14 +127,15 @@ def test_holm_is_monotone_and_never_below_the_raw_p():
     adj = holm(p)
     assert all(a >= b for a, b in zip(adj, p))
     assert adj == sorted(adj)
-    assert adj[0] == pytest.approx(0.004)
+    assert adj[0] == pytest.approx(0.004)  # exact: Holm's 4 x 0.001 on given numbers
 
 
 def test_measure_p_is_never_zero_and_difference_ci_covers_the_gap():
     m = measure([[[1.0, 1.1]], [[1.2, 1.3]]], 0.0)
     assert 0 < m["p"] < 0.01
     d = difference_ci([[2.0], [2.1]], [[0.0], [0.1]])
-    assert d["ci95"][0] <= d["mean"] <= d["ci95"][1] and d["mean"] == pytest.approx(2.0)
+    assert d["ci95"][0] <= d["mean"] <= d["ci95"][1]
+    assert d["mean"] == pytest.approx(2.0)  # exact: the means of given numbers, 2.05 - 0.05
 
 
 def test_the_shipped_pool_lists_late_for_poisoned_s1():
