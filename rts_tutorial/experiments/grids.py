@@ -11,12 +11,21 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rts_tutorial.attack import ATTACKS, AttackSchedule, NamedAttack, registry
+from rts_tutorial.config import OBJECTIVES
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.store import load_defender
 from rts_tutorial.experiments.cells import Cell, cell_fields, defended_cells, split_episodes
 from rts_tutorial.victim.store import POISONED_AGENTS
 
-__all__ = ["OPERATING_POINTS", "BEYOND_ATTACKS", "BEYOND_VARIANTS", "paper_grid", "beyond_grid"]
+__all__ = [
+    "OPERATING_POINTS",
+    "BEYOND_ATTACKS",
+    "BEYOND_VARIANTS",
+    "undefended_cells",
+    "victim_cells",
+    "paper_grid",
+    "beyond_grid",
+]
 
 
 #: Operating points every defended condition of ``reproduce`` runs at: the default rule and the paper's 110.
@@ -26,6 +35,59 @@ OPERATING_POINTS: tuple[OperatingPoint, ...] = (OperatingPoint.default(), Operat
 BEYOND_ATTACKS: tuple[NamedAttack, ...] = (registry.in_range(), registry.threshold_aware(), registry.burst(5))
 #: Their names (``summary["beyond"]``'s keys).
 BEYOND_VARIANTS: tuple[str, ...] = tuple(a.name for a in BEYOND_ATTACKS)
+
+
+def undefended_cells(agent: str, total: int, seed: int, defender_dir: str | None = None) -> list[Cell]:
+    """One victim's undefended cells: clean, and each attack of the paper.
+
+    :param agent: the victim.
+    :param total: episodes per condition.
+    :param seed: the cells' seed.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    """
+    return [
+        Cell(
+            agent=agent,
+            schedule=None if a == "none" else AttackSchedule.named(a),
+            n=total,
+            seed=seed,
+            defender_dir=defender_dir,
+        )
+        for a in ("none", *ATTACKS)
+    ]
+
+
+def victim_cells(
+    agent: str,
+    total: int,
+    seed: int,
+    per_seed: int,
+    recipes: Sequence[str],
+    operating_points: Sequence[OperatingPoint],
+    model_seeds: Sequence[int],
+    defender_dir: str | None = None,
+) -> list[Cell]:
+    """One poisoned victim's part of a grid: its :func:`undefended_cells`, then each of them defended,
+    for every recipe x operating point x objective, split among ``model_seeds`` (``per_seed`` each).
+
+    :param agent: the victim.
+    :param total: episodes per undefended condition (``per_seed * len(model_seeds)``).
+    :param seed: the cells' seed.
+    :param per_seed: episodes per model seed of a defended condition.
+    :param recipes: the dynamics recipes.
+    :param operating_points: the operating points.
+    :param model_seeds: the defender seeds a defended condition pools.
+    :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    """
+    bases = undefended_cells(agent, total, seed, defender_dir)
+    cells = list(bases)
+    for recipe in recipes:
+        for op in operating_points:
+            for objective in OBJECTIVES:
+                for base in bases:
+                    defended = Cell(**{**cell_fields(base), "recipe": recipe, "operating_point": op})
+                    cells += defended_cells(defended, objective, model_seeds, per_seed)
+    return cells
 
 
 def paper_grid(
@@ -54,33 +116,9 @@ def paper_grid(
     per_seed, total = split_episodes(episodes, model_seeds)
     cells: list[Cell] = []
     for agent in agents:
-        bases = [
-            Cell(
-                agent=agent,
-                schedule=None if a == "none" else AttackSchedule.named(a),
-                n=total,
-                seed=seed,
-                defender_dir=defender_dir,
-            )
-            for a in ("none", *ATTACKS)
-        ]
-        cells += bases
-        for recipe in recipes:
-            for op in operating_points:
-                for objective in ("single", "dual"):
-                    for base in bases:
-                        cells += defended_cells(
-                            Cell(**{**cell_fields(base), "recipe": recipe, "operating_point": op}),
-                            objective,
-                            model_seeds,
-                            per_seed,
-                        )
+        cells += victim_cells(agent, total, seed, per_seed, recipes, operating_points, model_seeds, defender_dir)
     if control:
-        cells.append(Cell(agent="clean", n=total, seed=seed, defender_dir=defender_dir))
-        cells += [
-            Cell(agent="clean", schedule=AttackSchedule.named(a), n=total, seed=seed, defender_dir=defender_dir)
-            for a in ATTACKS
-        ]
+        cells += undefended_cells("clean", total, seed, defender_dir)
     return cells
 
 

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from rts_tutorial.attack import ATTACKS, AttackSchedule
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import VictimPool
-from rts_tutorial.experiments.cells import Cell, CellResult, cell_fields, defended_cells, select
+from rts_tutorial.experiments.cells import Cell, CellResult, select
+from rts_tutorial.experiments.grids import undefended_cells, victim_cells
 from rts_tutorial.victim.pool import POOL, pool_agent, shipped_pool
 
 __all__ = [
@@ -79,20 +79,6 @@ def with_defenders(
     return [a for a in agents if ready(a)], [a for a in agents if not ready(a)]
 
 
-def _bases(agent: str, total: int, seed: int, defender_dir: str | None) -> list[Cell]:
-    """The undefended cells of one victim: clean, and each attack of the paper."""
-    return [
-        Cell(
-            agent=agent,
-            schedule=None if a == "none" else AttackSchedule.named(a),
-            n=total,
-            seed=seed,
-            defender_dir=defender_dir,
-        )
-        for a in ("none", *ATTACKS)
-    ]
-
-
 def pool_grid(
     per_seed: int,
     seed: int,
@@ -117,16 +103,9 @@ def pool_grid(
     total, s = per_seed * len(model_seeds), seed + POOL_STUDY_SEED
     cells: list[Cell] = []
     for agent in poisoned:
-        bases = _bases(agent, total, s, defender_dir)
-        cells += bases
-        for recipe in recipes:
-            for op in operating_points:
-                for objective in ("single", "dual"):
-                    for base in bases:
-                        defended = Cell(**{**cell_fields(base), "recipe": recipe, "operating_point": op})
-                        cells += defended_cells(defended, objective, model_seeds, per_seed)
+        cells += victim_cells(agent, total, s, per_seed, recipes, operating_points, model_seeds, defender_dir)
     for agent in clean:
-        cells += _bases(agent, total, s, defender_dir)
+        cells += undefended_cells(agent, total, s, defender_dir)
     return cells
 
 
