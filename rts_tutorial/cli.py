@@ -46,6 +46,7 @@ _RUNS: tuple[tuple[Spec, Callable[[Any], int]], ...] = (
     (study_specs.STRESS, studies.run_stress),
     (study_specs.BENCH, studies.run_bench),
     (specs.TRAIN_DEFENDERS, pipeline.run_train_defenders),
+    (specs.TRAIN_BASELINES, pipeline.run_train_baselines),
     (study_specs.REPRODUCE, studies.run_reproduce),
 )
 #: Every command, by name, in the order ``--help`` lists them.

@@ -29,7 +29,7 @@ from rts_tutorial.fields import check_ints, default_of, help_of, json_ready, opt
 
 __all__ = ["RECIPES", "dynamics_recipe", "rate_rule", "Objective", "OBJECTIVES", "PoisonConfig", "VictimConfig"]
 __all__ += ["RECOVERY_RULES", "DynamicsConfig", "DefenderConfig", "SelectionRule"]
-__all__ += ["option", "default_of", "help_of"]
+__all__ += ["option", "default_of", "help_of", "LINEAR_RECIPE", "STORED_RECIPES"]
 
 #: The two training objectives of a dynamics model (never to be confused with the *single-step* attack).
 Objective = Literal["single", "dual"]
@@ -171,6 +171,12 @@ RECIPES: dict[str, dict[str, Any]] = {
     # ours: standardised inputs, the state change, Adam lr 1e-3 without weight decay
     "modern": {"normalize": True, "predict_delta": True, "lr": 1e-3, "weight_decay": 0.0},
 }
+
+
+#: The ridge-regression baseline's folder beside the recipes (``defenders/linear/``, fitted in closed form).
+LINEAR_RECIPE = "linear"
+#: Every recipe a shipped RTS-defender artifact can have.
+STORED_RECIPES: tuple[str, ...] = (*RECIPES, LINEAR_RECIPE)
 
 
 def dynamics_recipe(recipe: str, **fields_: Any) -> DynamicsConfig:

@@ -23,11 +23,20 @@ from rts_tutorial.errors import bad_value
 from rts_tutorial.executors import check_executor
 from rts_tutorial.fields import check_ints, option
 
-__all__ = ["DEFENDERS", "EvaluateConfig", "AblateConfig", "ReproduceConfig", "StressConfig", "VictimPool"]
+__all__ = [
+    "DEFENDERS",
+    "EvaluateConfig",
+    "AblateConfig",
+    "ReproduceConfig",
+    "StressConfig",
+    "VictimPool",
+    "BaselineConfig",
+]
 
 _EXECUTOR_HELP = "where the cells run: local processes, or ray (the cluster Ray finds; results do not depend on it)"
-#: What ``evaluate`` can put between the attacked observation and the agent.
-DEFENDERS: tuple[str, ...] = ("none", "single", "dual")
+#: What ``evaluate`` can put between the attacked observation and the agent: RTS, or a baseline
+#: (:data:`rts_tutorial.defence.baselines.BASELINE_DEFENDERS`, repeated here so the CLI needs no torch).
+DEFENDERS: tuple[str, ...] = ("none", "single", "dual", "box-hold", "box-extrapolate", "linear", "ensemble")
 
 
 @dataclass
@@ -206,3 +215,26 @@ class VictimPool:
         return [(f"poisoned_s{s}", s, True) for s in self.poisoned_seeds] + [
             (f"clean_s{s}", s, False) for s in self.clean_seeds
         ]
+
+
+@dataclass(frozen=True)
+class BaselineConfig:
+    """How the shipped baseline defenders are fitted on each victim's clean data (``train-baselines``;
+    :mod:`rts_tutorial.defence.baseline_store`). Chosen before any of them was evaluated."""
+
+    ridge_alphas: tuple[float, ...] = option((1e-3, 1e-1, 10.0, 1000.0), "ridge penalties tried; held-out error picks")
+    members: tuple[int, ...] = option(VictimPool().model_seeds, "seeds of the ensemble's members (single-objective)")
+    recipes: tuple[str, ...] = option(("modern",), "recipes whose shipped members make an ensemble")
+    floor_quantile: float = option(
+        0.01, "the ensemble's disagreement floor: this quantile of it on the calibration data"
+    )
+
+    def __post_init__(self) -> None:
+        if len(set(self.members)) != len(self.members) or len(self.members) < 2:
+            raise bad_value("members", list(self.members), "two or more distinct model seeds")
+        if any(r not in RECIPES for r in self.recipes) or not self.recipes:
+            raise bad_value("recipes", list(self.recipes), f"names from {sorted(RECIPES)}")
+        if not 0.0 <= self.floor_quantile < 1.0:
+            raise bad_value("floor_quantile", self.floor_quantile, "a quantile in [0, 1)")
+        if not self.ridge_alphas or any(not a > 0 for a in self.ridge_alphas):
+            raise bad_value("ridge_alphas", list(self.ridge_alphas), "one or more penalties > 0")

@@ -26,6 +26,7 @@ from typing import Any
 
 import jsonschema
 
+from rts_tutorial.config import STORED_RECIPES
 from rts_tutorial.errors import ArtifactError
 
 __all__ = [
@@ -45,6 +46,7 @@ SUMS_NAME = "SHA256SUMS"
 _HEX64 = {"type": "string", "pattern": "^[0-9a-f]{64}$"}
 _INT_POS = {"type": "integer", "minimum": 1}
 _NUMS = {"type": "array", "items": {"type": "number"}}
+_POS = {"type": "number", "exclusiveMinimum": 0}
 _WIDTHS = {"type": "array", "items": _INT_POS, "minItems": 1}
 
 SCHEMAS: dict[str, dict[str, Any]] = {
@@ -87,14 +89,10 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "file": {"type": "string"},
             "sha256": _HEX64,
             "kind": {"const": "rts_defender"},
-            "threshold": {"type": "number", "exclusiveMinimum": 0},
+            "threshold": _POS,
             "target_fpr": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
-            "thresholds": {
-                "type": "object",
-                "minProperties": 1,
-                "additionalProperties": {"type": "number", "exclusiveMinimum": 0},
-            },
-            "recipe": {"enum": ["modern", "paper"]},
+            "thresholds": {"type": "object", "minProperties": 1, "additionalProperties": _POS},
+            "recipe": {"enum": list(STORED_RECIPES)},
             "box_low": _NUMS,
             "box_high": _NUMS,
             "initial_state": _NUMS,
@@ -104,11 +102,24 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                 "properties": {
                     "obs_dim": _INT_POS,
                     "act_dim": _INT_POS,
-                    "hidden": _WIDTHS,
+                    "hidden": {"type": "array", "items": _INT_POS},  # none: the linear baseline
                     "normalize": {"type": "boolean"},
                     "predict_delta": {"type": "boolean"},
                 },
             },
+        },
+    },
+    "ensemble_defender": {
+        "type": "object",
+        "required": ["file", "sha256", "kind", "members", "floor", "threshold", "thresholds", "box_low", "box_high"],
+        "properties": {
+            "file": {"type": "string"},
+            "sha256": _HEX64,
+            "kind": {"const": "ensemble_defender"},
+            "members": {"type": "array", "minItems": 2, "items": {"type": "object", "required": ["seed", "sha256"]}},
+            **dict.fromkeys(("floor", "threshold"), _POS),
+            "thresholds": {"type": "object", "additionalProperties": _POS},
+            **dict.fromkeys(("box_low", "box_high", "initial_state"), _NUMS),
         },
     },
     "curves": {
@@ -127,6 +138,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
 _LENGTHS = {
     "victim": [("architecture.low", "act_dim"), ("architecture.high", "act_dim"), ("target_action", "act_dim")],
     "rts_defender": [("box_low", "obs_dim"), ("box_high", "obs_dim"), ("initial_state", "obs_dim")],
+    "ensemble_defender": [],
     "curves": [],
 }
 

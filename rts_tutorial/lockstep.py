@@ -109,11 +109,11 @@ def _run_batch(
     defence: Defence | None,
     target: np.ndarray | None,
     knowledge: Defence | None,
-    screen_class: type[Screen],
+    screen_class: type[Screen] | None,
 ) -> None:
     """Step one batch until every episode in it has ended."""
     attack = make_attack(trigger, schedule, knowledge) if trigger is not None and schedule is not None else None
-    screen = screen_class(defence) if defence is not None else None
+    screen = None if defence is None else screen_class(defence) if screen_class else defence.screen()
     actions = None
     t = 0
     none = np.zeros(WIDTH, dtype=bool)
@@ -148,7 +148,7 @@ def run_lockstep(
     env_id: str = DEFAULT_ENV_ID,
     record: bool = False,
     knowledge: Defence | None = None,
-    screen_class: type[Screen] = Screen,
+    screen_class: type[Screen] | None = None,
 ) -> list[EpisodeResult]:
     """Run the episodes ``indices`` (reset seeds :func:`~rts_tutorial.seeds.episode_seed`) in lockstep.
 
@@ -165,8 +165,9 @@ def run_lockstep(
         arrived (``seen``), what the agent acted on (``obs``), the true observation, the action, the
         attack / flag / resync marks, the distance to the prediction and the reward.
     :param knowledge: the defender a white-box (``hijack``) attacker knows (default: ``defence``).
-    :param screen_class: the defender's state machine: :class:`~rts_tutorial.defence.rts.Screen`, or a
-        subclass that tries another recovery rule (notebook 06's exercise).
+    :param screen_class: the defender's state machine (``None``: the defence's own,
+        :meth:`~rts_tutorial.defence.rts.Defence.screen`), or a subclass of
+        :class:`~rts_tutorial.defence.rts.Screen` that tries another recovery rule (notebook 06's exercise).
     :return: one :class:`~rts_tutorial.episodes.EpisodeResult` per index, in the order given.
     """
     indices = [int(i) for i in indices]

@@ -89,9 +89,9 @@ def _check(c: EvaluateCommand) -> None:
             "defender", e.defender, "'none' for agent 'clean': defenders are shipped for early and late only"
         )
     if e.defender != "none":
-        from rts_tutorial.defence.store import check_shipped
+        from rts_tutorial.defence.baseline_store import check_defender_shipped
 
-        check_shipped(e.agent, e.defender, e.model_seed, e.data_dir, e.recipe)
+        check_defender_shipped(e.agent, e.defender, e.model_seed, e.data_dir, e.recipe)
 
 
 def run_evaluate(c: EvaluateCommand) -> int:

@@ -1,5 +1,5 @@
 """The pipeline's commands: ``train-victim``, ``select-checkpoints``, ``ship-victims``, ``seal-data``,
-``train-defenders``.
+``train-defenders``, ``train-baselines``.
 
 Each ``run_*`` takes its command's config (:mod:`rts_tutorial.commands.specs`), checks what it can
 before long work starts, and returns the exit code. Errors name the parameter; the CLI shows its flag.
@@ -18,14 +18,15 @@ from rts_tutorial.commands.specs import (
     SelectCommand,
     ShipPoolCommand,
     ShipVictimsCommand,
+    TrainBaselinesCommand,
     TrainDefendersCommand,
     TrainPoolCommand,
     TrainVictimCommand,
 )
-from rts_tutorial.errors import bad_value
+from rts_tutorial.errors import RTSInputError, bad_value
 
 __all__ = ["run_train_victim", "run_select_checkpoints", "run_ship_victims", "run_train_pool", "run_ship_pool"]
-__all__ += ["run_seal_data", "run_train_defenders"]
+__all__ += ["run_seal_data", "run_train_defenders", "run_train_baselines"]
 
 
 def run_train_victim(c: TrainVictimCommand) -> int:
@@ -133,14 +134,8 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
     from rts_tutorial.config import OBJECTIVES
     from rts_tutorial.defence.store import defender_stem
     from rts_tutorial.defence.training import train_defenders
-    from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
-    from rts_tutorial.victim.store import POISONED_AGENTS
 
-    cfg, agents = c.defender, c.agents or POISONED_AGENTS
-    shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
-    missing = [a for a in agents if a not in shipped]  # a pool run not yet shipped fails before any work
-    if missing:
-        raise bad_value("agents", ",".join(missing), f"shipped poisoned victims, a subset of {shipped}")
+    cfg, agents = c.defender, _shipped_victims(c.agents)
     if c.out is not None:
         check_writable_dir(c.out, "out")
     if not c.overwrite:
@@ -155,4 +150,50 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
         if existing:
             raise bad_value("overwrite", False, f"`overwrite` to replace {existing[0]} and {len(existing) - 1} more")
     train_defenders(agents, cfg, c.out, c.overwrite, workers=c.workers, executor=c.executor)
+    return 0
+
+
+def _shipped_victims(agents: tuple[str, ...] | None) -> tuple[str, ...]:
+    """``agents`` (default: ``early`` and ``late``), refused (naming ``agents``) unless every one is shipped.
+
+    :param agents: what the user asked for.
+    """
+    from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
+    from rts_tutorial.victim.store import POISONED_AGENTS
+
+    agents = agents or POISONED_AGENTS
+    shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
+    missing = [a for a in agents if a not in shipped]  # a pool run not yet shipped fails before any work
+    if missing:
+        raise bad_value("agents", ",".join(missing), f"shipped poisoned victims, a subset of {shipped}")
+    return tuple(agents)
+
+
+def run_train_baselines(c: TrainBaselinesCommand) -> int:
+    """``train-baselines``: the ridge model and the ensembles of each victim, shipped beside its defenders.
+
+    :param c: the command's options.
+    """
+    from rts_tutorial.config import LINEAR_RECIPE
+    from rts_tutorial.defence.baseline_store import ensemble_stem
+    from rts_tutorial.defence.store import check_shipped, defender_stem
+    from rts_tutorial.defence.training import train_baselines
+
+    b, agents = c.baselines, _shipped_victims(c.agents)
+    if c.out is not None:
+        check_writable_dir(c.out, "out")
+    for agent in agents:
+        for recipe in b.recipes:
+            for seed in b.members:
+                try:
+                    check_shipped(agent, "single", seed, c.out, recipe)
+                except RTSInputError:
+                    raise bad_value("members", list(b.members), f"shipped {recipe} model seeds of {agent}") from None
+    if not c.overwrite:
+        stems = [defender_stem(a, "single", 0, c.out, LINEAR_RECIPE) for a in agents]
+        stems += [ensemble_stem(a, r, c.out) for a in agents for r in b.recipes]
+        existing = [p for p in (stem.with_suffix(".json") for stem in stems) if p.exists()]
+        if existing:
+            raise bad_value("overwrite", False, f"`overwrite` to replace {existing[0]} and {len(existing) - 1} more")
+    train_baselines(agents, b, None, c.out, c.overwrite, workers=c.workers, executor=c.executor)
     return 0

@@ -17,6 +17,7 @@ from pathlib import Path
 from rts_tutorial.commands.generate import Arg, Group, Spec
 from rts_tutorial.commands.options import POSITIVE, int_at_least, int_list, number_in, path_arg, subset_of
 from rts_tutorial.config import RECIPES, DefenderConfig, PoisonConfig, SelectionRule, VictimConfig
+from rts_tutorial.experiment_config import BaselineConfig
 from rts_tutorial.fields import option
 
 __all__ = ["TrainVictimCommand", "SelectCommand", "ShipVictimsCommand", "TrainPoolCommand", "ShipPoolCommand"]
@@ -175,6 +176,12 @@ class TrainDefendersCommand:
     executor: str = option("local", "local processes, or ray: one task per defender on the cluster Ray finds")
 
 
+#: The shipping options of the defender commands: where to, and how the work fans out.
+_SHIP_ARGS = {
+    "out": PATH,
+    "workers": Arg(type=int_at_least(1, maximum=64)),
+    "executor": Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS")),
+}
 TRAIN_DEFENDERS = Spec(
     "train-defenders",
     "collect clean data and train single/dual defenders",
@@ -194,15 +201,40 @@ TRAIN_DEFENDERS = Spec(
                 "epochs": Arg(type=int_at_least(1)),
             },
         ),
+        Group(TrainDefendersCommand, ("out", "overwrite", "workers", "executor"), args=_SHIP_ARGS),
+    ),
+)
+
+
+@dataclass
+class TrainBaselinesCommand:
+    """``train-baselines``: fit the ridge model and calibrate the ensemble of each victim, on its defenders' data."""
+
+    agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: every poisoned one)")
+    baselines: BaselineConfig = field(default_factory=BaselineConfig)
+    out: Path | None = option(None, "data directory (default: the package's data/)")
+    overwrite: bool = option(False, "replace shipped baselines")
+    workers: int = option(2, "local worker processes, one victim's data collection each")
+    executor: str = option("local", "local processes, or ray: one task per victim on the cluster Ray finds")
+
+
+TRAIN_BASELINES = Spec(
+    "train-baselines",
+    "fit the linear (ridge) and ensemble baseline defenders on each victim's clean data",
+    TrainBaselinesCommand,
+    (
+        Group(TrainBaselinesCommand, ("agents",), args={"agents": Arg(type=_agents_arg)}),
         Group(
-            TrainDefendersCommand,
-            ("out", "overwrite", "workers", "executor"),
+            BaselineConfig,
+            ("members", "recipes", "floor_quantile"),
+            into="baselines",
             args={
-                "out": PATH,
-                "workers": Arg(type=int_at_least(1, maximum=64)),
-                "executor": Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS")),
+                "members": Arg(type=int_list(0, distinct=True)),
+                "recipes": Arg(type=subset_of(tuple(RECIPES))),
+                "floor_quantile": Arg(type=number_in(0, 1, open_high=True)),
             },
         ),
+        Group(TrainBaselinesCommand, ("out", "overwrite", "workers", "executor"), args=_SHIP_ARGS),
     ),
 )
 
@@ -261,4 +293,7 @@ SHIP_POOL = Spec(
 )
 
 #: The specs of the victim and defender pipeline, by name.
-SPECS = {s.name: s for s in (TRAIN_VICTIM, SELECT, SHIP_VICTIMS, TRAIN_POOL, SHIP_POOL, SEAL, TRAIN_DEFENDERS)}
+SPECS = {
+    s.name: s
+    for s in (TRAIN_VICTIM, SELECT, SHIP_VICTIMS, TRAIN_POOL, SHIP_POOL, SEAL, TRAIN_DEFENDERS, TRAIN_BASELINES)
+}

@@ -76,7 +76,7 @@ class ObservationBox:
 def rts_step(
     seen: np.ndarray,
     prediction: np.ndarray | None,
-    threshold: float,
+    threshold: float | np.ndarray,
     box: ObservationBox | None,
     initial_state: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -90,7 +90,7 @@ def rts_step(
 
     :param seen: arriving observations ``(n, obs_dim)``, float64.
     :param prediction: ``T(x_{t-1}, a_{t-1})`` per row ``(n, obs_dim)``, or ``None`` on the first step.
-    :param threshold: squared-L2 threshold.
+    :param threshold: squared-L2 threshold (a scalar, or one per row ``(n,)``).
     :param box: plausible observation range (``None``: no range check).
     :param initial_state: stand-in for a flagged first observation ``(obs_dim,)``.
     :return: ``(acted, flagged, distance)``: ``(n, obs_dim)``, ``(n,)`` bool, and ``(n,)`` squared
@@ -171,10 +171,12 @@ class Defence:
     """Everything the RTS defender is: its model, operating point, range box, reset stand-in and recovery rule.
 
     :param model: the dynamics model ``T``.
-    :param threshold: squared-L2 threshold.
+    :param threshold: squared-L2 threshold (``inf``: no distance test, as in the box-only baselines).
     :param box: plausible observation range (``None``: no range check).
     :param initial_state: stand-in for a flagged first observation.
     :param recovery: what a flag leads to (:class:`Recovery`).
+    :param screen_class: its per-episode state machine (``None``: :class:`Screen`; a baseline's subclass,
+        :mod:`rts_tutorial.defence.baselines`).
     """
 
     model: DynamicsModel
@@ -182,10 +184,11 @@ class Defence:
     box: ObservationBox | None
     initial_state: np.ndarray
     recovery: Recovery = Recovery()
+    screen_class: type[Screen] | None = None
 
     def screen(self) -> Screen:
         """A fresh :class:`Screen` of this defender (what a white-box attacker simulates, too)."""
-        return Screen(self)
+        return (self.screen_class or Screen)(self)
 
 
 @dataclass
@@ -258,6 +261,10 @@ class Screen:
             raise RuntimeError("Screen.predict called before start")
         return predict_next(self.defence.model, self.x, actions)
 
+    def row_threshold(self) -> float | np.ndarray:
+        """The distance test's threshold for the step being screened: the defender's, or one per row (a subclass)."""
+        return self.defence.threshold
+
     def step(self, seen: np.ndarray, actions: np.ndarray, prediction: np.ndarray | None = None) -> Decision:
         """Screen the observations that follow ``actions``.
 
@@ -268,7 +275,7 @@ class Screen:
         d = self.defence
         if prediction is None:
             prediction = self.predict(actions)
-        acted, flagged, distance = rts_step(seen, prediction, d.threshold, d.box, d.initial_state)
+        acted, flagged, distance = rts_step(seen, prediction, self.row_threshold(), d.box, d.initial_state)
         resynced = np.zeros(len(seen), dtype=bool)
         if d.recovery.rule == "resync":
             plausible = self.plausible(seen)

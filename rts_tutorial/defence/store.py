@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from rts_tutorial.artifacts import DATA_DIR, load_manifest, load_module, save_weights
-from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, DynamicsConfig, rate_rule
+from rts_tutorial.config import OBJECTIVES, STORED_RECIPES, DefenderConfig, DynamicsConfig, rate_rule
 from rts_tutorial.defence.calibration import calibrate_threshold, one_step_sq_errors
 from rts_tutorial.defence.data import Transitions
 from rts_tutorial.defence.dynamics import DynamicsModel, model_errors, train_dynamics
@@ -38,6 +38,7 @@ __all__ = [
     "defender_wrapper",
     "load_defender_manifest",
     "calibrate_rules",
+    "calibrated_fields",
     "check_shipped",
 ]
 
@@ -78,8 +79,7 @@ class DefenderBundle:
         :param point: the operating point (:meth:`threshold_at`).
         :param recovery: the recovery rule (``None``: the paper's).
         """
-        d = self.defence(point, recovery)
-        return RTSDefender(env, d.model, d.threshold, d.box, d.initial_state, d.recovery)
+        return RTSDefender.around(env, self.defence(point, recovery))
 
 
 def defender_stem(agent: str, objective: str, seed: int, data_dir: Path | None = None, recipe: str = "modern") -> Path:
@@ -93,8 +93,8 @@ def defender_stem(agent: str, objective: str, seed: int, data_dir: Path | None =
     """
     if objective not in OBJECTIVES:
         raise bad_value("objective", objective, f"one of {list(OBJECTIVES)}")
-    if recipe not in RECIPES:
-        raise bad_value("recipe", recipe, f"one of {sorted(RECIPES)}")
+    if recipe not in STORED_RECIPES:
+        raise bad_value("recipe", recipe, f"one of {list(STORED_RECIPES)}")
     return Path(data_dir or DATA_DIR) / "defenders" / recipe / f"{agent}_{objective}_s{seed}"
 
 
@@ -151,13 +151,32 @@ def build_defender(
     cfg = defender or DefenderConfig()
     t0 = time.time()
     model, history = train_dynamics(train, config, policy, progress=progress)
+    data = {"train": train, "held_out": held_out, "calibration": calibration}
+    fields = calibrated_fields(model, policy, data, cfg, config.to_dict())
+    fields.update({"history": history, "train_wall_s": round(time.time() - t0, 1)})
+    return model, fields
+
+
+def calibrated_fields(
+    model: DynamicsModel, policy: Policy, data: dict[str, Transitions], cfg: DefenderConfig, how: dict[str, Any]
+) -> dict[str, Any]:
+    """The manifest fields of a trained model fitted on clean data: thresholds (one per rate, on
+    ``calibration``), the range box (of ``train``), the mean initial state, the held-out errors.
+
+    :param model: the trained dynamics model.
+    :param policy: the victim (for the action errors).
+    :param data: ``train``, ``held_out`` and ``calibration`` transitions.
+    :param cfg: the rates, the default rule and the box margin.
+    :param how: how the model was fitted (the manifest's ``config``).
+    """
+    train, held_out, calibration = data["train"], data["held_out"], data["calibration"]
     cal = one_step_sq_errors(model, calibration)
     thresholds = calibrate_rules(cal, cfg.rates)
     box = ObservationBox.from_data(train, cfg.box_margin)
-    fields = {
+    return {
         "kind": "rts_defender",
         "architecture": model.describe(),
-        "config": config.to_dict(),
+        "config": how,
         "default_rule": cfg.default_rule,
         "threshold": thresholds[cfg.default_rule],
         "thresholds": thresholds,
@@ -171,10 +190,7 @@ def build_defender(
         "model_error_heldout": model_errors(model, policy, held_out),
         "train_transitions": len(train),
         "heldout_transitions": len(held_out),
-        "history": history,
-        "train_wall_s": round(time.time() - t0, 1),
     }
-    return model, fields
 
 
 def load_defender(

@@ -1,5 +1,6 @@
 """From a victim to shipped defenders: collect clean data, train every recipe x objective x model seed,
-calibrate every threshold rule, ship (``python -m rts_tutorial train-defenders``).
+calibrate every threshold rule, ship (``python -m rts_tutorial train-defenders``); and the baselines
+fitted on the same data (``train-baselines``).
 """
 
 from __future__ import annotations
@@ -10,11 +11,19 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.config import OBJECTIVES, DefenderConfig, dynamics_recipe
+from rts_tutorial.defence.baseline_store import (
+    ensemble_fields,
+    ensemble_stem,
+    linear_fields,
+    save_baseline,
+)
 from rts_tutorial.defence.data import Transitions, collect_transitions
 from rts_tutorial.defence.store import build_defender, save_defender
+from rts_tutorial.errors import bad_value
+from rts_tutorial.experiment_config import BaselineConfig
 from rts_tutorial.policy import Policy
 
-__all__ = ["collect_defender_data", "train_defenders"]
+__all__ = ["collect_defender_data", "train_defenders", "train_baselines"]
 
 
 def _train_command(agents: tuple[str, ...], cfg: DefenderConfig) -> str:
@@ -74,8 +83,17 @@ def _train_job(job: tuple[str, str, str, int, DefenderConfig, dict[str, Transiti
     return model, fields
 
 
-def _data_fields(cfg: DefenderConfig, d: dict[str, Transitions]) -> dict[str, Any]:
-    """The manifest's ``data`` entry: sizes, noise, seed, split and episode counts of one victim's data."""
+def _data_fields(cfg: DefenderConfig, d: dict[str, Transitions] | None) -> dict[str, Any]:
+    """The manifest's ``data`` entry: sizes, noise, seed, split and episode counts of one victim's data
+    (``d`` ``None``: without the counts)."""
+    counts = (
+        {
+            "episodes": int(np.unique(d["train"].episode).size + np.unique(d["held_out"].episode).size),
+            "calibration_episodes": int(np.unique(d["calibration"].episode).size),
+        }
+        if d is not None
+        else {}
+    )
     return {
         "n_transitions": cfg.n_transitions,
         "calibration_transitions": cfg.calibration_transitions,
@@ -83,8 +101,7 @@ def _data_fields(cfg: DefenderConfig, d: dict[str, Transitions]) -> dict[str, An
         "noise_std": cfg.noise_std,
         "data_seed": cfg.data_seed,
         "split": f"by episode, {100 * cfg.held_out:g}% held out",
-        "episodes": int(np.unique(d["train"].episode).size + np.unique(d["held_out"].episode).size),
-        "calibration_episodes": int(np.unique(d["calibration"].episode).size),
+        **counts,
     }
 
 
@@ -139,3 +156,71 @@ def train_defenders(
             flush=True,
         )
     return written
+
+
+def train_baselines(
+    agents: tuple[str, ...],
+    baselines: BaselineConfig | None = None,
+    config: DefenderConfig | None = None,
+    out_dir: Path | None = None,
+    overwrite: bool = False,
+    progress: bool = True,
+    workers: int = 1,
+    executor: str = "local",
+) -> list[Path]:
+    """For each victim: collect the clean data of its defenders again, fit the ridge model and
+    calibrate the ensembles of its shipped members; ship them (:mod:`~rts_tutorial.defence.baseline_store`).
+
+    The data are made as ``config`` says, which must be how the members were trained and calibrated;
+    a member trained on other data is refused before any work.
+
+    :param agents: the victims (with their RTS defenders shipped).
+    :param baselines: ridge penalties, members, recipes, floor (default: :class:`BaselineConfig`).
+    :param config: the data, rates and box margin (default: :class:`DefenderConfig`, the shipped defenders').
+    :param out_dir: the data directory (default: the package's ``data/``).
+    :param overwrite: replace shipped baselines.
+    :param progress: show tqdm bars.
+    :param workers: local worker processes for the data collection (results do not depend on it).
+    :param executor: ``local`` or ``ray``.
+    :return: the manifests written.
+    """
+    from rts_tutorial.config import LINEAR_RECIPE
+    from rts_tutorial.defence.store import defender_stem, load_defender_manifest
+    from rts_tutorial.executors import map_ordered
+    from rts_tutorial.victim.store import load_victim
+
+    cfg, bcfg, agents = config or DefenderConfig(), baselines or BaselineConfig(), tuple(agents)
+    how = _data_fields(cfg, None)  # how the data are made, without the episode counts
+    for agent in agents:  # members trained on other data are refused before any work
+        for m in [load_defender_manifest(agent, "single", s, out_dir, r) for r in bcfg.recipes for s in bcfg.members]:
+            if {k: m.get("data", {}).get(k) for k in how} != how:
+                raise bad_value("agents", agent, f"victims whose defenders were trained on the default data {how}")
+    fan = {"workers": workers, "executor": executor, "progress": progress}
+    data = map_ordered(_collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)
+    command = _baselines_command(agents, bcfg)
+    written = []
+    for agent, d in zip(agents, data):
+        extra = {"data": _data_fields(cfg, d), "command": command, "seed": cfg.data_seed}
+        model, fields = linear_fields(load_victim(agent)[0], d, cfg, bcfg)
+        manifest = {**fields, **extra, "recipe": LINEAR_RECIPE, "agent": agent, "objective": "single", "seed": 0}
+        stem = defender_stem(agent, "single", 0, out_dir, LINEAR_RECIPE)
+        written.append(save_baseline(stem, model.state_dict(), manifest, out_dir, overwrite))
+        print(f"linear {agent}: alpha {fields['config']['alpha']:g}, thresholds {fields['thresholds']}", flush=True)
+        for recipe in bcfg.recipes:
+            tensors, fields = ensemble_fields(agent, recipe, d["calibration"], cfg, bcfg, out_dir)
+            written.append(
+                save_baseline(ensemble_stem(agent, recipe, out_dir), tensors, {**fields, **extra}, out_dir, overwrite)
+            )
+            print(
+                f"ensemble {recipe} {agent}: floor {fields['floor']:.3g}, thresholds {fields['thresholds']}", flush=True
+            )
+    return written
+
+
+def _baselines_command(agents: tuple[str, ...], bcfg: BaselineConfig) -> str:
+    """The ``train-baselines`` command line that makes these baselines (for their manifests)."""
+    from rts_tutorial.commands.generate import command_line
+    from rts_tutorial.commands.specs import TRAIN_BASELINES, TrainBaselinesCommand
+
+    options = TrainBaselinesCommand(agents=tuple(agents), baselines=bcfg)
+    return command_line(TRAIN_BASELINES, options, skip=("out", "overwrite", "workers", "executor"))

@@ -28,6 +28,8 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
     :param box: plausible observation range (``None`` disables the range check).
     :param initial_state: substitute for a flagged first observation.
     :param recovery: what a flag leads to (:class:`Recovery`; default: the paper's rule).
+    :param screen_class: the defender's state machine (``None``: :class:`Screen`; a baseline's, see
+        :mod:`rts_tutorial.defence.baselines`).
 
     ``info`` gains ``flagged`` (bool), ``resynced`` (bool: flagged by the distance test but accepted
     by the ``resync`` rule), ``distance`` (squared L2 to the prediction; ``inf`` for an observation
@@ -46,6 +48,16 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
     >>> env.close()
     """
 
+    @classmethod
+    def around(cls, env: gym.Env, defence: Defence) -> "RTSDefender":
+        """``env`` behind ``defence`` (RTS or a baseline: :class:`Defence` holds everything it is).
+
+        :param env: the (attacked) environment.
+        :param defence: the defender.
+        """
+        d = defence
+        return cls(env, d.model, d.threshold, d.box, d.initial_state, d.recovery, d.screen_class)
+
     def __init__(
         self,
         env: gym.Env,
@@ -54,17 +66,20 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
         box: ObservationBox | None = None,
         initial_state: np.ndarray | None = None,
         recovery: Recovery | None = None,
+        screen_class: type[Screen] | None = None,
     ) -> None:
         RecordConstructorArgs.__init__(
-            self, model=model, threshold=threshold, box=box, initial_state=initial_state, recovery=recovery
+            self,
+            model=model,
+            threshold=threshold,
+            box=box,
+            initial_state=initial_state,
+            recovery=recovery,
+            screen_class=screen_class,
         )
         gym.Wrapper.__init__(self, env)
-        if (
-            not isinstance(threshold, (int, float, np.integer, np.floating))
-            or not np.isfinite(threshold)
-            or threshold <= 0
-        ):
-            raise bad_value("threshold", threshold, "a finite squared-L2 distance > 0")
+        if not isinstance(threshold, (int, float, np.integer, np.floating)) or not threshold > 0:
+            raise bad_value("threshold", threshold, "a squared-L2 distance > 0 (inf: no distance test)")
         if recovery is not None and not isinstance(recovery, Recovery):
             raise bad_value("recovery", recovery, "a Recovery (rule 'paper' or 'resync')")
         self.model, self.threshold, self.box = model, float(threshold), box
@@ -73,7 +88,7 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
             np.zeros(self.obs_dim) if initial_state is None else np.asarray(initial_state, dtype=np.float64)
         )
         self.recovery = recovery or Recovery()
-        self.screen = Screen(Defence(model, self.threshold, box, self.initial_state, self.recovery))
+        self.screen = Defence(model, self.threshold, box, self.initial_state, self.recovery, screen_class).screen()
         self.n_steps = 0
         self.n_flagged = 0
         self.n_resynced = 0

@@ -18,6 +18,7 @@ from typing import Any, Literal
 
 from rts_tutorial.attack import AttackSchedule, Trigger, paper_trigger
 from rts_tutorial.config import DefenderConfig, default_of
+from rts_tutorial.defence.baseline_store import defence_for
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.rts import Defence, Recovery
 from rts_tutorial.defence.store import DefenderBundle, load_defender
@@ -38,8 +39,9 @@ __all__ = [
     "cached_victim",
 ]
 
-#: The defender of a cell: none, or the RTS defender with a single- or dual-objective model.
-DefenderName = Literal["none", "single", "dual"]
+#: The defender of a cell: none, the RTS defender with a single- or dual-objective model, or a baseline
+#: (:data:`~rts_tutorial.defence.baselines.BASELINE_DEFENDERS`).
+DefenderName = Literal["none", "single", "dual", "box-hold", "box-extrapolate", "linear", "ensemble"]
 
 
 @dataclass(frozen=True)
@@ -50,9 +52,10 @@ class Cell:
     :param schedule: when the trigger fires; ``None`` for clean episodes.
     :param trigger: what the attacker writes (default: the paper's trigger).
     :param variant: the attacker's label in summaries (``paper``, or a beyond-the-paper name).
-    :param defender: ``none``, ``single`` or ``dual`` (the dynamics model's objective).
-    :param recipe: the dynamics recipe of the defender (``modern`` or ``paper``).
-    :param model_seed: which shipped (or retrained) defender seed.
+    :param defender: ``none``, ``single`` or ``dual`` (the dynamics model's objective), or a baseline.
+    :param recipe: the dynamics recipe of the defender (``modern`` or ``paper``; an ensemble's members').
+    :param model_seed: which shipped (or retrained) defender seed (a baseline without seeds: which
+        share of the episodes, so that they pair with RTS's).
     :param operating_point: the defender's operating point (coerced by
         :meth:`~rts_tutorial.defence.operating_point.OperatingPoint.of`: ``None``, ``"paper"``, ``"fpr=0.001"``,
         a number are accepted too).
@@ -108,8 +111,14 @@ def cell_defence(cell: Cell) -> Defence | None:
     if cell.defender == "none":
         return None
     agent = "late" if cell.agent == "clean" else cell.agent  # the short clean control borrows late's defenders
-    b = cached_defender(agent, cell.defender, cell.model_seed, cell.defender_dir, cell.recipe)
-    return b.defence(cell.operating_point, Recovery(cell.recovery, cell.resync_window))
+    where = Path(cell.defender_dir) if cell.defender_dir else None
+    recovery = Recovery(cell.recovery, cell.resync_window)
+    return defence_for(agent, cell.defender, cell.model_seed, where, cell.recipe, cell.operating_point, recovery, _load)
+
+
+def _load(agent: str, objective: str, model_seed: int, data_dir: Path | None, recipe: str) -> DefenderBundle:
+    """:func:`cached_defender` with a path (what :func:`defence_for` calls)."""
+    return cached_defender(agent, objective, model_seed, str(data_dir) if data_dir else None, recipe)
 
 
 @functools.lru_cache(maxsize=64)

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.attack import AttackSchedule, Trigger
-from rts_tutorial.defence.store import load_defender
+from rts_tutorial.defence.baseline_store import defence_for
 from rts_tutorial.environment import make_env
 from rts_tutorial.errors import bad_value
 from rts_tutorial.experiment_config import EvaluateConfig
@@ -52,8 +52,8 @@ def evaluate(config: EvaluateConfig, *, trigger: Trigger, schedule: AttackSchedu
     policy, manifest = _victim_for(agent, env_id, trigger, data_dir)
     defence = None
     if defender != "none":
-        b = load_defender(agent, defender, config.model_seed, data_dir, recipe)
-        defence = b.defence(config.operating_point, config.recovery_rule())
+        point, recovery = config.operating_point, config.recovery_rule()
+        defence = defence_for(agent, defender, config.model_seed, data_dir, recipe, point, recovery)
     results = run_lockstep(
         policy,
         range(episodes),

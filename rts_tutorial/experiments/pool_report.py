@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["pool_claims_table", "pool_victims_table", "pool_section"]
+__all__ = ["pool_claims_table", "pool_victims_table", "baselines_table_md", "pool_section"]
 
 
 def _ci(m: dict[str, Any]) -> str:
@@ -59,6 +59,55 @@ def pool_victims_table(pool: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _rate(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
+def baselines_table_md(b: dict[str, Any]) -> str:
+    """Markdown: every defender's retention (95% CI) and detection under each attack, and its false alarms."""
+    by = {(r["defender"], r["attack"]): r for r in b["table"]}
+    lines = [
+        "| defender | single-step: retention | detected | two-step: retention | detected | clean: retention | "
+        "false alarms per clean step |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for d in dict.fromkeys(r["defender"] for r in b["table"]):
+        one, two, clean = by[(d, "single")], by[(d, "two-step")], by[(d, "none")]
+        name = f"RTS {d}-objective" if d in ("single", "dual") else d
+        lines.append(
+            f"| {name} | {_ci(one['retention'])} | {_rate(one['detection'])} | {_ci(two['retention'])} | "
+            f"{_rate(two['detection'])} | {_ci(clean['retention'])} | {_rate(clean['false_alarms'])} |"
+        )
+    return "\n".join(lines)
+
+
+def _baselines_section(pool: dict[str, Any]) -> str:
+    """The comparison with the baseline defenders (empty without it)."""
+    b = pool.get("baselines")
+    if not b:
+        return ""
+    v = pool["baseline_victims"]
+    rows = [
+        f"| `{r['id']}` | {_measures(r)} | {r['verdict']}{_decide_note(r)} | "
+        + "; ".join(f"{a}: {x['verdict']}" for a, x in r["per_victim"].items())
+        + " |"
+        for r in b["claims"]
+    ]
+    return f"""
+### RTS against baseline defenders
+
+Every baseline on the same episodes as RTS ({b["recipe"]} recipe, each defender at its calibrated default
+operating point), on {len(v["compared"])} victims ({", ".join(v["compared"])}); retention is paired with
+each victim's clean episodes, CIs resample victims, then model-seed shares, then episodes.
+
+{baselines_table_md(b)}
+
+| claim | paired difference (95% CI) | verdict | per victim |
+|---|---|---|---|
+{chr(10).join(rows)}
+"""
+
+
 def pool_section(summary: dict[str, Any]) -> str:
     """The report's section on the victim pool (empty when the summary has none)."""
     pool = summary.get("pool")
@@ -82,4 +131,4 @@ table by Holm's step-down method.{left_out}
 Per victim (each victim's own CI over its model seeds and episodes):
 
 {pool_victims_table(pool)}
-"""
+{_baselines_section(pool)}"""

@@ -19,9 +19,17 @@ from typing import Any
 from rts_tutorial.artifacts import package_versions, write_json_new
 from rts_tutorial.attack import AttackSchedule, paper_trigger
 from rts_tutorial.config import DefenderConfig
-from rts_tutorial.defence.training import train_defenders
+from rts_tutorial.defence.training import train_baselines, train_defenders
 from rts_tutorial.errors import bad_value
-from rts_tutorial.experiment_config import ReproduceConfig
+from rts_tutorial.experiment_config import BaselineConfig, ReproduceConfig
+from rts_tutorial.experiments.baselines_study import (
+    BASELINE_POINT,
+    BASELINE_RECIPE,
+    baseline_claims,
+    baseline_grid,
+    baselines_table,
+    with_baselines,
+)
 from rts_tutorial.experiments.cells import Cell, CellResult, run_cells, split_episodes
 from rts_tutorial.experiments.grids import OPERATING_POINTS, beyond_grid, paper_grid
 from rts_tutorial.experiments.pool_claims import pool_claims
@@ -75,6 +83,8 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
     others = [a for a in pool_victims()[0] if a not in POISONED_AGENTS]
     if others:
         train_defenders(tuple(others), replace(dcfg, model_seeds=cfg.model_seeds(POOL.model_seeds)), **fan)
+    members = BaselineConfig(members=cfg.model_seeds(POOL.model_seeds))
+    train_baselines(tuple(pool_victims()[0]), members, dcfg, **fan)
     return str(out), model_seeds
 
 
@@ -85,8 +95,11 @@ def _pool_cells(cfg: ReproduceConfig, episodes: int, defender_dir: str | None) -
     poisoned, waiting = with_defenders(shipped, recipes, seeds, defender_dir)
     per_seed, total = split_episodes(episodes, seeds)
     cells = pool_grid(per_seed, cfg.seed, poisoned, clean, recipes, OPERATING_POINTS, seeds, defender_dir)
+    compared, unfitted = with_baselines(poisoned, defender_dir)
+    cells += baseline_grid(per_seed, cfg.seed, compared, seeds, defender_dir)
     info = {
         "victims": {"poisoned": poisoned, "clean": clean, "without_defenders": waiting},
+        "baseline_victims": {"compared": compared, "without_baselines": unfitted},
         "episodes_per_condition": total,
         "model_seeds": list(seeds),
         "episode_seed": cfg.seed + POOL_STUDY_SEED,
@@ -102,6 +115,20 @@ def _pool_summary(results: list[CellResult], info: dict[str, Any], seed: int) ->
         **info,
         "clean_return": clean_means(results, [*poisoned, *clean]),
         "claims": pool_claims(results, poisoned, clean, recipes, OPERATING_POINTS, seed),
+        "baselines": _baselines_summary(results, info["baseline_victims"]["compared"], seed),
+    }
+
+
+def _baselines_summary(results: list[CellResult], compared: list[str], seed: int) -> dict[str, Any] | None:
+    """``summary["pool"]["baselines"]``: every defender's retention and detection, and the claims against
+    box + hold, over the victims with baselines (``None`` without any)."""
+    if not compared:
+        return None
+    return {
+        "recipe": BASELINE_RECIPE,
+        "operating_point": BASELINE_POINT.key,
+        "table": baselines_table(results, compared, seed),
+        "claims": baseline_claims(results, compared, seed),
     }
 
 
