@@ -33,6 +33,8 @@ __all__ = [
     "BaselineConfig",
 ]
 
+#: The studies of ``ablate``.
+ABLATE_STUDIES: tuple[str, ...] = ("sweeps", "factorial")
 _EXECUTOR_HELP = "where the cells run: local processes, or ray (the cluster Ray finds; results do not depend on it)"
 #: What ``evaluate`` can put between the attacked observation and the agent: RTS, or a baseline
 #: (:data:`rts_tutorial.defence.baselines.BASELINE_DEFENDERS`, repeated here so the CLI needs no torch).
@@ -124,15 +126,22 @@ class EvaluateConfig:
 
 @dataclass
 class AblateConfig:
-    """The ``ablate`` sweeps (threshold and lambda), on the report seeds."""
+    """The ``ablate`` studies, on the report seeds: the threshold and lambda sweeps, and the recipe factorial
+    (:mod:`rts_tutorial.experiments.factorial`; its design fixed before it ran)."""
 
     episodes: int = option(32, "episodes per cell")
     seed: int = option(0, "the run's seed")
     workers: int = option(2, "worker processes (results do not depend on it)")
+    studies: tuple[str, ...] = option(ABLATE_STUDIES, "which studies: sweeps (threshold, lambda), factorial")
+    factorial_victims: tuple[str, ...] = option(("late", "poisoned_s2"), "victims of the recipe factorial")
+    factorial_seeds: tuple[int, ...] = option((0, 1, 2), "model seeds per factorial combination and victim")
+    factorial_episodes: int = option(10, "two-step (and clean) episodes per factorial model")
 
     def __post_init__(self) -> None:
-        check_ints(self, ("episodes", "workers"), 1)
+        check_ints(self, ("episodes", "workers", "factorial_episodes"), 1)
         check_ints(self, ("seed",), 0)
+        if not self.studies or any(st not in ABLATE_STUDIES for st in self.studies):
+            raise bad_value("studies", list(self.studies), f"names from {list(ABLATE_STUDIES)}")
 
 
 @dataclass

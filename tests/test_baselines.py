@@ -255,3 +255,8 @@ def test_rts_beats_box_hold_is_inconclusive_when_the_data_do_not_decide():
     rows = baseline_claims(rs, agents)
     assert {r["verdict"] for r in rows} == {"inconclusive"}
     assert all(r["victims_to_decide"] is None or r["victims_to_decide"] > 2 for r in rows)
+
+
+def test_a_non_finite_disagreement_makes_the_ensemble_strictest_not_blind():
+    model = EnsembleModel([_Shifted(0.0), _Shifted(np.inf)], floor=0.25)
+    np.testing.assert_array_equal(model.scale(np.array([np.nan, np.inf, 4.0])), [0.25, 0.25, 4.0])

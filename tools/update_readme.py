@@ -1,5 +1,5 @@
-"""Write the claims table of the shipped results, and the checks of the shipped stress run, into README.md
-(between their markers).
+"""Write the claims table of the shipped results, the victim pool's claims and baselines tables, and the
+checks of the shipped stress run, into README.md (between their markers; a table the summary lacks is left out).
 
     python tools/update_readme.py
 
@@ -8,6 +8,7 @@ tests/test_readme.py fails when the README's table differs from this output.
 
 from pathlib import Path
 
+from rts_tutorial.experiments.pool_report import baselines_table_md, pool_claims_table
 from rts_tutorial.experiments.report import claims_table
 from rts_tutorial.experiments.results import load_results
 from rts_tutorial.experiments.stress import load_stress, stress_table
@@ -17,6 +18,8 @@ START, END = "<!-- claims-table:start -->", "<!-- claims-table:end -->"
 
 
 STRESS_START, STRESS_END = "<!-- stress-table:start -->", "<!-- stress-table:end -->"
+POOL_START, POOL_END = "<!-- pool-table:start -->", "<!-- pool-table:end -->"
+BASELINES_START, BASELINES_END = "<!-- baselines-table:start -->", "<!-- baselines-table:end -->"
 
 
 def _between(text: str, start: str, end: str, body: str) -> str:
@@ -26,7 +29,14 @@ def _between(text: str, start: str, end: str, body: str) -> str:
 
 
 def render(text: str) -> str:
-    text = _between(text, START, END, claims_table(load_results()["summary"]))
+    summary = load_results()["summary"]
+    text = _between(text, START, END, claims_table(summary))
+    pool = summary.get("pool") or {}
+    if POOL_START in text:
+        text = _between(text, POOL_START, POOL_END, pool_claims_table(pool) if pool else "(no victim study shipped)")
+    if BASELINES_START in text:
+        b = pool.get("baselines")
+        text = _between(text, BASELINES_START, BASELINES_END, baselines_table_md(b) if b else "(no baselines shipped)")
     return _between(text, STRESS_START, STRESS_END, stress_table(load_stress()))
 
 

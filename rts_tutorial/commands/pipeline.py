@@ -26,7 +26,7 @@ from rts_tutorial.commands.specs import (
 from rts_tutorial.errors import RTSInputError, bad_value
 
 __all__ = ["run_train_victim", "run_select_checkpoints", "run_ship_victims", "run_train_pool", "run_ship_pool"]
-__all__ += ["run_seal_data", "run_train_defenders", "run_train_baselines"]
+__all__ += ["run_seal_data", "run_train_defenders", "run_train_baselines", "shipped_victims"]
 
 
 def run_train_victim(c: TrainVictimCommand) -> int:
@@ -135,7 +135,7 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
     from rts_tutorial.defence.store import defender_stem
     from rts_tutorial.defence.training import train_defenders
 
-    cfg, agents = c.defender, _shipped_victims(c.agents)
+    cfg, agents = c.defender, shipped_victims(c.agents)
     if c.out is not None:
         check_writable_dir(c.out, "out")
     if not c.overwrite:
@@ -153,10 +153,11 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
     return 0
 
 
-def _shipped_victims(agents: tuple[str, ...] | None) -> tuple[str, ...]:
-    """``agents`` (default: ``early`` and ``late``), refused (naming ``agents``) unless every one is shipped.
+def shipped_victims(agents: tuple[str, ...] | None, name: str = "agents") -> tuple[str, ...]:
+    """``agents`` (default: ``early`` and ``late``), refused (naming ``name``) unless every one is shipped.
 
     :param agents: what the user asked for.
+    :param name: the parameter they were given as.
     """
     from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
     from rts_tutorial.victim.store import POISONED_AGENTS
@@ -165,7 +166,7 @@ def _shipped_victims(agents: tuple[str, ...] | None) -> tuple[str, ...]:
     shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
     missing = [a for a in agents if a not in shipped]  # a pool run not yet shipped fails before any work
     if missing:
-        raise bad_value("agents", ",".join(missing), f"shipped poisoned victims, a subset of {shipped}")
+        raise bad_value(name, ",".join(missing), f"shipped poisoned victims, a subset of {shipped}")
     return tuple(agents)
 
 
@@ -179,7 +180,7 @@ def run_train_baselines(c: TrainBaselinesCommand) -> int:
     from rts_tutorial.defence.store import check_shipped, defender_stem
     from rts_tutorial.defence.training import train_baselines
 
-    b, agents = c.baselines, _shipped_victims(c.agents)
+    b, agents = c.baselines, shipped_victims(c.agents)
     if c.out is not None:
         check_writable_dir(c.out, "out")
     for agent in agents:

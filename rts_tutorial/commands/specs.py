@@ -154,7 +154,7 @@ SEAL = Spec(
 )
 
 
-def _agents_arg(text: str) -> tuple[str, ...]:
+def agents_arg(text: str) -> tuple[str, ...]:
     """An argparse type: a comma-separated subset of the poisoned victims (``early``, ``late``, pool runs).
 
     :param text: what the user typed.
@@ -187,7 +187,7 @@ TRAIN_DEFENDERS = Spec(
     "collect clean data and train single/dual defenders",
     TrainDefendersCommand,
     (
-        Group(TrainDefendersCommand, ("agents",), args={"agents": Arg(type=_agents_arg)}),
+        Group(TrainDefendersCommand, ("agents",), args={"agents": Arg(type=agents_arg)}),
         Group(
             DefenderConfig,
             ("recipes", "model_seeds", "n_transitions", "calibration_transitions", "noise_prob", "data_seed", "epochs"),
@@ -223,7 +223,7 @@ TRAIN_BASELINES = Spec(
     "fit the linear (ridge) and ensemble baseline defenders on each victim's clean data",
     TrainBaselinesCommand,
     (
-        Group(TrainBaselinesCommand, ("agents",), args={"agents": Arg(type=_agents_arg)}),
+        Group(TrainBaselinesCommand, ("agents",), args={"agents": Arg(type=agents_arg)}),
         Group(
             BaselineConfig,
             ("members", "recipes", "floor_quantile"),

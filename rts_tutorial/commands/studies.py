@@ -48,18 +48,23 @@ def run_reproduce(c: ReproduceCommand) -> int:
 
 
 def run_ablate(c: AblateCommand) -> int:
-    """``ablate``: the threshold and lambda sweeps.
+    """``ablate``: the threshold and lambda sweeps, and the recipe factorial.
 
     :param c: the command's options.
     """
     from rts_tutorial.experiments.ablate import ablate
 
     check_writable_dir(c.out, "out")
-    r = ablate(c.out, c.ablate, ship=c.ship)
-    print(
-        f"wrote {c.out}/ablation.json ({len(r['thresholds'])} threshold rows, {len(r['lambda'])} lambda rows) "
-        f"in {r['config']['wall_s']} s"
-    )
+    if "factorial" in c.ablate.studies:
+        from rts_tutorial.commands.pipeline import shipped_victims
+
+        shipped_victims(c.ablate.factorial_victims, "factorial_victims")
+        if c.quick and c.ship:
+            raise bad_value("ship", True, "no `ship` with `quick`: the factorial's smoke run is not its design")
+    r = ablate(c.out, c.ablate, ship=c.ship, quick=c.quick)
+    done = [f"{len(r['thresholds'])} threshold rows, {len(r['lambda'])} lambda rows" if "thresholds" in r else ""]
+    done += [f"{len(r['factorial']['points'])} factorial points" if "factorial" in r else ""]
+    print(f"wrote {c.out}: {'; '.join(d for d in done if d)}")
     return 0
 
 

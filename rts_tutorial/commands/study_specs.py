@@ -11,10 +11,17 @@ from pathlib import Path
 from rts_tutorial import paper
 from rts_tutorial.attack.schedule import AttackSchedule
 from rts_tutorial.commands.generate import Arg, Group, Spec
-from rts_tutorial.commands.options import int_at_least, int_list, number_in, operating_point_arg
-from rts_tutorial.commands.specs import EPISODES_2, PATH, lazy
+from rts_tutorial.commands.options import int_at_least, int_list, number_in, operating_point_arg, subset_of
+from rts_tutorial.commands.specs import EPISODES_2, PATH, agents_arg, lazy
 from rts_tutorial.config import RECIPES, RECOVERY_RULES
-from rts_tutorial.experiment_config import DEFENDERS, AblateConfig, EvaluateConfig, ReproduceConfig, StressConfig
+from rts_tutorial.experiment_config import (
+    ABLATE_STUDIES,
+    DEFENDERS,
+    AblateConfig,
+    EvaluateConfig,
+    ReproduceConfig,
+    StressConfig,
+)
 from rts_tutorial.fields import default_of, option
 
 __all__ = ["AttackOptions", "EvaluateCommand", "ReproduceCommand", "AblateCommand", "StressCommand"]
@@ -148,25 +155,36 @@ REPRODUCE = Spec(
 
 @dataclass
 class AblateCommand:
-    """``ablate``: the threshold and lambda sweeps."""
+    """``ablate``: the threshold and lambda sweeps, and the recipe factorial."""
 
-    out: Path = option(Path("ablate_out"), "output directory (ablation.json, ablation_thresholds.csv)")
+    out: Path = option(Path("ablate_out"), "output directory (ablation.json, ablation_thresholds.csv, factorial.json)")
     ablate: AblateConfig = field(default_factory=AblateConfig)
-    ship: bool = option(False, "also copy the results into data/ablation/ (hash-listed)")
+    quick: bool = option(
+        False, "only the factorial's smoke run: one victim, one seed, 10K transitions, 5 epochs (a few minutes)"
+    )
+    ship: bool = option(False, "also copy the results into data/ablation/ and data/factorial/ (hash-listed)")
 
 
 ABLATE = Spec(
     "ablate",
-    "threshold and lambda sweeps (about 15 minutes on 2 cores)",
+    "threshold and lambda sweeps (about 15 minutes on 2 cores), the recipe factorial (about 45)",
     AblateCommand,
     (
         Group(AblateCommand, ("out",), args={"out": PATH}),
         Group(
             AblateConfig,
             into="ablate",
-            args={"episodes": EPISODES_2, "seed": Arg(type=int_at_least(0)), "workers": _WORKERS},
+            args={
+                "episodes": EPISODES_2,
+                "seed": Arg(type=int_at_least(0)),
+                "workers": _WORKERS,
+                "studies": Arg(type=subset_of(ABLATE_STUDIES)),
+                "factorial_victims": Arg(type=agents_arg),
+                "factorial_seeds": Arg(type=int_list(0, distinct=True)),
+                "factorial_episodes": Arg(type=int_at_least(1)),
+            },
         ),
-        Group(AblateCommand, ("ship",)),
+        Group(AblateCommand, ("quick", "ship")),
     ),
 )
 

@@ -160,11 +160,13 @@ class EnsembleModel:
         return self.spread(s, a)[0]
 
     def scale(self, disagreement: np.ndarray) -> np.ndarray:
-        """The factor the threshold is multiplied by: ``max(disagreement, floor)`` (``inf`` where not finite).
+        """The factor the threshold is multiplied by: ``max(disagreement, floor)``; the floor (the strictest
+        threshold) where the disagreement is not finite, so that a broken prediction never loosens the test.
 
         :param disagreement: :meth:`spread`'s second value.
         """
-        return np.where(np.isfinite(disagreement), np.maximum(disagreement, self.floor), np.inf)
+        finite = np.isfinite(disagreement)
+        return np.where(finite, np.maximum(np.where(finite, disagreement, 0.0), self.floor), self.floor)
 
 
 def ensemble_scores(model: EnsembleModel, s: np.ndarray, a: np.ndarray, s2: np.ndarray) -> np.ndarray:

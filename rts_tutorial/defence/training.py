@@ -23,7 +23,7 @@ from rts_tutorial.errors import bad_value
 from rts_tutorial.experiment_config import BaselineConfig
 from rts_tutorial.policy import Policy
 
-__all__ = ["collect_defender_data", "train_defenders", "train_baselines"]
+__all__ = ["collect_defender_data", "collect_job", "train_defenders", "train_baselines"]
 
 
 def _train_command(agents: tuple[str, ...], cfg: DefenderConfig) -> str:
@@ -53,7 +53,7 @@ def collect_defender_data(policy: Policy, cfg: DefenderConfig, progress: bool = 
     return {"train": train, "held_out": held, "calibration": calibration}
 
 
-def _collect_job(job: tuple[str, DefenderConfig]) -> dict[str, Transitions]:
+def collect_job(job: tuple[str, DefenderConfig]) -> dict[str, Transitions]:
     """One victim's clean data (a job of :func:`~rts_tutorial.executors.map_ordered`).
 
     :param job: ``(agent, config)``.
@@ -134,7 +134,7 @@ def train_defenders(
     cfg = config or DefenderConfig()
     agents = tuple(agents)
     fan = {"workers": workers, "executor": executor, "progress": progress}
-    data = dict(zip(agents, map_ordered(_collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)))
+    data = dict(zip(agents, map_ordered(collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)))
     jobs = [
         (agent, recipe, objective, seed, cfg, data[agent])
         for agent in agents
@@ -196,7 +196,7 @@ def train_baselines(
             if {k: m.get("data", {}).get(k) for k in how} != how:
                 raise bad_value("agents", agent, f"victims whose defenders were trained on the default data {how}")
     fan = {"workers": workers, "executor": executor, "progress": progress}
-    data = map_ordered(_collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)
+    data = map_ordered(collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)
     command = _baselines_command(agents, bcfg)
     written = []
     for agent, d in zip(agents, data):

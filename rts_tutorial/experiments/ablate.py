@@ -28,19 +28,12 @@ from rts_tutorial.config import OBJECTIVES, RECIPES, DefenderConfig, dynamics_re
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import AblateConfig
 from rts_tutorial.experiments.cells import Cell, run_cells, select
+from rts_tutorial.experiments.factorial import run_factorial
 from rts_tutorial.numerics import numerics
 from rts_tutorial.victim.store import POISONED_AGENTS
 
-__all__ = [
-    "THRESHOLDS",
-    "LAMBDAS",
-    "ATTACKERS",
-    "threshold_sweep",
-    "lambda_sweep",
-    "ablate",
-    "load_ablation",
-    "write_ablation_report",
-]
+__all__ = ["THRESHOLDS", "LAMBDAS", "ATTACKERS", "threshold_sweep", "lambda_sweep", "ablate", "load_ablation"]
+__all__ += ["write_ablation_report"]
 
 #: Squared-L2 thresholds of the sweep (log-spaced; 110 is the paper's).
 THRESHOLDS: tuple[float, ...] = (1.0, 3.0, 10.0, 30.0, 110.0, 300.0, 1000.0, 3000.0, 10000.0)
@@ -182,17 +175,24 @@ def lambda_sweep(episodes: int, seed: int, workers: int, model_seeds: tuple[int,
     return rows
 
 
-def ablate(out: Path, config: AblateConfig | None = None, *, ship: bool = False) -> dict[str, Any]:
-    """Run both sweeps; write ``ablation.json`` and ``ablation_thresholds.csv`` into ``out`` (and ship them).
+def ablate(out: Path, config: AblateConfig | None = None, *, ship: bool = False, quick: bool = False) -> dict:
+    """Run the studies: the sweeps write ``ablation.json`` and ``ablation_thresholds.csv``, the factorial
+    ``factorial.json`` and its figure, into ``out`` (and ship them). Returns the sweeps' result.
 
     :param out: the output directory.
-    :param config: episodes per cell, the run's seed, worker processes (default: :class:`AblateConfig`).
+    :param config: episodes per cell, the run's seed, worker processes, studies (default: :class:`AblateConfig`).
     :param ship: also copy the results into ``data/ablation/`` (hash-listed).
+    :param quick: the factorial's smoke run only (:func:`~rts_tutorial.experiments.factorial.run_factorial`).
     """
     cfg = config or AblateConfig()
     episodes, seed, workers = cfg.episodes, cfg.seed, cfg.workers
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    done: dict[str, Any] = {}
+    if "factorial" in cfg.studies:
+        done["factorial"] = run_factorial(out, cfg, quick=quick, ship=ship)
+    if "sweeps" not in cfg.studies or quick:  # the smoke run is the factorial's only
+        return done
     t0 = time.time()
     rows = threshold_sweep(episodes, seed, workers)
     lam = lambda_sweep(episodes, seed, workers)
@@ -221,7 +221,7 @@ def ablate(out: Path, config: AblateConfig | None = None, *, ship: bool = False)
         ship_outputs(
             out, ["ablation.json", "ablation_thresholds.csv"], Path("ablation"), result["config"]["command"], seed
         )
-    return result
+    return {**result, **done}
 
 
 def write_ablation_report(result: dict[str, Any], out: Path) -> Path:

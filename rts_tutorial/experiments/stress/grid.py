@@ -14,6 +14,7 @@ from typing import Any
 
 from rts_tutorial.attack import NamedAttack, named_attack
 from rts_tutorial.config import DefenderConfig, default_of
+from rts_tutorial.defence.baselines import BASELINE_DEFENDERS
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import StressConfig
 
@@ -43,15 +44,18 @@ CONDITION_SETS: dict[str, tuple[tuple[str, str], ...]] = {
     "dual": DUAL,
     "undefended": (("none", "paper"),),
     "resync": (("dual", "resync"),),
+    "baselines": tuple((b, "paper") for b in BASELINE_DEFENDERS),
 }
 
 
 def condition_name(objective: str, recovery: str) -> str:
-    """``undefended``, or ``<objective>/<recovery>`` (e.g. ``dual/resync``).
+    """``undefended``, ``<objective>/<recovery>`` (e.g. ``dual/resync``), or a baseline's name.
 
-    :param objective: ``none``, ``single`` or ``dual``.
+    :param objective: ``none``, ``single``, ``dual`` or a baseline (``box-hold`` ...).
     :param recovery: ``paper`` or ``resync``.
     """
+    if objective in BASELINE_DEFENDERS:
+        return objective
     return "undefended" if objective == "none" else f"{objective}/{recovery}"
 
 
@@ -159,6 +163,14 @@ GRID: tuple[Block, ...] = (
         # the hijacker is never flagged, so it does not depend on the operating point: the default only
         + (Row("hijack", "hijack", (("step", "cfg.one_shot_step"),)),)
         + (Row("hijack_nudge", "hijack_nudge", _SHOT, (("defended", "default"),)),),
+    ),
+    # the baseline defenders (each at its calibrated default) under the paper's and the stronger attacks;
+    # an attacker who knows a defender tunes itself to the dual RTS defender it expects
+    Block(
+        "baselines",
+        (*_HEADLINE, Row("burst5", "burst", (("k", 5),)), Row("in_range", "in_range"), Row("replay", "replay"))
+        + (Row("aware_one_shot", "aware_one_shot", _SHOT), Row("relock", "relock", _SHOT)),
+        at=(("baselines", "default"),),
     ),
     Block(
         "windows",

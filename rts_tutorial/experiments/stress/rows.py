@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.attack import Trigger
+from rts_tutorial.config import OBJECTIVES
 from rts_tutorial.experiments.cells import Cell, cached_defender, split_episodes
 from rts_tutorial.experiments.pooling import Pool
 from rts_tutorial.experiments.stress.grid import AGENT, RECIPE, Point, condition_name
@@ -18,12 +19,12 @@ __all__ = ["point_cells", "row", "row_of", "rows_of"]
 def _trigger(point: Point, objective: str, model_seed: int) -> Trigger:
     """The trigger of ``point`` against the defender of ``objective`` and ``model_seed``.
 
-    An attacker who knows the defender knows the one it expects: the cell's own, or for an
-    undefended cell the dual-objective defender of that model seed.
+    An attacker who knows the defender knows the one it expects: the cell's own RTS defender, or for
+    an undefended or baseline cell the dual-objective defender of that model seed.
     """
     if point.attack.aware is None:
         return point.attack.against(0.0, None)
-    known = cached_defender(AGENT, "dual" if objective == "none" else objective, model_seed, None, RECIPE)
+    known = cached_defender(AGENT, objective if objective in OBJECTIVES else "dual", model_seed, None, RECIPE)
     return point.attack.against(known.threshold_at(point.operating_point), known.box)
 
 

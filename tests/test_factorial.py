@@ -1,0 +1,77 @@
+"""The recipe factorial: its design is the 2^4 between the two recipes, and its effects and trend
+recover what synthetic points were built to show."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rts_tutorial.config import RECIPES
+from rts_tutorial.experiments.factorial import FACTORS, combinations, error_trend, factor_effects, factorial_jobs
+
+
+def test_the_design_spans_the_two_recipes():
+    combos = combinations()
+    assert len(combos) == 16 and len({tuple(c.values()) for c in combos}) == 16
+    assert combos[0] == RECIPES["paper"] and combos[-1] == RECIPES["modern"]
+    assert len(factorial_jobs(["late", "poisoned_s2"], [0, 1, 2])) == 96
+
+
+def _rows(effect_of: dict[str, float], noise: float = 0.01, slope: float = 0.0) -> list[dict]:
+    """Points whose dual - single is the sum of each factor's effect at its modern level (+ noise)."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for victim in ("late", "poisoned_s2"):
+        for combo in combinations():
+            for seed in range(3):
+                error = rng.uniform(0.1, 1.0)
+                value = sum(e for f, e in effect_of.items() if combo[f] == FACTORS[f][1]) + slope * error
+                single = 1000.0 + rng.normal(0, 50.0, 4)
+                dual = single + 1000.0 * (value + rng.normal(0, noise, 4))  # clean mean 1000: retention points
+                rows.append(
+                    {
+                        "victim": victim,
+                        **combo,
+                        "model_seed": seed,
+                        "clean_mean": 1000.0,
+                        "single": {"state_l2": error, "action_l2": error, "returns": list(single)},
+                        "dual": {"returns": list(dual)},
+                        "dual_minus_single": float(np.mean(dual - single) / 1000.0),
+                    }
+                )
+    return rows
+
+
+def test_factor_effects_name_the_factor_that_was_built_in():
+    out = factor_effects(_rows({"normalize": -0.4}), n_boot=300)
+    assert out["explaining"] == ["normalize"] and out["effects"]["normalize"]["verdict"] == "lowers it"
+    assert out["effects"]["normalize"]["mean"] == pytest.approx(-0.4, abs=0.02)
+    assert out["effects"]["lr"]["verdict"] == "no effect shown"
+
+
+def test_no_factor_alone_when_there_is_none():
+    out = factor_effects(_rows({}), n_boot=300)
+    assert out["explaining"] == [] and out["conclusion"] == "no factor alone explains the difference"
+
+
+def test_the_error_trend_recovers_its_slope():
+    out = error_trend(_rows({}, slope=0.8), n_boot=300)
+    assert out["slope"] == pytest.approx(0.8, abs=0.05) and out["slope_ci95"][0] < 0.8 < out["slope_ci95"][1]
+    assert out["points"] == 96
+
+
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["ablate", "--studies", "factorial,nope"], "--studies"),
+        (["ablate", "--factorial-victims", "poisoned_s9"], "--factorial-victims"),
+        (["ablate", "--factorial-seeds", "0,0"], "--factorial-seeds"),
+        (["ablate", "--factorial-episodes", "0"], "--factorial-episodes"),
+        (["ablate", "--quick", "--ship"], "--ship"),
+    ],
+)
+def test_ablate_refuses_bad_factorial_input(argv, flag, capsys, tmp_path):
+    from rts_tutorial.cli import main
+
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    assert flag in capsys.readouterr().err
