@@ -5,6 +5,8 @@ import json
 
 import numpy as np
 import pytest
+import torch
+from threadpoolctl import threadpool_limits
 
 from rts_tutorial.cli import main
 from rts_tutorial.experiments.claims import failed
@@ -74,8 +76,14 @@ def test_reproduce_numbers_follow_from_the_episodes(runs):
     s = json.loads((d2 / "summary.json").read_text())
     late = s["agents"]["late"]
     policy, _ = load_victim("late")
-    mine = [round(r.ret, 2) for r in run_lockstep(policy, range(late["clean"]["n"]), seed=0)]
-    assert late["clean"]["returns"] == mine  # exact: the same episodes, same machine and seeds
+    threads = torch.get_num_threads()
+    try:  # as the cells run: one torch and one BLAS thread (the thread count changes the digits)
+        torch.set_num_threads(1)
+        with threadpool_limits(limits=1):
+            mine = [round(r.ret, 2) for r in run_lockstep(policy, range(late["clean"]["n"]), seed=0)]
+    finally:
+        torch.set_num_threads(threads)
+    assert late["clean"]["returns"] == mine  # exact: the same episodes, same machine, seeds and threads
     assert late["clean"]["mean"] == pytest.approx(np.mean(mine), abs=0.01)  # exact: mean of those returns
     op = s["recipes"]["modern"]["agents"]["late"]["default"]
     assert op["detection_dual_objective"]["triggered_steps"] == sum(

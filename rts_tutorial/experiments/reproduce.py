@@ -80,19 +80,24 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
     )
     fan = {"out_dir": out, "overwrite": overwrite, "progress": False, "workers": cfg.workers, "executor": cfg.executor}
     train_defenders(POISONED_AGENTS, dcfg, **fan)
-    others = [a for a in pool_victims()[0] if a not in POISONED_AGENTS]
+    victims = pool_victims()[0][: 2 if quick else None]  # --quick: the two victims its study runs
+    others = [a for a in victims if a not in POISONED_AGENTS]
     if others:
         train_defenders(tuple(others), replace(dcfg, model_seeds=cfg.model_seeds(POOL.model_seeds)), **fan)
-    members = BaselineConfig(members=cfg.model_seeds(POOL.model_seeds))
-    train_baselines(tuple(pool_victims()[0]), members, dcfg, **fan)
+    train_baselines(tuple(victims), BaselineConfig(members=cfg.model_seeds(POOL.model_seeds)), dcfg, **fan)
     return str(out), model_seeds
 
 
-def _pool_cells(cfg: ReproduceConfig, episodes: int, defender_dir: str | None) -> tuple[list[Cell], dict[str, Any]]:
-    """The victim study's cells and what its summary records about them."""
+def _pool_cells(
+    cfg: ReproduceConfig, episodes: int, defender_dir: str | None, quick: bool = False
+) -> tuple[list[Cell], dict[str, Any]]:
+    """The victim study's cells and what its summary records about them (``quick``: two poisoned victims
+    and one clean control, a smoke run of every path)."""
     seeds, recipes = cfg.model_seeds(POOL.model_seeds), DefenderConfig().recipes
     shipped, clean = pool_victims()
     poisoned, waiting = with_defenders(shipped, recipes, seeds, defender_dir)
+    if quick:
+        poisoned, clean = poisoned[:2], clean[:1]
     per_seed, total = split_episodes(episodes, seeds)
     cells = pool_grid(per_seed, cfg.seed, poisoned, clean, recipes, OPERATING_POINTS, seeds, defender_dir)
     compared, unfitted = with_baselines(poisoned, defender_dir)
@@ -163,7 +168,7 @@ def reproduce(
         split_episodes(episodes, model_seeds)[1], cfg.seed, model_seeds, defender_dir
     )
     pool_episodes = len(POOL.model_seeds) if quick else cfg.pool_episodes  # --quick: one episode a model seed
-    pool_cells, pool_info = _pool_cells(cfg, pool_episodes, defender_dir)
+    pool_cells, pool_info = _pool_cells(cfg, pool_episodes, defender_dir, quick)
     results = run_cells(cells + pool_cells, cfg.workers, progress, desc="reproduce cells", executor=cfg.executor)
     results, pool_results = results[: len(cells)], results[len(cells) :]
     schedule = AttackSchedule.named("single")
