@@ -116,9 +116,8 @@ def _lambda_point(args: tuple[str, float, int]) -> dict[str, Any]:
     """Train one dual model (recipe, lambda, seed) on the shared data; measure it; run two-step episodes."""
     import torch
 
-    from rts_tutorial.defence.rts import ObservationBox
-    from rts_tutorial.defence.store import build_defender
-    from rts_tutorial.lockstep import Defence, run_lockstep
+    from rts_tutorial.defence.store import DefenderBundle, build_defender
+    from rts_tutorial.lockstep import run_lockstep
 
     torch.set_num_threads(1)
     recipe, lam, seed = args
@@ -126,12 +125,7 @@ def _lambda_point(args: tuple[str, float, int]) -> dict[str, Any]:
     objective = "single" if lam == 0 else "dual"
     dyn = dynamics_recipe(recipe, objective=objective, lam=lam if lam else 1.0, seed=seed, epochs=cfg.epochs)
     model, fields = build_defender(policy, d["train"], d["held_out"], d["calibration"], dyn, cfg)
-    defence = Defence(
-        model,
-        fields["threshold"],
-        ObservationBox(np.asarray(fields["box_low"]), np.asarray(fields["box_high"])),
-        np.asarray(fields["initial_state"]),
-    )
+    defence = DefenderBundle(model, fields).defence()  # the default rule, as a shipped defender
     rets = [
         r.ret
         for r in run_lockstep(

@@ -67,8 +67,7 @@ def factorial_point(
     import torch
 
     from rts_tutorial.attack import AttackSchedule, paper_trigger
-    from rts_tutorial.defence.rts import Defence, ObservationBox
-    from rts_tutorial.defence.store import build_defender
+    from rts_tutorial.defence.store import DefenderBundle, build_defender
     from rts_tutorial.lockstep import run_lockstep
     from rts_tutorial.victim.store import load_victim
 
@@ -80,8 +79,7 @@ def factorial_point(
     for objective in ("single", "dual"):
         dyn = DynamicsConfig(objective=objective, seed=model_seed, epochs=cfg.epochs, **combo)
         model, f = build_defender(policy, data["train"], data["held_out"], data["calibration"], dyn, cfg)
-        box = ObservationBox(np.asarray(f["box_low"]), np.asarray(f["box_high"]))
-        d = Defence(model, f["threshold"], box, np.asarray(f["initial_state"]))
+        d = DefenderBundle(model, f).defence()  # the default rule, as a shipped defender
         two = run_lockstep(policy, range(episodes), seed, paper_trigger(), AttackSchedule.named("two-step"), d)
         e = f["model_error_heldout"]
         row[objective] = {
