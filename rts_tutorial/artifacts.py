@@ -198,14 +198,15 @@ def seal_data(data_dir: Path | None = None) -> Path:
         ("defenders/*/*.json", "rts_defender"),
     ):
         for js in sorted(root.glob(pattern)):
-            _, manifest = load_weights(js.with_suffix(""), kind)
+            is_ensemble = kind == "rts_defender" and js.parent.name == "ensemble"  # the ensemble baselines
+            _, manifest = load_weights(js.with_suffix(""), "ensemble_defender" if is_ensemble else kind)
             files += [js, js.with_suffix(".pt")]
             for name, digest in manifest.get("pool", {}).get("tables", {}).items():  # a pool member's tables
                 path = js.parent / name
                 if not is_plain_name(name) or not path.is_file() or sha256_file(path) != digest:
                     raise ArtifactError(f"{path} is missing or does not match {js}")
                 files.append(path)
-    for pattern in ("results/*", "ablation/*"):  # outputs of reproduce --ship / ablate --ship
+    for pattern in ("results/*", "ablation/*", "factorial/*", "stress/*"):  # outputs of the --ship commands
         for path in sorted(root.glob(pattern)):
             if path.suffix == ".json":
                 read_json(path)

@@ -85,7 +85,9 @@ class EvaluateConfig:
     seed: int = option(0, "the run's seed")
     env_id: str = option(DEFAULT_ENV_ID, "Gymnasium id of the task (the victim's own)")
     data_dir: Path | None = option(None, "the data directory (default: the package's data/)")
-    defender: str = option("none", "RTS defender between the attacked observation and the agent")
+    defender: str = option(
+        "none", "the defender between the attacked observation and the agent: RTS (single, dual) or a baseline"
+    )
     recipe: str = option("modern", "the defender's dynamics recipe")
     model_seed: int = option(0, "which shipped defender seed")
     operating_point: Any = option(
@@ -142,6 +144,10 @@ class AblateConfig:
         check_ints(self, ("seed",), 0)
         if not self.studies or any(st not in ABLATE_STUDIES for st in self.studies):
             raise bad_value("studies", list(self.studies), f"names from {list(ABLATE_STUDIES)}")
+        if not self.factorial_victims or len(set(self.factorial_victims)) != len(self.factorial_victims):
+            raise bad_value("factorial_victims", list(self.factorial_victims), "one or more distinct victims")
+        if not self.factorial_seeds or len(set(self.factorial_seeds)) != len(self.factorial_seeds):
+            raise bad_value("factorial_seeds", list(self.factorial_seeds), "one or more distinct model seeds")
 
 
 @dataclass
@@ -237,6 +243,7 @@ class BaselineConfig:
     floor_quantile: float = option(
         0.01, "the ensemble's disagreement floor: this quantile of it on the calibration data"
     )
+    ceiling_quantile: float = option(0.999, "its ceiling: this quantile of it on the calibration data")
 
     def __post_init__(self) -> None:
         if len(set(self.members)) != len(self.members) or len(self.members) < 2:
@@ -245,5 +252,7 @@ class BaselineConfig:
             raise bad_value("recipes", list(self.recipes), f"names from {sorted(RECIPES)}")
         if not 0.0 <= self.floor_quantile < 1.0:
             raise bad_value("floor_quantile", self.floor_quantile, "a quantile in [0, 1)")
+        if not self.floor_quantile < self.ceiling_quantile <= 1.0:
+            raise bad_value("ceiling_quantile", self.ceiling_quantile, f"a quantile in ({self.floor_quantile}, 1]")
         if not self.ridge_alphas or any(not a > 0 for a in self.ridge_alphas):
             raise bad_value("ridge_alphas", list(self.ridge_alphas), "one or more penalties > 0")

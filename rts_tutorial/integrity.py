@@ -111,13 +111,13 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     },
     "ensemble_defender": {
         "type": "object",
-        "required": ["file", "sha256", "kind", "members", "floor", "threshold", "thresholds", "box_low", "box_high"],
+        "required": ["file", "sha256", "kind", "members", "floor", "ceiling", "threshold", "thresholds", "box_low"],
         "properties": {
             "file": {"type": "string"},
             "sha256": _HEX64,
             "kind": {"const": "ensemble_defender"},
             "members": {"type": "array", "minItems": 2, "items": {"type": "object", "required": ["seed", "sha256"]}},
-            **dict.fromkeys(("floor", "threshold"), _POS),
+            **dict.fromkeys(("floor", "ceiling", "threshold"), _POS),
             "thresholds": {"type": "object", "additionalProperties": _POS},
             **dict.fromkeys(("box_low", "box_high", "initial_state"), _NUMS),
         },

@@ -185,6 +185,12 @@ def test_the_box_baselines_use_the_victims_rts_box(name):
         (["train-baselines", "--agents", "late", "--members", "0,9"], "--members"),
         (["train-baselines", "--agents", "late", "--floor-quantile", "1"], "--floor-quantile"),
         (["train-baselines", "--agents", "poisoned_s9"], "--agents"),
+        (["train-baselines", "--agents", "late", "--ceiling-quantile", "0"], "--ceiling-quantile"),
+        (["evaluate", "--agent", "late", "--defender", "box-hold", "--model-seed", "3"], "--model-seed"),
+        (["evaluate", "--agent", "late", "--defender", "linear", "--recipe", "paper"], "--recipe"),
+        (["evaluate", "--agent", "late", "--defender", "box-extrapolate", "--recovery", "resync"], "--recovery"),
+        (["evaluate", "--agent", "late", "--defender", "ensemble", "--recovery", "resync"], "--recovery"),
+        (["ablate", "--quick", "--studies", "sweeps", "--out", "/tmp/never_written"], "--quick"),
     ],
 )
 def test_baseline_commands_refuse_bad_input(argv, flag, capsys):
@@ -258,5 +264,64 @@ def test_rts_beats_box_hold_is_inconclusive_when_the_data_do_not_decide():
 
 
 def test_a_non_finite_disagreement_makes_the_ensemble_strictest_not_blind():
-    model = EnsembleModel([_Shifted(0.0), _Shifted(np.inf)], floor=0.25)
-    np.testing.assert_array_equal(model.scale(np.array([np.nan, np.inf, 4.0])), [0.25, 0.25, 4.0])
+    model = EnsembleModel([_Shifted(0.0), _Shifted(np.inf)], floor=0.25, ceiling=2.0)
+    np.testing.assert_array_equal(model.scale(np.array([np.nan, np.inf, 1.0, 4.0])), [0.25, 0.25, 1.0, 2.0])
+    screen = Defence(model, 1.0, BOX, np.zeros(11), screen_class=EnsembleScreen).screen()
+    screen.start(np.zeros((1, 11)))
+    decision = screen.step(np.full((1, 11), 0.2), np.zeros((1, 3)))  # squared distance 0.44 > 1.0 * 0.25
+    assert decision.flagged[0] and np.all(np.isfinite(decision.acted))
+
+
+def test_the_ensembles_ceiling_caps_how_far_an_attacker_can_widen_it():
+    model = EnsembleModel([_Shifted(-5.0), _Shifted(5.0)], floor=1e-3, ceiling=2.0)  # disagreement 275
+    screen = Defence(model, 3.0, BOX, np.zeros(11), screen_class=EnsembleScreen).screen()
+    screen.start(np.zeros((1, 11)))
+    screen.predict(np.zeros((1, 3)))
+    np.testing.assert_allclose(screen.row_threshold(), [6.0])
+
+
+def test_box_extrapolate_never_walks_its_stand_in_out_of_the_box():
+    acted = _acted(box_extrapolate(BOX, np.zeros(11), 3), dict.fromkeys(range(3, 400), OUT), steps=400)
+    assert all(BOX.contains(a) for a in acted)
+
+
+@pytest.mark.parametrize("kind", ["ensemble", "linear"])
+def test_lockstep_matches_the_wrapper_for_the_model_baselines(exact_pair, kind):
+    from rts_tutorial.defence import DynamicsModel
+
+    pol, _ = exact_pair
+    if kind == "ensemble":
+        model = EnsembleModel([_Shifted(-0.05), _Shifted(0.05)], floor=1e-3, ceiling=1.0)
+        d = Defence(model, 30.0, BOX, np.zeros(11), screen_class=EnsembleScreen)
+    else:
+        d = Defence(DynamicsModel(11, 3, hidden=()), 0.5, BOX, np.zeros(11))
+    schedule = AttackSchedule(period=5, burst=2, offset=3)
+    lock = run_lockstep(pol, range(3), 0, in_range_trigger(), schedule, d, target_action=[-1, -1, -1])
+    seq = run_episodes(
+        pol, 3, 0, trigger=in_range_trigger(), schedule=schedule, wrap=lambda e: RTSDefender.around(e, d)
+    )
+    assert [(r.ret, r.length, r.flagged) for r in lock] == [(r.ret, r.length, r.flagged) for r in seq]
+    assert sum(r.flagged for r in lock) > 0
+
+
+def test_a_shipped_ensemble_is_hash_checked_and_refuses_uncalibrated_points(tmp_path):
+    import json
+    import shutil
+
+    from rts_tutorial.artifacts import DATA_DIR
+    from rts_tutorial.defence.baseline_store import ensemble_stem, load_ensemble
+    from rts_tutorial.errors import ArtifactError
+
+    bundle = load_ensemble("late")
+    assert bundle.model.floor < bundle.model.ceiling and len(bundle.model.members) == 3
+    for point in ("paper", "h=5"):
+        with pytest.raises(RTSInputError, match="operating_point"):
+            bundle.defence(point)
+    copy = tmp_path / "data"
+    shutil.copytree(DATA_DIR, copy)
+    js = ensemble_stem("late", "modern", copy).with_suffix(".json")
+    m = json.loads(js.read_text())
+    m["ceiling"] = 1e12  # an attacker widening the ensemble's threshold
+    js.write_text(json.dumps(m))
+    with pytest.raises(ArtifactError):
+        load_ensemble("late", "modern", copy)

@@ -112,3 +112,11 @@ def test_seal_data_refuses_a_file_that_fails_its_own_manifest(data_copy):
     with pytest.raises(ArtifactError, match="integrity check"):
         seal_data(data_copy)
     assert (data_copy / SUMS_NAME).read_text() == before, "nothing is recorded when a file fails"
+
+
+def test_sealing_the_shipped_data_again_gives_its_hash_list(tmp_path):
+    """seal-data knows every kind of shipped file (victims, defenders, the ensemble baselines, outputs)."""
+    copy = tmp_path / "data"
+    shutil.copytree(DATA_DIR, copy)
+    seal_data(copy)
+    assert (copy / SUMS_NAME).read_text() == (DATA_DIR / SUMS_NAME).read_text()

@@ -15,6 +15,7 @@ from typing import Any
 
 from rts_tutorial import paper
 from rts_tutorial.commands.study_specs import AttackOptions, EvaluateCommand
+from rts_tutorial.defence.baselines import BASELINE_OPTIONS
 from rts_tutorial.errors import bad_value
 from rts_tutorial.experiment_config import EvaluateConfig
 
@@ -67,13 +68,17 @@ def _refuse_unused(c: EvaluateCommand) -> None:
         for name in ("burst", "offset", "repeats", "trigger_mode", "lag"):
             if getattr(a, name) != getattr(plain, name):
                 raise bad_value(name, getattr(a, name), f"no `{name}` without an attack (`attack` single or two-step)")
+    plain_e = EvaluateConfig()
     if e.defender == "none":
         if a.trigger_mode == "hijack":
-            raise bad_value("trigger_mode", "hijack", "a defender to hijack (`defender` single or dual)")
-        plain_e = EvaluateConfig()
+            raise bad_value("trigger_mode", "hijack", "a defender to hijack (`defender` other than none)")
         for name in ("model_seed", "recipe", "operating_point", "recovery", "resync_window"):
             if getattr(e, name) != getattr(plain_e, name):
-                raise bad_value(name, _shown(getattr(e, name)), "a defender as well (`defender` single or dual)")
+                raise bad_value(name, _shown(getattr(e, name)), "a defender as well (`defender` other than none)")
+    if e.defender in BASELINE_OPTIONS:
+        for name in ("model_seed", "recipe", "operating_point", "recovery", "resync_window"):
+            if name not in BASELINE_OPTIONS[e.defender] and getattr(e, name) != getattr(plain_e, name):
+                raise bad_value(name, _shown(getattr(e, name)), f"no `{name}` with the {e.defender} baseline")
 
 
 def _check(c: EvaluateCommand) -> None:

@@ -210,7 +210,7 @@ TRAIN_DEFENDERS = Spec(
 class TrainBaselinesCommand:
     """``train-baselines``: fit the ridge model and calibrate the ensemble of each victim, on its defenders' data."""
 
-    agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: every poisoned one)")
+    agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: early and late)")
     baselines: BaselineConfig = field(default_factory=BaselineConfig)
     out: Path | None = option(None, "data directory (default: the package's data/)")
     overwrite: bool = option(False, "replace shipped baselines")
@@ -226,12 +226,13 @@ TRAIN_BASELINES = Spec(
         Group(TrainBaselinesCommand, ("agents",), args={"agents": Arg(type=agents_arg)}),
         Group(
             BaselineConfig,
-            ("members", "recipes", "floor_quantile"),
+            ("members", "recipes", "floor_quantile", "ceiling_quantile"),
             into="baselines",
             args={
                 "members": Arg(type=int_list(0, distinct=True)),
                 "recipes": Arg(type=subset_of(tuple(RECIPES))),
                 "floor_quantile": Arg(type=number_in(0, 1, open_high=True)),
+                "ceiling_quantile": Arg(type=number_in(0, 1, open_low=True)),
             },
         ),
         Group(TrainBaselinesCommand, ("out", "overwrite", "workers", "executor"), args=_SHIP_ARGS),

@@ -55,6 +55,8 @@ def run_ablate(c: AblateCommand) -> int:
     from rts_tutorial.experiments.ablate import ablate
 
     check_writable_dir(c.out, "out")
+    if c.quick and "factorial" not in c.ablate.studies:
+        raise bad_value("quick", True, "`studies` with factorial: --quick is the factorial's smoke run")
     if "factorial" in c.ablate.studies:
         from rts_tutorial.commands.pipeline import shipped_victims
 

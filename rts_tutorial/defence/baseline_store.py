@@ -110,19 +110,20 @@ def ensemble_fields(
     """
     members = _members(agent, recipe, bcfg.members, data_dir)
     _, u = EnsembleModel([m.model for m in members], 1.0).spread(calibration.s, calibration.a)
-    floor = float(np.quantile(u, bcfg.floor_quantile))
-    scores = ensemble_scores(
-        EnsembleModel([m.model for m in members], floor), calibration.s, calibration.a, calibration.s2
-    )
+    floor, ceiling = (float(np.quantile(u, q)) for q in (bcfg.floor_quantile, bcfg.ceiling_quantile))
+    model = EnsembleModel([m.model for m in members], floor, ceiling)
+    scores = ensemble_scores(model, calibration.s, calibration.a, calibration.s2)
     thresholds = calibrate_rules(scores, cfg.rates)
     first = members[0].manifest
-    return {"floor": torch.tensor([floor], dtype=torch.float64)}, {
+    return {"floor": torch.tensor([floor, ceiling], dtype=torch.float64)}, {
         "kind": "ensemble_defender",
         "agent": agent,
         "recipe": recipe,
         "members": [{"seed": s, "sha256": m.manifest["sha256"]} for s, m in zip(bcfg.members, members)],
         "floor": floor,
         "floor_quantile": bcfg.floor_quantile,
+        "ceiling": ceiling,
+        "ceiling_quantile": bcfg.ceiling_quantile,
         "default_rule": cfg.default_rule,
         "threshold": thresholds[cfg.default_rule],
         "thresholds": thresholds,
@@ -195,7 +196,8 @@ def load_ensemble(agent: str, recipe: str = "modern", data_dir: Path | None = No
             raise ArtifactError(
                 f"{stem}.json was calibrated with another {recipe} s{spec['seed']} of {agent}; refit it"
             )
-    return EnsembleBundle(EnsembleModel([m.model for m in members], float(manifest["floor"])), manifest)
+    model = EnsembleModel([m.model for m in members], float(manifest["floor"]), float(manifest["ceiling"]))
+    return EnsembleBundle(model, manifest)
 
 
 def _box_defence(name: str, agent: str, data_dir: Path | None, point: OperatingPoint, recovery: Recovery | None):
@@ -244,7 +246,7 @@ def defence_for(
 
 
 def check_defender_shipped(agent: str, defender: str, model_seed: int, data_dir: Path | None, recipe: str) -> None:
-    """Raise a clear error (naming ``defender``, ``model_seed`` or ``recipe``) unless that defender can be built.
+    """Raise a clear error (naming ``defender``; for RTS ``model_seed`` or ``recipe``) unless it is shipped.
 
     Parameters as :func:`defence_for`.
     """
@@ -257,7 +259,8 @@ def check_defender_shipped(agent: str, defender: str, model_seed: int, data_dir:
     try:
         need[0](*need[1])
     except ArtifactError:
-        raise bad_value("defender", defender, f"a shipped baseline: none for {agent} (train-baselines)") from None
+        what = f"{recipe} members" if defender == "ensemble" else "one"
+        raise bad_value("defender", defender, f"a shipped baseline: no {what} for {agent} (train-baselines)") from None
 
 
 def save_baseline(stem: Path, tensors: dict, manifest: dict, data_dir: Path | None, overwrite: bool) -> Path:

@@ -18,8 +18,9 @@ is calibrated by the same rule on the same clean calibration transitions
   along the directions it predicts badly, where its calibrated threshold is wide.
 - ``ensemble`` (:class:`EnsembleModel`, :class:`EnsembleScreen`): the mean prediction of several
   dynamics models; the threshold scales with their disagreement, as model-based RL's ensembles use
-  it for uncertainty. Assumes the members disagree where the model is unsure; an attacker who knows
-  the members perturbs where they agree wrongly, or drives the state where they disagree (a wide threshold).
+  it for uncertainty, clipped to the clean data's range of disagreement. Assumes the members disagree
+  where the model is unsure; an attacker who knows the members perturbs where they agree wrongly, or
+  drives the state where they disagree (a threshold up to the ceiling's).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from rts_tutorial.errors import bad_value
 
 __all__ = [
     "BASELINE_DEFENDERS",
+    "BASELINE_OPTIONS",
     "HoldModel",
     "ExtrapolationScreen",
     "EnsembleModel",
@@ -44,6 +46,15 @@ __all__ = [
 
 #: The baselines by name (``evaluate --defender``, a cell's ``defender``), beside RTS's ``single`` and ``dual``.
 BASELINE_DEFENDERS: tuple[str, ...] = ("box-hold", "box-extrapolate", "linear", "ensemble")
+#: The defender options each baseline uses (``evaluate`` refuses the others: they would do nothing). The box
+#: baselines have no threshold and accept every plausible observation (so no recovery rule changes them);
+#: the ridge model has no seeds; the ensemble uses all its members and the paper's recovery rule only.
+BASELINE_OPTIONS: dict[str, tuple[str, ...]] = {
+    "box-hold": (),
+    "box-extrapolate": (),
+    "linear": ("operating_point", "recovery", "resync_window"),
+    "ensemble": ("recipe", "operating_point"),
+}
 
 
 class HoldModel:
@@ -69,8 +80,9 @@ class ExtrapolationScreen(Screen):
     """Predict by constant velocity: ``p_t = x_{t-1} + (x_{t-1} - x_{t-2})`` from what the agent acted on.
 
     After a flag the agent gets ``p_t``, which becomes ``x_t``, so the extrapolation continues in a
-    straight line from the last two accepted observations until one is accepted again. On the first
-    step after a reset there is one state only, and the prediction holds it.
+    straight line from the last two accepted observations until one is accepted again, clipped to the
+    range box (a long burst never walks the stand-in out of it). On the first step after a reset there
+    is one state only, and the prediction holds it.
     """
 
     def start(self, seen: np.ndarray) -> Decision:
@@ -83,7 +95,9 @@ class ExtrapolationScreen(Screen):
             raise RuntimeError("Screen.predict called before start")
         with np.errstate(over="ignore", invalid="ignore"):
             p = 2.0 * self.x - self._previous
-        return np.where(np.all(np.isfinite(p), axis=-1, keepdims=True), p, self.x)  # never a non-finite stand-in
+        p = np.where(np.all(np.isfinite(p), axis=-1, keepdims=True), p, self.x)  # never a non-finite stand-in
+        box = self.defence.box
+        return p if box is None else np.clip(p, box.low, box.high)  # nor one outside the plausible range
 
     def step(self, seen: np.ndarray, actions: np.ndarray, prediction: np.ndarray | None = None) -> Decision:
         before = self.x.copy() if self.x is not None else None
@@ -129,14 +143,18 @@ class EnsembleModel:
     :param members: models with ``predict(s, a)`` and ``obs_dim`` / ``act_dim`` (at least two).
     :param floor: the smallest disagreement the threshold scales with (so that members that agree
         exactly cannot shrink the threshold to nothing); calibrated on clean data.
+    :param ceiling: the largest (so that an attacker who steers the state where the members disagree
+        cannot widen the threshold without bound); calibrated on clean data.
     """
 
-    def __init__(self, members: Sequence, floor: float) -> None:
+    def __init__(self, members: Sequence, floor: float, ceiling: float = np.inf) -> None:
         if len(members) < 2:
             raise bad_value("members", len(members), "at least two dynamics models")
         if not (np.isfinite(floor) and floor > 0):
             raise bad_value("floor", floor, "a finite disagreement > 0")
-        self.members, self.floor = list(members), float(floor)
+        if not ceiling >= floor:
+            raise bad_value("ceiling", ceiling, f"a disagreement >= the floor {floor}")
+        self.members, self.floor, self.ceiling = list(members), float(floor), float(ceiling)
         self.obs_dim, self.act_dim = int(members[0].obs_dim), int(members[0].act_dim)
 
     def spread(self, s: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -160,13 +178,13 @@ class EnsembleModel:
         return self.spread(s, a)[0]
 
     def scale(self, disagreement: np.ndarray) -> np.ndarray:
-        """The factor the threshold is multiplied by: ``max(disagreement, floor)``; the floor (the strictest
-        threshold) where the disagreement is not finite, so that a broken prediction never loosens the test.
+        """The factor the threshold is multiplied by: the disagreement clipped to ``[floor, ceiling]``; the
+        floor (the strictest threshold) where it is not finite, so that a broken prediction never loosens the test.
 
         :param disagreement: :meth:`spread`'s second value.
         """
         finite = np.isfinite(disagreement)
-        return np.where(finite, np.maximum(np.where(finite, disagreement, 0.0), self.floor), self.floor)
+        return np.where(finite, np.clip(np.where(finite, disagreement, 0.0), self.floor, self.ceiling), self.floor)
 
 
 def ensemble_scores(model: EnsembleModel, s: np.ndarray, a: np.ndarray, s2: np.ndarray) -> np.ndarray:
@@ -185,7 +203,7 @@ def ensemble_scores(model: EnsembleModel, s: np.ndarray, a: np.ndarray, s2: np.n
 
 
 class EnsembleScreen(Screen):
-    """RTS with an ensemble: the distance to the mean prediction against ``h * max(disagreement, floor)``.
+    """RTS with an ensemble: the distance to the mean prediction against ``h * clip(disagreement, floor, ceiling)``.
 
     ``defence.threshold`` is ``h``, a threshold on :func:`ensemble_scores`; the threshold on the
     squared distance of each row is ``h`` times that row's disagreement, so the defender is strict
@@ -210,7 +228,7 @@ class EnsembleScreen(Screen):
         return np.where(np.all(np.isfinite(mean), axis=-1, keepdims=True), mean, self.x)
 
     def row_threshold(self) -> np.ndarray:
-        """``h * max(disagreement, floor)`` per row, for the prediction just made."""
+        """``h * clip(disagreement, floor, ceiling)`` per row, for the prediction just made."""
         return self.defence.threshold * self._scale
 
     def step(self, seen: np.ndarray, actions: np.ndarray, prediction: np.ndarray | None = None) -> Decision:

@@ -71,7 +71,8 @@ def evaluate(config: EvaluateConfig, *, trigger: Trigger, schedule: AttackSchedu
         "episodes": episodes,
         "seed": seed,
         "recipe": recipe if defence else None,
-        "threshold": defence.threshold if defence else None,
+        "threshold": defence.threshold if defence and np.isfinite(defence.threshold) else None,  # box: none
+        "threshold_on": _threshold_on(defender, defence),
         "recovery": defence.recovery.to_dict() if defence else None,
         "trigger_spec": trigger.to_dict(),
     }
@@ -80,6 +81,13 @@ def evaluate(config: EvaluateConfig, *, trigger: Trigger, schedule: AttackSchedu
         out["schedule"]["repeats"] = schedule.repeats
     out["burst"], out["period"] = (schedule.burst, schedule.period) if schedule else (None, None)
     return {**out, **_statistics(results, seed)}
+
+
+def _threshold_on(defender: str, defence: Any) -> str | None:
+    """What the record's ``threshold`` is a threshold on (``None``: no defender or no distance test)."""
+    if defence is None or not np.isfinite(defence.threshold):
+        return None
+    return "score (squared distance / disagreement)" if defender == "ensemble" else "squared distance"
 
 
 def _statistics(results: list[Any], seed: int) -> dict[str, Any]:

@@ -12,10 +12,12 @@ single-objective model's held-out state and action errors.
 :func:`factor_effects` estimates each factor's main effect on that difference (mean at the modern
 level - mean at the paper level, a balanced contrast over the other three factors) and
 :func:`error_trend` the linear trend of the difference against the single model's held-out state
-error; both with bootstrap CIs that resample model seeds within each victim x combination, then
-each seed's paired episodes (the victims and combinations are the design, not a sample). A factor
-"explains" the difference when its effect's CI excludes 0. The design and its rule were fixed (and
-committed) before it was run.
+error; both with bootstrap CIs that resample model seeds within each victim x combination, and the
+episodes (one draw per victim, shared by its points; the victims and combinations are the design,
+not a sample). A factor
+"explains" the difference when its effect's CI excludes 0 (four unadjusted 95% CIs: with no factor
+mattering, one of them excludes 0 by chance about one time in five; read a lone marginal effect so).
+The design and its rule were fixed (and committed) before it was run.
 """
 
 from __future__ import annotations
@@ -94,19 +96,23 @@ def factorial_point(
 
 
 def _resampled(rows: Sequence[dict[str, Any]], n_boot: int, seed: int) -> list[list[dict[str, Any]]]:
-    """Bootstrap replicates of ``rows``: within each victim x combination, model seeds resampled, then each
-    chosen seed's paired episode differences (the replicate's ``dual_minus_single`` is their mean)."""
+    """Bootstrap replicates of ``rows``: within each victim x combination the model seeds are resampled;
+    the episodes are resampled once per victim and replicate (every point of a victim runs the same
+    episodes, so one draw serves them all); a replicate point's ``dual_minus_single`` is the mean of its
+    paired episode differences over the drawn episodes."""
     rng = np.random.default_rng(seed)
     cells: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
         cells.setdefault((r["victim"], *(r[k] for k in FACTORS)), []).append(r)
     groups = list(cells.values())
-
-    def point(r: dict[str, Any]) -> dict[str, Any]:
-        d = np.subtract(r["dual"]["returns"], r["single"]["returns"]) / r["clean_mean"]  # paired per episode
-        return {**r, "dual_minus_single": float(d[rng.integers(0, len(d), len(d))].mean())}
-
-    return [[point(g[i]) for g in groups for i in rng.integers(0, len(g), len(g))] for _ in range(n_boot)]
+    diffs = {id(r): np.subtract(r["dual"]["returns"], r["single"]["returns"]) / r["clean_mean"] for r in rows}
+    lengths = {r["victim"]: len(diffs[id(r)]) for r in rows}
+    reps = []
+    for _ in range(n_boot):
+        episodes = {v: rng.integers(0, n, n) for v, n in lengths.items()}
+        picked = [g[i] for g in groups for i in rng.integers(0, len(g), len(g))]
+        reps.append([{**r, "dual_minus_single": float(diffs[id(r)][episodes[r["victim"]]].mean())} for r in picked])
+    return reps
 
 
 def _effect(rows: Sequence[dict[str, Any]], factor: str) -> float:
@@ -271,7 +277,7 @@ def run_factorial(out: Path, cfg: AblateConfig, quick: bool = False, ship: bool 
     )
     episodes = min(cfg.factorial_episodes, 3) if quick else cfg.factorial_episodes
     result = factorial_study(victims, seeds, episodes, cfg.seed, cfg.workers, quick=quick)
-    command = f"python -m rts_tutorial ablate --studies factorial --seed {cfg.seed}" + (" --quick" if quick else "")
+    command = _command(cfg, quick)
     result["config"] = {"command": command, "seed": cfg.seed, "versions": package_versions(), "numerics": numerics()}
     result["config"]["wall_s"] = round(time.time() - t0, 1)
     write_json_new(Path(out) / "factorial.json", result, overwrite=True)
@@ -281,6 +287,17 @@ def run_factorial(out: Path, cfg: AblateConfig, quick: bool = False, ship: bool 
     if ship:
         ship_outputs(Path(out), ["factorial.json", "factorial.png"], Path("factorial"), command, cfg.seed)
     return result
+
+
+def _command(cfg: AblateConfig, quick: bool) -> str:
+    """The ``ablate`` command line that makes this factorial (its factorial options; for the manifest)."""
+    from dataclasses import replace
+
+    from rts_tutorial.commands.generate import command_line
+    from rts_tutorial.commands.study_specs import ABLATE, AblateCommand
+
+    options = AblateCommand(ablate=replace(cfg, studies=("factorial",)), quick=quick)
+    return command_line(ABLATE, options, skip=("out", "ship", "workers", "episodes"))
 
 
 def load_factorial(data_dir: Path | None = None) -> dict[str, Any]:

@@ -168,7 +168,10 @@ def paired_tree(
             clean = np.asarray(_one(results, agent=a, attack="none", defender="none").returns)
             base = [clean[r.cell.first : r.cell.first + r.cell.n] for r in rows]
         else:
-            base = [np.asarray(b.returns) for b in _seeded(results, a, baseline)]
+            others = _seeded(results, a, baseline)
+            if [(r.cell.first, r.cell.n) for r in rows] != [(b.cell.first, b.cell.n) for b in others]:
+                raise ValueError(f"{a}: {condition} and {baseline} do not run the same episodes")
+            base = [np.asarray(b.returns) for b in others]
         tree.append([list((np.asarray(r.returns) - b) / means[a]) for r, b in zip(rows, base)])
     return tree
 
