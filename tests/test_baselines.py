@@ -244,9 +244,9 @@ def test_rts_beats_box_hold_is_decided_by_the_paired_difference(gain, verdict):
     assert [r["verdict"] for r in rows] == [verdict, verdict]
     m = rows[0]["measures"]["rts_minus_box_hold"]
     clean = np.mean([1000.0 + i for i in range(6)])
-    assert m["mean"] == pytest.approx(gain / clean)  # every episode differs by exactly `gain`
+    assert m["mean"] == pytest.approx(gain / clean)  # exact: a toy study, every episode differs by `gain`
     table = {(r["defender"], r["attack"]): r for r in baselines_table(rs, agents)}
-    assert table[("box-hold", "none")]["retention"]["mean"] == pytest.approx(1.0)
+    assert table[("box-hold", "none")]["retention"]["mean"] == pytest.approx(1.0)  # exact: clean is clean
 
 
 def test_rts_beats_box_hold_is_inconclusive_when_the_data_do_not_decide():

@@ -45,7 +45,7 @@ def _rows(effect_of: dict[str, float], noise: float = 0.01, slope: float = 0.0) 
 def test_factor_effects_name_the_factor_that_was_built_in():
     out = factor_effects(_rows({"normalize": -0.4}), n_boot=300)
     assert out["explaining"] == ["normalize"] and out["effects"]["normalize"]["verdict"] == "lowers it"
-    assert out["effects"]["normalize"]["mean"] == pytest.approx(-0.4, abs=0.02)
+    assert out["effects"]["normalize"]["mean"] == pytest.approx(-0.4, abs=0.02)  # exact: synthetic, noise 0.01
     assert out["effects"]["lr"]["verdict"] == "no effect shown"
 
 
@@ -56,7 +56,9 @@ def test_no_factor_alone_when_there_is_none():
 
 def test_the_error_trend_recovers_its_slope():
     out = error_trend(_rows({}, slope=0.8), n_boot=300)
-    assert out["slope"] == pytest.approx(0.8, abs=0.05) and out["slope_ci95"][0] < 0.8 < out["slope_ci95"][1]
+    assert (
+        out["slope"] == pytest.approx(0.8, abs=0.05) and out["slope_ci95"][0] < 0.8 < out["slope_ci95"][1]
+    )  # exact: synthetic
     assert out["points"] == 96
 
 
