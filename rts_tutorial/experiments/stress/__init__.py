@@ -52,11 +52,20 @@ from rts_tutorial.experiments.stress.grid import (
     stress_points,
 )
 from rts_tutorial.experiments.stress.load import load_stress
-from rts_tutorial.experiments.stress.report import stress_table, write_stress_report
+from rts_tutorial.experiments.stress.report import baselines_table, stress_table, write_stress_report
 from rts_tutorial.experiments.stress.roc import point_key
 from rts_tutorial.experiments.stress.rows import row_of, rows_of
 from rts_tutorial.experiments.stress.run import stress
 
 __all__ = ["AGENT", "RECIPE", "CONDITIONS", "SWEEP", "DUAL", "GRID", "Block", "Row", "Point", "stress_points"]
-__all__ += ["stress", "rows_of", "row_of", "point_key", "load_stress", "stress_checks", "condition_name"]
+__all__ += [
+    "baselines_table",
+    "stress",
+    "rows_of",
+    "row_of",
+    "point_key",
+    "load_stress",
+    "stress_checks",
+    "condition_name",
+]
 __all__ += ["stress_table", "write_stress_report", "SWEEP_AXES", "plot_sweeps", "plot_lockout", "plot_roc"]
