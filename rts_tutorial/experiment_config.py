@@ -51,7 +51,7 @@ class ReproduceConfig:
         10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
     )
     pool_episodes: int = option(
-        18,
+        6,
         "episodes per condition and victim of the victim pool, rounded up to a multiple of its model seeds "
         "(--quick: one per model seed)",
     )
