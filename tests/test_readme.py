@@ -68,35 +68,3 @@ def test_readme_course_table_run_times_are_the_notebooks():
         assert line and line.group(1) == stated, (
             f"README says {stem} takes about {stated} s; the notebook says otherwise"
         )
-
-
-def test_readme_baselines_paragraph_holds_on_the_shipped_stress_run():
-    """The "baselines under attack" paragraph, number by number, on data/stress/stress.json."""
-    from rts_tutorial.experiments.stress import load_stress, row_of
-
-    rows = load_stress()["rows"]
-
-    def pct(section: str, label: str, condition: str, ci: bool = False):
-        r = row_of(rows, section, label, condition, "fpr=0.0001")
-        return [round(100 * r["retention"])] + ([round(100 * x) for x in r["retention_ci95"]] if ci else [])
-
-    assert all(
-        row_of(rows, "baselines", a, b)["flagged_attacked"] == 1.0  # shipped: data/stress/stress.json
-        for a in ("single", "two-step")
-        for b in ("box-hold", "box-extrapolate", "linear", "ensemble")
-    )
-    assert pct("baselines", "two-step", "box-hold", True) == [24, 16, 34]  # shipped: data/stress/stress.json
-    assert pct("baselines", "two-step", "box-extrapolate", True) == [45, 29, 63]  # shipped: data/stress/stress.json
-    assert pct("headline", "two-step", "dual/paper") == [102]  # shipped: data/stress/stress.json
-    assert pct("baselines", "two-step", "linear", True) == [92, 81, 100]  # shipped: data/stress/stress.json
-    assert pct("baselines", "two-step", "ensemble") == [104]  # shipped: data/stress/stress.json
-    burst = {c: pct("baselines", "burst5", c)[0] for c in ("box-hold", "linear", "ensemble")}
-    assert burst == {"box-hold": 5, "linear": 22, "ensemble": 99}  # shipped: data/stress/stress.json
-    assert pct("bursts", "burst5", "dual/paper") == [103]  # shipped: data/stress/stress.json
-    shot = [row_of(rows, "baselines", "one-shot", c) for c in ("box-hold", "box-extrapolate")]
-    assert all(
-        r["flagged_attacked"] == 0.0 and round(100 * r["retention"]) == 103 for r in shot
-    )  # shipped: data/stress/stress.json
-    assert pct("headline", "one-shot", "dual/paper") == [88]  # shipped: data/stress/stress.json
-    relock = {round(100 * r["retention"]) for r in rows if (r["section"], r["label"]) == ("baselines", "relock")}
-    assert relock == {13} == set(pct("adaptive", "relock", "undefended"))  # shipped: data/stress/stress.json

@@ -8,7 +8,6 @@ import pytest
 
 from rts_tutorial.artifacts import DATA_DIR
 from rts_tutorial.config import DefenderConfig
-from rts_tutorial.defence.baselines import BASELINE_DEFENDERS
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.experiments.stress import (
@@ -36,7 +35,6 @@ def test_the_default_grid_covers_every_sweep_the_issue_asks_for():
         "stealth_velocities",
         "attackers",
         "adaptive",
-        "baselines",
         "windows",
     }
     assert sorted(p.x for p in pts if p.section == "bursts") == list(range(1, 11))
@@ -54,9 +52,6 @@ def test_the_default_grid_covers_every_sweep_the_issue_asks_for():
     }
     assert {p.label for p in pts if p.section == "attackers"} == {"replay", "freeze5", "in_range", "box_aware"}
     assert {p.label for p in pts if p.section == "adaptive"} >= {"hijack", "relock", "aware_one_shot"}
-    base = [p for p in pts if p.section == "baselines"]  # every baseline under the paper's and stronger attacks
-    assert {p.label for p in base} >= {"single", "two-step", "one-shot", "burst5", "in_range", "replay", "relock"}
-    assert all({c for c, _ in p.conditions} == set(BASELINE_DEFENDERS) for p in base)
 
 
 def test_a_small_run_writes_json_report_and_figures(tmp_path: Path):

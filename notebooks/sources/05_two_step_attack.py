@@ -512,43 +512,6 @@ assert round(ir_rate, 3) == 0.002 and 5 * clean_fpr < ir_rate < 10 * clean_fpr  
 # - **Five-step bursts** of the paper's trigger: undefended 1%, modern dual defender 96%. With an
 #   accurate model, compounding over five steps is survivable.
 #
-# ## 7. Does the learned model add anything? Baseline defenders
-#
-# **Question.** The paper's trigger leaves the range box on every triggered step, so the box alone
-# flags it. Is RTS's dynamics model worth having, or would a defender that flags by the box and
-# hands the agent the last accepted observation do as well? **Measurement:** the `baselines` block of
-# `python -m rts_tutorial stress` (`data/stress/stress.json`; `late`, 16 episodes over 2 model seeds,
-# each defender at its calibrated default): *box + hold*, *box + extrapolate* (constant velocity from
-# the last two accepted observations), RTS with a *linear* (ridge) model, and an *ensemble* of three
-# dynamics models whose disagreement scales the threshold (`rts_tutorial.defence.baselines`), beside
-# dual RTS from the same run.
-
-# %%
-from rts_tutorial.experiments.stress import baselines_table, load_stress, row_of
-
-st = load_stress()
-display(Markdown(baselines_table(st)))
-ret = lambda label, cond: round(100 * row_of(st["rows"], "baselines", label, cond)["retention"])  # noqa: E731 - as the prose rounds
-assert [ret("two-step", c) for c in ("box-hold", "box-extrapolate", "linear", "ensemble")] == [24, 45, 92, 104]  # shipped: data/stress/stress.json
-assert [ret("burst5", c) for c in ("box-hold", "linear", "ensemble")] == [5, 22, 99]  # shipped: data/stress/stress.json
-assert all(row_of(st["rows"], "baselines", "two-step", c)["flagged_attacked"] == 1.0 for c in ("box-hold", "box-extrapolate"))  # shipped: data/stress/stress.json
-assert round(100 * row_of(st["rows"], "baselines", "in_range", "ensemble")["flagged_attacked"]) == 68  # shipped: data/stress/stress.json
-
-# %% [markdown]
-# Every defender flags every triggered step of the paper's attacks: detection is not where they
-# differ. **Recovery is.** Under the two-step attack box + hold keeps 24% of the clean return and box +
-# extrapolate 45%, where dual RTS keeps 102%: the stale or extrapolated observation is what costs the
-# return, and a learned prediction of the next state is what saves it. A linear model gets most of
-# the way (92%) but not under five-step bursts (22%, where box + hold keeps 5%), where the ensemble's
-# averaged prediction keeps 99%. So yes: the model adds something, and what it adds is the recovery.
-#
-# Two more lines to read: the one-shot perturbation inside the box is never flagged by the box
-# baselines, so they are spared the lock-out (103%) that costs dual RTS with the paper's rule 12
-# points (notebook 06); and the ensemble, whose threshold tightens where its members agree, flags 68%
-# of the in-range trigger's steps that RTS lets through. `reproduce` runs the same comparison on
-# every victim of the pool and decides "RTS beats box + hold" with victim-level CIs (`pool.baselines`
-# in its `summary.json`).
-#
 # ## Summary
 #
 # - Consecutive recoveries compound: the second step's state and action errors exceed the first's,
@@ -561,8 +524,6 @@ assert round(100 * row_of(st["rows"], "baselines", "in_range", "ensemble")["flag
 #   hardly needs the dual term. On `early` the differences are not significant.
 # - The threshold matters as much as the objective, and detection is the whole game: an in-range
 #   trigger passes; notebook 06 breaks the defence on purpose.
-# - What the learned model adds is the recovery: flagging by the box alone and holding the last
-#   observation keeps 24% under the two-step attack, where dual RTS keeps 102% (section 7).
 #
 # ## Exercises
 #

@@ -35,7 +35,7 @@ from rts_tutorial.experiment_config import AblateConfig
 from rts_tutorial.stats import decide
 
 __all__ = ["FACTORS", "combinations", "factorial_jobs", "factorial_point", "factor_effects", "error_trend"]
-__all__ += ["factorial_study", "plot_factorial", "run_factorial", "load_factorial"]
+__all__ += ["factorial_study", "run_factorial", "load_factorial"]
 
 #: factor -> (the paper recipe's level, the modern recipe's level), read from the recipes themselves.
 FACTORS: dict[str, tuple[Any, Any]] = {k: (RECIPES["paper"][k], RECIPES["modern"][k]) for k in RECIPES["modern"]}
@@ -217,40 +217,6 @@ def factorial_study(
     }
 
 
-def plot_factorial(result: dict[str, Any]) -> Any:
-    """Dual - single two-step retention against the single model's held-out state and action error, one
-    point per (combination, seed, victim), coloured by victim, with the fitted line.
-
-    :param result: :func:`factorial_study`'s result.
-    :return: the matplotlib figure.
-    """
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    rows = result["points"]
-    for ax, trend in zip(axes, result["trends"]):
-        error = trend["error"]
-        for k, v in enumerate(result["victims"]):
-            mine = [r for r in rows if r["victim"] == v]
-            xs = [r["single"][error] for r in mine]
-            ax.scatter(xs, [r["dual_minus_single"] for r in mine], s=14, color=f"C{k}", label=v)
-        xs = np.linspace(min(r["single"][error] for r in rows), max(r["single"][error] for r in rows), 50)
-        lo, hi = trend["slope_ci95"]
-        ax.plot(
-            xs,
-            trend["intercept"] + trend["slope"] * xs,
-            color="k",
-            label=f"slope {trend['slope']:.2f} [{lo:.2f}, {hi:.2f}]",
-        )
-        ax.axhline(0.0, color="grey", lw=0.6)
-        ax.set_xlabel(f"single-objective model's held-out {error.replace('_', ' ')}")
-    axes[0].set_ylabel("two-step retention: dual - single")
-    axes[1].legend(fontsize=7)
-    fig.suptitle("the recipe factorial: does an inaccurate model make the dual term pay?", fontsize=10)
-    fig.tight_layout()
-    return fig
-
-
 def run_factorial(out: Path, cfg: AblateConfig, quick: bool = False, ship: bool = False) -> dict[str, Any]:
     """``ablate``'s factorial: ``OUT/factorial.json`` and ``OUT/factorial.png`` (``--ship``: into ``data/factorial/``).
 
@@ -267,6 +233,7 @@ def run_factorial(out: Path, cfg: AblateConfig, quick: bool = False, ship: bool 
     import matplotlib.pyplot as plt
 
     from rts_tutorial.artifacts import package_versions, ship_outputs, write_json_new
+    from rts_tutorial.experiments.figures import plot_factorial
     from rts_tutorial.numerics import numerics
 
     if quick and ship:

@@ -1,4 +1,5 @@
-"""The figures of ``reproduce``'s report: return distributions per condition and the model errors.
+"""The figures of ``reproduce``'s report (return distributions per condition, the model errors) and of
+``ablate``'s recipe factorial.
 
 Returns are shown as box plots with every episode as a dot (independent episodes are not joined by
 lines: a line would suggest an order that does not exist), one panel per attack, both recipes and
@@ -14,7 +15,7 @@ import numpy as np
 
 from rts_tutorial.experiments.grids import OPERATING_POINTS
 
-__all__ = ["write_figures", "condition_returns"]
+__all__ = ["write_figures", "condition_returns", "plot_factorial"]
 
 
 def condition_returns(summary: dict[str, Any], agent: str, op: str, cond: str) -> dict[str, list[float]]:
@@ -86,3 +87,37 @@ def write_figures(summary: dict[str, Any], out: Path) -> list[str]:
     plt.close(fig)
     names.append("model_error.png")
     return names
+
+
+def plot_factorial(result: dict[str, Any]) -> Any:
+    """Dual - single two-step retention against the single model's held-out state and action error, one
+    point per (combination, seed, victim), coloured by victim, with the fitted line.
+
+    :param result: :func:`factorial_study`'s result.
+    :return: the matplotlib figure.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    rows = result["points"]
+    for ax, trend in zip(axes, result["trends"]):
+        error = trend["error"]
+        for k, v in enumerate(result["victims"]):
+            mine = [r for r in rows if r["victim"] == v]
+            xs = [r["single"][error] for r in mine]
+            ax.scatter(xs, [r["dual_minus_single"] for r in mine], s=14, color=f"C{k}", label=v)
+        xs = np.linspace(min(r["single"][error] for r in rows), max(r["single"][error] for r in rows), 50)
+        lo, hi = trend["slope_ci95"]
+        ax.plot(
+            xs,
+            trend["intercept"] + trend["slope"] * xs,
+            color="k",
+            label=f"slope {trend['slope']:.2f} [{lo:.2f}, {hi:.2f}]",
+        )
+        ax.axhline(0.0, color="grey", lw=0.6)
+        ax.set_xlabel(f"single-objective model's held-out {error.replace('_', ' ')}")
+    axes[0].set_ylabel("two-step retention: dual - single")
+    axes[1].legend(fontsize=7)
+    fig.suptitle("the recipe factorial: does an inaccurate model make the dual term pay?", fontsize=10)
+    fig.tight_layout()
+    return fig

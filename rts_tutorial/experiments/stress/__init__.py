@@ -52,7 +52,7 @@ from rts_tutorial.experiments.stress.grid import (
     stress_points,
 )
 from rts_tutorial.experiments.stress.load import load_stress
-from rts_tutorial.experiments.stress.report import baselines_table, stress_table, write_stress_report
+from rts_tutorial.experiments.stress.report import stress_table, write_stress_report
 from rts_tutorial.experiments.stress.roc import point_key
 from rts_tutorial.experiments.stress.rows import row_of, rows_of
 from rts_tutorial.experiments.stress.run import stress

@@ -164,14 +164,6 @@ GRID: tuple[Block, ...] = (
         + (Row("hijack", "hijack", (("step", "cfg.one_shot_step"),)),)
         + (Row("hijack_nudge", "hijack_nudge", _SHOT, (("defended", "default"),)),),
     ),
-    # the baseline defenders (each at its calibrated default) under the paper's and the stronger attacks;
-    # an attacker who knows a defender tunes itself to the dual RTS defender it expects
-    Block(
-        "baselines",
-        (*_HEADLINE, Row("burst5", "burst", (("k", 5),)), Row("in_range", "in_range"), Row("replay", "replay"))
-        + (Row("aware_one_shot", "aware_one_shot", _SHOT), Row("relock", "relock", _SHOT)),
-        at=(("baselines", "default"),),
-    ),
     Block(
         "windows",
         (

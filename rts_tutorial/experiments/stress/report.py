@@ -8,7 +8,7 @@ from typing import Any
 from rts_tutorial.experiments.stress.figures import STRESS_FIGURES
 from rts_tutorial.experiments.stress.roc import point_key
 
-__all__ = ["write_stress_report", "stress_table", "baselines_table"]
+__all__ = ["write_stress_report", "stress_table"]
 
 
 def write_stress_report(result: dict[str, Any], out: Path) -> list[str]:
@@ -79,39 +79,4 @@ def stress_table(result: dict[str, Any]) -> str:
             if c["id"] != "resync_one_shot_curve" or v == min(c["measured"].values())
         )
         lines.append(f"| {c['claim']} | {c['verdict']} | {measured} |")
-    return "\n".join(lines)
-
-
-#: RTS's row beside each attack of the ``baselines`` block: (section, label) of the same attack elsewhere.
-_RTS_ROWS = {"burst5": ("bursts", "burst5"), "in_range": ("attackers", "in_range"), "replay": ("attackers", "replay")}
-_RTS_ROWS |= {k: ("headline", k) for k in ("clean", "single", "two-step", "one-shot")}
-_RTS_ROWS |= {k: ("adaptive", k) for k in ("aware_one_shot", "relock")}
-
-
-def baselines_table(result: dict[str, Any]) -> str:
-    """Markdown: retention [95% CI] and the share of attacked steps flagged, per attack of the ``baselines``
-    block, for every baseline and for dual RTS (paper rule, default operating point) from the same run.
-
-    :param result: :func:`stress`'s (or :func:`load_stress`'s) result.
-    """
-    base = [r for r in result["rows"] if r["section"] == "baselines"]
-    names = list(dict.fromkeys(r["condition"] for r in base))
-    rule = result["config"]["default_rule"]
-
-    def cell(r: dict[str, Any]) -> str:
-        lo, hi = r["retention_ci95"]
-        flag = "" if r["flagged_attacked"] is None else f" ({100 * r['flagged_attacked']:.0f}% flagged)"
-        return f"{r['retention']:.2f} [{lo:.2f}, {hi:.2f}]{flag}"
-
-    lines = ["| attack | dual RTS | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
-    for label in dict.fromkeys(r["label"] for r in base):
-        section, rts_label = _RTS_ROWS[label]
-        rts = next(
-            r
-            for r in result["rows"]
-            if (r["section"], r["label"], r["condition"], r["threshold_rule"])
-            == (section, rts_label, "dual/paper", rule)
-        )
-        mine = {r["condition"]: r for r in base if r["label"] == label}
-        lines.append(f"| {label} | {cell(rts)} | " + " | ".join(cell(mine[n]) for n in names) + " |")
     return "\n".join(lines)
