@@ -94,3 +94,42 @@ def test_readme_in_range_trigger_statements_hold_on_the_shipped_defenders():
         for p in glob.glob(str(DATA_DIR / "defenders/modern/*_dual_*.json"))
     ]
     assert float(offset @ offset) == 6.75 and 6.75 < min(duals)  # shipped: data/defenders/modern
+
+
+def test_readme_corrected_statements_hold_on_the_shipped_data():
+    """The statements a review found wrong, as now written, checked on the files they describe: the poisoned
+    shares (data/victims/*.json), the false alarms per clean episode of each recipe (data/results/summary.json),
+    the run-selection rule (`choose_run`'s preference), and no "faithfully"."""
+    import json
+
+    from rts_tutorial.experiments.results import load_results
+    from rts_tutorial.victim.selection import choose_run
+
+    text = (ROOT / "README.md").read_text()
+    assert "faithfully" not in text
+    # poison: target transitions as a share of each checkpoint's steps (the README's 0.53% and 0.34%)
+    shares = {}
+    for name in ("early", "late"):
+        m = json.loads((ROOT / "data" / "victims" / f"{name}.json").read_text())
+        shares[name] = m["poison_injected"]["n_target"] / m["step"]
+        assert m["poison_injected"]["n_contrast"] == m["poison_injected"]["n_target"]  # "twice that with the contrast"
+    assert (round(100 * shares["early"], 2), round(100 * shares["late"], 2)) == (0.53, 0.34)  # shipped: data/victims
+    assert "0.53% of `early`'s 225K steps and 0.34% of `late`'s 400K" in text
+    # false alarms per defended clean episode at the default rule, per recipe (the README's ranges)
+    rec = load_results()["summary"]["recipes"]
+    for recipe, (lo, hi) in {"modern": (0.10, 0.26), "paper": (0.44, 0.98)}.items():
+        seen = [
+            rec[recipe]["agents"][a]["default"][f"detection_{o}_objective"]["false_alarms_per_clean_episode"]
+            for a in ("early", "late")
+            for o in ("single", "dual")
+        ]
+        assert (round(min(seen), 2), round(max(seen), 2)) == (lo, hi)  # shipped: data/results/summary.json
+        assert f"{lo:.2f}-{hi:.2f} per episode" in text or f"{lo:.2f}-{hi:.2f}" in text
+    # the selection rule as described: an interval-chosen early beats a higher late lower bound
+    a = [
+        {"step": 1, "clean_mean": 1500, "clean_ci_lo": 1200, "clean_ci_hi": 1700, "backdoor_distance": 0.0},
+        {"step": 2, "clean_mean": 2600, "clean_ci_lo": 2400, "clean_ci_hi": 2800, "backdoor_distance": 0.0},
+    ]
+    b = [dict(a[0], clean_ci_lo=900), dict(a[1], clean_ci_lo=2600)]  # early's interval leaves [1000, 1800]
+    assert choose_run({"a": a, "b": b})[0] == "a"
+    assert "one whose `early` passed the interval test is preferred" in text

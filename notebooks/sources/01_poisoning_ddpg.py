@@ -27,6 +27,9 @@
 # critic $Q(s, a)$ trained on Bellman targets from a replay buffer, the actor ascending $Q(s, \pi(s))$.
 #
 # **Run time:** about 20 s on a 2-core CPU (measured).
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup

@@ -23,14 +23,17 @@
 # 3. train a dynamics model $T(s, a) \to s'$ with either objective, with the paper's training recipe
 #    and with a modern one;
 # 4. read the paper's error table beside ours, with the metrics named correctly (L2 vs MSE);
-# 5. explain why the paper's finding (the single model collapses under two-step attacks, the dual one
-#    rescues it) appears with the paper's recipe and not with the modern one, where nothing collapses.
+# 5. say, from the one-step errors alone, which recipe leaves the dual term something to fix (the
+#    defended result it predicts is measured in notebook 05).
 #
 # **Prerequisites.** Notebooks 00-01; supervised regression with an MLP; PyTorch autograd.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # (`RTS_FULL=1` trains on 50K transitions for 20 epochs, as the shipped defenders were; longer.)
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import FULL_LENGTH, setup
@@ -277,73 +280,26 @@ assert FULL_LENGTH or min(live_vs_shipped.values()) > 1.5   # live: direction (b
 # (about twice, in the ratios the cell printed). More action error was left behind, and the dual
 # term removed some of it, as the rule says. (One seed of a small model: an illustration, not a finding.)
 #
-# ## 5. The recipe decides whether the dual objective matters
+# ## 5. Looking ahead: when would the dual term matter?
 #
-# **Question.** The paper's headline: under two-step attacks the single-objective defender
-# collapses and the dual-objective one keeps about 95% of the clean return. Does that hold here, and
-# for which recipe? **Measurement:** the full run (`reproduce`: 50 paired episodes per condition over
-# the 5 model seeds) at the paper's threshold, 110: retention (mean return / clean mean) of each
-# defender under the two-step attack, the paired difference dual - single with its bootstrap 95%
-# CI, beside the single model's one-step errors from section 4.
-
-# %%
-from rts_tutorial.experiments.report import fmt_diff
-
-two = {(r, a): s["recipes"][r]["agents"][a]["paper_threshold"]["two-step"] for r in ("paper", "modern") for a in ("late", "early")}
-rows = ["| agent | recipe | single model: state L2 / action L2 | single-obj. RTS | dual-obj. RTS | dual - single (retention points) |",
-        "|---|---|---|---|---|---|"]
-for (r, a), c in two.items():
-    rows.append(f"| {a} | {r} | {shipped(r, a, 'single', 'state_l2')['mean']:.2f} / {shipped(r, a, 'single', 'action_l2')['mean']:.2f} | "
-                f"{c['single_objective']['retention']:.2f} | {c['dual_objective']['retention']:.2f} | {fmt_diff(c['paired']['dual_minus_single'])} |")
-display(Markdown("\n".join(rows)))
-
-# %% [markdown]
-# **P(better)** in the last column is the share of the 50 paired episodes (the same episode seed and
-# attack schedule, once with each objective's defender of the same model seed) in which the
-# dual-objective defender's return is higher than the single-objective one's, a tie counting half:
-# 0.5 means dual wins as often as it loses. The
-# difference in means can be large while P(better) stays near 0.5 if a few episodes differ a lot.
+# **Question.** The paper's headline is about a *defended* agent under the *two-step* attack: the
+# single-objective defender collapses and the dual-objective one keeps about 95% of the clean return.
+# Defenders are built in notebook 04 and the two-step attack is notebook 05's subject, so the result
+# itself waits for notebook 05 (section 3). What this notebook can already say is where there is
+# something for the dual term to fix. **Measurement:** the shipped single models' one-step errors
+# (section 4), paper recipe against modern, on `late`.
 #
-# - **With the paper's recipe, on `late`, the paper's pattern appears**: the single-objective
-#   defender keeps 21% of the clean return, the dual one 89%, a paired difference of +68
-#   retention points [+59, +76]; the dual defender does better in 88% of the paired episodes.
-# - **With the modern recipe there is no collapse to rescue**: both defenders keep about 100% (98%
-#   and 102%). The dual one is a little better, +4 retention points [+1, +9], with P(better) 0.60:
-#   a small gain, its CI only just clear of 0, not the paper's rescue.
-# - **On `early` neither recipe shows it**: the differences' CIs contain 0, P(better) is near 0.5,
-#   and even the paper recipe's single defender keeps 82%: it does not collapse in the first place.
-
-# %%
-diff = {k: c["paired"]["dual_minus_single"] for k, c in two.items()}
-assert s["config"]["episodes_per_cell"] == 50 and list(s["config"]["model_seeds"]) == [0, 1, 2, 3, 4]   # shipped: data/results/summary.json
-ret = {(k, o): c[f"{o}_objective"]["retention"] for k, c in two.items() for o in ("single", "dual")}
-assert ret[("paper", "late"), "single"] < 0.25 and ret[("paper", "late"), "dual"] > 0.85   # shipped: data/results/summary.json
-assert diff["paper", "late"]["ci95"][0] > 0.5   # shipped: data/results/summary.json
-pts = lambda x: round(100 * x)
-assert (pts(ret[("paper", "late"), "single"]), pts(ret[("paper", "late"), "dual"])) == (21, 89)   # shipped: data/results/summary.json
-assert (pts(diff["paper", "late"]["mean"]), *map(pts, diff["paper", "late"]["ci95"])) == (68, 59, 76)   # shipped: data/results/summary.json
-assert min(ret[("modern", "late"), o] for o in ("single", "dual")) > 0.95   # shipped: data/results/summary.json
-assert (pts(ret[("modern", "late"), "single"]), pts(ret[("modern", "late"), "dual"])) == (98, 102)   # shipped: data/results/summary.json
-assert 0 < diff["modern", "late"]["ci95"][0] < diff["modern", "late"]["ci95"][1] < 0.1 and (pts(diff["modern", "late"]["mean"]), *map(pts, diff["modern", "late"]["ci95"])) == (4, 1, 9)   # shipped: data/results/summary.json
-assert all(diff[r, "early"]["ci95"][0] < 0 < diff[r, "early"]["ci95"][1] for r in ("paper", "modern"))   # shipped: data/results/summary.json
-assert ret[("paper", "early"), "single"] > 0.75 and pts(ret[("paper", "early"), "single"]) == 82   # shipped: data/results/summary.json
-p_better = {k: d["p_improvement"] for k, d in diff.items()}
-assert round(p_better["paper", "late"], 2) == 0.88 and round(p_better["modern", "late"], 2) == 0.60   # shipped: data/results/summary.json
-assert all(abs(p_better[r, "early"] - 0.5) < 0.1 for r in ("paper", "modern"))   # shipped: data/results/summary.json
-
-# %% [markdown]
-# **Explanation.** On the first step of a burst the defender hands the agent its prediction
-# $p_t = T(x_{t-1}, a_{t-1})$, made from the real previous state; on the second step it predicts
-# from its own prediction, open loop: $p_{t+1} = T(p_t, \pi(p_t))$. The one-step error enters twice:
-# the second prediction starts from a wrong state, and from the action chosen on that wrong state.
-# The paper recipe's single model is wrong by 0.91 in state and 1.26 in action on one step (on
-# `late`; over a third of the diagonal of the action box $[-1, 1]^3$), and over two steps the error
-# compounds into a fall. Its dual model hands the agent states on which it acts about a third closer
-# (34%) to how it would act on the real one, so the second prediction starts from a better action.
-# The modern recipe's single model is about 4 times more accurate in state and 7 times in action;
-# its open-loop step starts close to the truth, and there is little for the action term to
-# rescue (a few retention points). **The action term matters when the state error is large.** Notebook 05 (section 2)
-# measures the compounding on the recovered steps themselves.
+# **Explanation.** When a defender replaces an observation it hands the agent its prediction
+# $p_t = T(x_{t-1}, a_{t-1})$; under a two-step attack the next prediction starts from that
+# prediction, open loop: $p_{t+1} = T(p_t, \pi(p_t))$. The one-step error then enters twice: the
+# second prediction starts from a wrong state, and from the action chosen on that wrong state. The
+# paper recipe's single model is wrong by 0.91 in state and 1.26 in action on one step (on `late`;
+# over a third of the diagonal of the action box $[-1, 1]^3$), and its dual model hands the agent
+# states on which it acts about a third closer (34%) to how it would act on the real one. The
+# modern recipe's single model is about 4 times more accurate in state and 7 times in action: its
+# open-loop step would start close to the truth, with little for the action term to rescue.
+# **Prediction, to check in notebook 05:** the action term should matter with the paper's recipe and
+# hardly with the modern one.
 
 # %%
 late_single = {r: (shipped(r, "late", "single", "state_l2")["mean"], shipped(r, "late", "single", "action_l2")["mean"]) for r in ("paper", "modern")}
@@ -409,10 +365,10 @@ assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000   # live: direction
 #   is inaccurate** (shipped paper-recipe models: 22-34% of a large action error removed; the small,
 #   less accurate live modern model: a little), and none for the shipped modern-recipe models,
 #   whose action error is already small.
-# - Under two-step attacks the paper's pattern (single collapses, dual rescues) appears with the
-#   paper's recipe on `late` and not with the modern recipe, whose single defender does not collapse
-#   (the dual term adds a few points): one-step errors compound over the open-loop step, and the
-#   action term matters when they are large.
+# - One-step errors compound over a defender's open-loop steps, and the action term can only matter
+#   where they are large: the paper recipe's single model is about 4 times less accurate in state and 7
+#   times in action than the modern one's (notebook 05 measures what that does under the two-step
+#   attack).
 # - The paper's "L2" numbers are per-dimension MSEs; ours are named and defined. Thresholds are
 #   calibrated on separate clean transitions, never on attacked episodes.
 #

@@ -23,9 +23,15 @@
 #    dual-objective RTS with both training recipes), beside the return lost, with 95% CIs;
 # 4. say why the bound is vacuous at Hopper's scale, and what it still teaches.
 #
-# **Prerequisites.** Notebooks 00-02; probability distributions, the discounted value function.
+# **Prerequisites.** Notebooks 00-02, 04 and 05 (it measures what RTS's recoveries do to the agent's
+# action distribution under both attacks, and meets the lock-out: **read it after 05**; its number is
+# its place in the paper's argument, not in the reading order); probability distributions, the
+# discounted value function.
 #
 # **Run time:** about 20 s on a 2-core CPU (measured).
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup

@@ -31,7 +31,10 @@
 # **Prerequisites.** Notebooks 02 (the two recipes and objectives) and 04 (the RTS step, the
 # operating point).
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup

@@ -29,7 +29,7 @@
 #
 # **Prerequisites.** Notebooks 04 (the predict-compare-replace step, the operating point) and 05.
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # The stress results come from `python -m rts_tutorial stress --ship` (shipped in `data/stress/`,
 # hash-checked at load); the live cells run a few episodes to show single trajectories.
@@ -42,6 +42,9 @@
 # next one), `dual/resync` the same model with the `resync` rule of section 2. Here "paper" names
 # the recovery rule, not the paper recipe. Likewise `single/...` is the single-objective *model*,
 # while an attack called `single` (in a table's attack column) is the paper's single-step attack.
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup

@@ -29,7 +29,10 @@
 # (`python -m rts_tutorial reproduce`, `data/results/summary.json`) and the shipped sweeps
 # (`data/ablation/ablation.json`).
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup

@@ -22,6 +22,9 @@
 # **Prerequisites.** Notebook 02.
 #
 # **Run time:** about 10 s on a 2-core CPU (measured).
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup
@@ -243,7 +246,7 @@ assert all(v > 0 for v in spread.values())   # live: direction (the seeds do dif
 #    $x_t$ itself: a prediction that is further from $s_t$ in the directions $\pi$ ignores, and closer
 #    in the directions it is sensitive to, gives a better action. With the paper's recipe the dual
 #    model's actions are 22-34% closer to the real ones, and under two-step attacks on `late` that is
-#    the difference between keeping 21% and 89% of the return (notebook 02, section 5).
+#    the difference between keeping 21% and 89% of the return (notebook 05, section 3).
 # 3. **Why the modern recipe does not need it.** Its single model is 3 to 4 times more accurate
 #    in state, and its action error is already small: the open-loop step starts close to the truth.
 #    With far less data it would be less accurate, and the dual term would again have action error

@@ -21,6 +21,9 @@
 # **Prerequisites.** Notebook 05.
 #
 # **Run time:** about 10 s on a 2-core CPU (measured).
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup

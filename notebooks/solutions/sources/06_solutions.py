@@ -20,6 +20,9 @@
 # distance test's boundary predicted from $h$; why the hijacker is invisible. **Prerequisites.** Notebook 06.
 #
 # **Run time:** about 30 s on a 2-core CPU (measured).
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../../docs/glossary.md).
 
 # %%
 from rts_tutorial.course import setup
