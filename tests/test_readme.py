@@ -61,7 +61,8 @@ def test_readme_course_table_run_times_are_the_notebooks():
     import nbformat
 
     rows = re.findall(r"^\| `(\d\d_\w+)` \|.*\| about (\d+) s \|$", (ROOT / "README.md").read_text(), flags=re.M)
-    assert len(rows) == 8, "the course table lists 8 notebooks with a run time"
+    count = len(list((ROOT / "notebooks").glob("*.ipynb")))
+    assert len(rows) == count, f"the course table lists {count} notebooks with a run time"
     for stem, stated in rows:
         nb = nbformat.read(ROOT / "notebooks" / f"{stem}.ipynb", as_version=4)
         line = re.search(r"\*\*Run time:\*\* about (\d+) s", "\n".join(c.source for c in nb.cells))

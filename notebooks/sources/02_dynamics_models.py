@@ -57,11 +57,12 @@ display(Markdown(notation_table(["$s_t$", "$x_t$", "$p_t$", "$a_t$", "$T$", "$\\
 # `reset` with the terminal state, giving one wrong transition per episode; here each episode starts
 # from what `reset` returned.
 # %%
+from rts_tutorial.course.capstone import STUDENT_EPOCHS, STUDENT_TRANSITIONS
 from rts_tutorial.defence import collect_transitions
 from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
-N = 50_000 if FULL_LENGTH else 15_000
+N = 50_000 if FULL_LENGTH else STUDENT_TRANSITIONS   # the small run (notebook 08 trains the same when 02 has not run)
 data = collect_transitions(late, N, noise_prob=0.01, noise_std=0.1, seed=SEED)
 train, held_out = data.split_by_episode(held_out=0.2, seed=SEED)
 print(f"{len(data)} transitions in {len(np.unique(data.episode))} episodes; "
@@ -149,7 +150,7 @@ from rts_tutorial.config import RECIPES, dynamics_recipe
 from rts_tutorial.defence import model_errors, train_dynamics
 
 print({r: RECIPES[r] for r in ("paper", "modern")})
-EPOCHS = 20 if FULL_LENGTH else 8
+EPOCHS = 20 if FULL_LENGTH else STUDENT_EPOCHS
 models, histories = {}, {}
 for recipe in ("paper", "modern"):
     for objective in ("single", "dual"):
@@ -354,6 +355,15 @@ assert trig_sq.min() > 100 * op["paper"]   # live: direction (measured about 38,
 # %%
 assert round(min(all_default), 1) == 9.2 and round(max(all_default), 1) == 49.4   # shipped: data/results/summary.json
 assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000   # live: direction
+
+# %% [markdown]
+# **For the capstone (notebook 08).** The next cell saves your modern dual-objective model into
+# `notebooks/my_work/` (git ignores it), where notebook 08 plugs it into your RTS wrapper.
+
+# %%
+from rts_tutorial.course.capstone import save_student_model
+
+print("saved:", save_student_model(models["modern", "dual"]))
 
 # %% [markdown]
 # ## Summary

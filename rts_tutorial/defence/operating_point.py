@@ -150,6 +150,15 @@ class OperatingPoint:
         """The threshold of an ``h=<value>`` point (``None`` for the others, which depend on the defender)."""
         return float(self.spec[2:]) if self.spec.startswith("h=") else None
 
+    @property
+    def rate(self) -> float | None:
+        """The per-step false-positive rate of an ``fpr=<rate>`` point (``None`` for the others).
+
+        >>> OperatingPoint.fpr(0.01).rate, OperatingPoint.paper().rate
+        (0.01, None)
+        """
+        return float(self.spec[4:]) if self.spec.startswith("fpr=") else None
+
     def resolve(self, defender: Any) -> float:
         """The squared-L2 threshold of this point for a defender.
 

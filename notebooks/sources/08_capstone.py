@@ -1,0 +1,225 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,sources//py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 08 · Capstone: your model, your wrapper, live attacks
+#
+# **Learning goals.** After this notebook you can
+# 1. put the pieces of the course together: the dynamics model you trained in notebook 02, behind the
+#    RTS wrapper you wrote in notebook 04, with a threshold you calibrate yourself;
+# 2. defend live episodes of the `late` victim against the paper's single- and two-step attacks and
+#    against the one-shot perturbation that locks the paper's recovery rule out (notebook 06);
+# 3. compare your defender with the shipped one on the same episodes (paired), with 95% CIs, and say
+#    which differences the data decide.
+#
+# **Prerequisites.** Notebooks 02 (your model), 04 (your wrapper, Exercise 1), 05 (the two-step
+# attack) and 06 (the lock-out). Run 02 first if you can: its last cell saves your model for this
+# notebook; without it this notebook trains the same model the same way (a few seconds longer).
+#
+# **Run time:** about 40 s on a 2-core CPU (measured). Without notebook 02's saved model it trains one
+# here: about 70 s.
+#
+# **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
+# thing, defined in the [glossary](../docs/glossary.md).
+
+# %%
+from rts_tutorial.course import setup
+
+SEED = setup(0)
+
+import matplotlib.pyplot as plt
+import numpy as np
+from IPython.display import Markdown, display
+
+from rts_tutorial.course.notation import notation_table
+
+display(Markdown(notation_table(["$o_t$", "$x_t$", "$p_t$", "$T$", "$h$"])))
+
+# %% [markdown]
+# ## 1. Your dynamics model
+#
+# Notebook 02 trained four models on 12,000 transitions of `late`; its last cell saved the modern
+# dual-objective one into `notebooks/my_work/`. The next cell loads it (and says so), or, when 02 has
+# not been run on this machine, trains the same model on the same data with the same seed.
+
+# %%
+from rts_tutorial.course.capstone import student_model
+from rts_tutorial.victim import load_victim
+
+late, _ = load_victim("late")
+my_model, origin = student_model(late, SEED)
+print("your model:", origin)
+
+# %% [markdown]
+# ## 2. Your threshold
+#
+# A threshold is chosen on clean data, never on attacked episodes: 10,000 transitions from fresh clean
+# *calibration* episodes (seeds no evaluation uses), and $h$ the squared error your model exceeds on a
+# share `rate` of them. (The shipped defenders used 100,000: at a rate of $10^{-4}$ yours rests on
+# the single largest error of the 10,000, so expect it to move from machine to machine.) Two rates: the default operating point's $10^{-4}$, and the stress tests'
+# tighter $10^{-2}$ (the operating point at which notebook 06 showed the lock-out).
+
+# %%
+from rts_tutorial.config import DefenderConfig
+from rts_tutorial.course.capstone import LOCKOUT_RULE, student_thresholds
+from rts_tutorial.defence.operating_point import OperatingPoint
+
+DEFAULT_RATE, TIGHT_RATE = DefenderConfig().default_rate, OperatingPoint.of(LOCKOUT_RULE).rate
+my_h = student_thresholds(my_model, late, (DEFAULT_RATE, TIGHT_RATE), seed=SEED)
+print({f"fpr={r:g}": round(h, 2) for r, h in my_h.items()})
+assert my_h[TIGHT_RATE] < my_h[DEFAULT_RATE]   # live: direction (a higher rate is a lower threshold)
+
+# %% [markdown]
+# ## 3. Your wrapper
+#
+# Paste your `MyRTS` class from notebook 04 (Exercise 1) into the next cell, replacing the line
+# `MyRTS = None`. Until you do, the capstone uses `algorithm_1`: the package's wrapper with its range
+# check off, which is exactly what 04's check compared yours with, so the numbers below are those your
+# wrapper gives once it passes that check.
+
+# %%
+MyRTS = None   # paste your class from notebook 04 here
+
+# %%
+from rts_tutorial.course.capstone import algorithm_1
+
+wrapper_cls = MyRTS or algorithm_1
+print("wrapper:", "yours" if MyRTS else "algorithm_1 (the reference; paste yours above)")
+
+
+def yours(h):
+    return lambda env: wrapper_cls(env, my_model, h)
+
+
+# %% [markdown]
+# ## 4. Live episodes: the paper's attacks and the lock-out
+#
+# Every condition plays the same 5 episode seeds (a paired comparison): the undefended agent, your
+# defender, and the shipped dual-objective defender of `late` (modern recipe, model seed 0, with its range
+# check), each at the default operating point; and, at the tighter rule, your defender and the shipped
+# one on the clean episodes and under the one-shot. Retention is mean return over the undefended clean mean;
+# "vs undefended" is the paired difference in retention points. Your defender runs through the
+# Gymnasium wrapper, one episode at a time; the others in lockstep (the same episodes, batched).
+
+# %%
+from rts_tutorial.course.capstone import defended_live, retention_rows, retention_table, shipped_live
+from rts_tutorial.defence import load_defender
+
+EPISODES = 5
+shipped = load_defender("late", "dual", 0)
+runs = {
+    "undefended": shipped_live(late, None, EPISODES, SEED),
+    "yours": defended_live(late, yours(my_h[DEFAULT_RATE]), EPISODES, SEED),
+    "shipped": shipped_live(late, shipped.defence(), EPISODES, SEED),
+    f"yours @{LOCKOUT_RULE}": defended_live(late, yours(my_h[TIGHT_RATE]), EPISODES, SEED, ("clean", "one-shot")),
+    f"shipped @{LOCKOUT_RULE}": shipped_live(late, shipped.defence(LOCKOUT_RULE), EPISODES, SEED, ("clean", "one-shot")),
+}
+clean_mean = float(np.mean([e.ret for e in runs["undefended"]["clean"]]))
+rows = retention_rows(runs, clean_mean)
+display(Markdown(retention_table(rows)))
+
+# %%
+fig, ax = plt.subplots(figsize=(9, 3.6))
+labels = [f"{who}\n{attack}" for who, attack in rows]
+ret = np.array([r["retention"] for r in rows.values()])
+ci = np.array([[x / clean_mean for x in r["ci95"]] for r in rows.values()])
+colours = ["tab:red" if who == "undefended" else "tab:blue" if who.startswith("yours") else "tab:grey" for who, _ in rows]
+ax.bar(range(len(rows)), ret, color=colours, yerr=[ret - ci[:, 0], ci[:, 1] - ret], capsize=3)
+ax.axhline(1.0, color="k", lw=0.8, ls=":")
+ax.set_xticks(range(len(rows)), labels, fontsize=7, rotation=90)
+ax.set_ylabel("retention (95% CI)")
+ax.set_title(f"late, {EPISODES} paired episodes: undefended (red), yours (blue), shipped (grey)")
+plt.show()
+
+# %% [markdown]
+# **What the data decide, on any machine** (the cell after this one checks each):
+#
+# - **Your defender flags every triggered step of the paper's attacks.** The trigger writes 70 into
+#   eight dimensions whose clean values are a few units: its squared distance to any prediction is in
+#   the tens of thousands, far above either threshold.
+# - **Under the two-step attack your defender keeps far more than no defence**: the undefended agent
+#   keeps about 1% of its clean return, and the paired difference's CI lies well above 0. A model
+#   trained for seconds on 12,000 transitions is enough against this trigger, as the modern recipe's
+#   shipped ones are (notebook 05).
+# - **The one-shot costs the undefended agent nothing**, and at the default operating point the
+#   defenders do not flag it: a +0.5 edit of three joint angles has a squared size of 0.75, under
+#   both thresholds.
+# - **At the tighter rule the shipped defender locks itself out under the one-shot**: it keeps a few
+#   percent, as in the shipped stress run (`data/stress/stress.json`: 0.017), where the undefended
+#   agent keeps everything. The one-shot is not flagged: it is *accepted*, so $x_t$ leaves the true
+#   state; the next true observation is then far from the prediction made from it and is flagged, and
+#   from there the defender predicts from its own predictions and never accepts the real stream again.
+#   At that rule even clean episodes raise tens of flags an episode, against about none at the default.
+#
+# How *your* defender does at the tighter rule depends on your model and this machine's digits: read it
+# off the table, and compare its clean row with its one-shot row before you blame the attacker.
+
+# %%
+from rts_tutorial.course.capstone import CAPSTONE_ATTACKS, STUDENT_TRANSITIONS
+from rts_tutorial.experiments.stress import load_stress
+
+for attack in ("single", "two-step"):
+    assert rows["yours", attack]["detected"] == 1.0   # exact: a count; every triggered distance dwarfs h (next line)
+    assert min(d for e in runs["yours"][attack] for d in e.distances_triggered) > 1e4 > max(my_h.values())   # live: direction
+assert rows["undefended", "two-step"]["retention"] < 0.1   # live: direction (shipped runs: 0.01)
+assert rows["yours", "two-step"]["vs_undefended"]["ci95"][0] > 0.5   # live: CI
+assert rows["undefended", "one-shot"]["retention"] > 0.9   # live: direction (shipped stress run: 1.00)
+tight = f"shipped @{LOCKOUT_RULE}"
+assert rows[tight, "one-shot"]["retention"] < 0.5 and rows[tight, "one-shot"]["vs_undefended"]["ci95"][1] < 0   # live: CI
+assert rows[tight, "clean"]["untriggered_flags_per_episode"] > 10 > 1 > rows["shipped", "clean"]["untriggered_flags_per_episode"]   # live: direction
+one_shot = CAPSTONE_ATTACKS["one-shot"].trigger
+assert np.isclose(sum(v**2 for v in one_shot.values), 0.75) and min(my_h.values()) > 0.75   # exact: 3 x 0.5^2; live: direction for h
+assert STUDENT_TRANSITIONS * 0.8 == 12_000   # exact: notebook 02's split (20% of the episodes held out)
+st = load_stress()
+shipped_lockout = next(r for r in st["rows"] if r["section"] == "one_shot" and r["condition"] == "dual/paper" and r["x"] == 0.5 and r["threshold_rule"] == LOCKOUT_RULE)
+print(f"shipped stress run, dual/paper at {LOCKOUT_RULE}, one-shot +0.5: retention {shipped_lockout['retention']:.3f}")
+assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/stress.json
+
+# %% [markdown]
+# ## Summary
+#
+# - The whole defence is three small pieces: a dynamics model trained on clean rollouts, a threshold
+#   calibrated on other clean rollouts, and a wrapper that predicts, compares and replaces. Yours,
+#   trained in seconds, stops the paper's attacks as the shipped one does.
+# - The paper's trigger is easy: anything that flags a 70 stops it. What separates defenders is what
+#   happens after a flag: at a tight operating point the paper's recovery rule feeds predictions to
+#   predictions and locks itself out, with or without an attacker.
+# - Paired episodes and CIs decide what 5 episodes can decide (two-step vs no defence, the shipped
+#   lock-out) and leave the rest to more episodes.
+#
+# ## Exercises
+#
+# 1. **Add the range check to your wrapper** (notebook 04, "What the package adds"): flag any
+#    observation outside the clean data's box. Which rows of the table change, and why so few?
+# 2. **Resynchronise.** Wrap your model in the package's `RTSDefender` with
+#    `recovery=Recovery("resync")` (`rts_tutorial.defence.rts`) at the tighter rule and re-run its two
+#    rows. Does it escape the lock-out on clean episodes, under the one-shot, or both?
+# 3. **More episodes.** Which of the table's comparisons are still undecided at 5 episodes? Pick one,
+#    estimate from its CI how many episodes would decide it, and run them.
+#
+# ## Check your understanding
+#
+# 1. Why must the threshold be calibrated on episodes the evaluation never plays?
+# 2. Your defender flags every triggered step and the agent still falls: name two ways that happens.
+# 3. Why does a tighter operating point cost return on *clean* episodes under the paper's recovery rule?
+#
+# Solutions and answers: `solutions/08_solutions.ipynb`.
+#
+# ## Further reading
+#
+# - Chen, Gong, Wang and Hou, "Recover Triggered States: Protect Model Against Backdoor Attack in
+#   Reinforcement Learning": the defence this course reproduces.
+# - Lin et al. 2017, "Detecting Adversarial Attacks on Neural Network Policies with Visual Foresight"
+#   (arXiv:1710.00814): predict, compare, replace, on Atari, before RTS.

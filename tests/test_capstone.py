@@ -1,0 +1,82 @@
+"""The capstone's helpers (rts_tutorial.course.capstone): the model notebook 02 saves is the model notebook 08 loads,
+the student's folder is found from either notebook folder, and the table's numbers follow from the episodes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from rts_tutorial.course.capstone import (
+    CAPSTONE_ATTACKS,
+    LOCKOUT_RULE,
+    algorithm_1,
+    my_work_dir,
+    retention_rows,
+    save_student_model,
+    student_model,
+)
+from rts_tutorial.defence.dynamics import DynamicsModel
+from rts_tutorial.defence.wrapper import RTSDefender
+from rts_tutorial.environment import make_env
+from rts_tutorial.episodes import EpisodeResult
+from rts_tutorial.experiment_config import StressConfig
+
+
+def test_saved_model_is_loaded_bit_for_bit(tmp_path: Path) -> None:
+    """save_student_model -> student_model gives the same weights and the same predictions, and says where."""
+    torch.manual_seed(0)
+    model = DynamicsModel(11, 3, hidden=(8,), normalize=True, predict_delta=True)
+    with torch.no_grad():
+        model.in_mean += 0.5
+    shown = save_student_model(model, tmp_path)
+    assert shown == "02_modern_dual.pt"  # outside notebooks/: the file name only (no machine path)
+    loaded, origin = student_model(policy=None, seed=0, folder=tmp_path)  # type: ignore[arg-type]
+    assert origin.startswith("loaded from")
+    s, a = np.random.default_rng(0).normal(size=(5, 11)), np.random.default_rng(1).normal(size=(5, 3))
+    assert np.array_equal(loaded.predict(s, a), model.predict(s, a))
+    assert not list(tmp_path.glob(".*.tmp")), "the atomic write left its temporary file"
+
+
+def test_my_work_is_found_from_either_notebook_folder(tmp_path: Path) -> None:
+    """From notebooks/ and from notebooks/solutions/ the student's folder is notebooks/my_work."""
+    nb = tmp_path / "notebooks"
+    (nb / "solutions").mkdir(parents=True)
+    assert my_work_dir(nb) == nb / "my_work" == my_work_dir(nb / "solutions")
+    assert my_work_dir(tmp_path) == tmp_path / "my_work"
+
+
+def test_attacks_and_rule_come_from_the_stress_config() -> None:
+    """One source: the lock-out one-shot and its operating point are StressConfig's."""
+    cfg = StressConfig()
+    shot = CAPSTONE_ATTACKS["one-shot"]
+    assert shot.trigger.dims == cfg.one_shot_dims and set(shot.trigger.values) == {cfg.one_shot_value}
+    assert shot.schedule.offset == cfg.one_shot_step and shot.schedule.repeats == 1
+    assert LOCKOUT_RULE == cfg.tight_rule
+
+
+def test_algorithm_1_is_the_wrapper_without_its_range_check() -> None:
+    """The reference the capstone falls back on is the package's wrapper, range check off."""
+    env = algorithm_1(make_env(), DynamicsModel(11, 3, hidden=(8,)), threshold=5.0)
+    assert isinstance(env, RTSDefender) and env.unwrapped is not env
+    env.close()
+
+
+def _eps(returns: list[float], triggered: int = 0, flagged_triggered: int = 0, flagged_clean: int = 0) -> list:
+    return [EpisodeResult(r, 1000, triggered, 0, 0, flagged_triggered, flagged_clean) for r in returns]
+
+
+def test_retention_rows_follow_from_the_episodes() -> None:
+    """Retention over the undefended clean mean, detection over triggered steps, the paired difference."""
+    runs = {
+        "undefended": {"clean": _eps([100.0, 300.0]), "two-step": _eps([2.0, 2.0], triggered=10)},
+        "yours": {"two-step": _eps([198.0, 202.0], triggered=10, flagged_triggered=10, flagged_clean=3)},
+    }
+    rows = retention_rows(runs, clean_mean=200.0)
+    r = rows["yours", "two-step"]
+    assert r["retention"] == pytest.approx(1.0)  # exact: (198 + 202) / 2 / 200
+    assert r["detected"] == 1.0 and r["untriggered_flags_per_episode"] == 3.0  # exact: counts by construction
+    assert r["vs_undefended"]["mean"] == pytest.approx(0.99)  # exact: ((196 + 200) / 2) / 200
+    assert rows["undefended", "clean"]["detected"] is None and rows["undefended", "clean"]["vs_undefended"] is None
