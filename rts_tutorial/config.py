@@ -38,8 +38,10 @@ __all__ += ["option", "default_of", "help_of", "LINEAR_RECIPE", "STORED_RECIPES"
 BackdoorGoal = Literal["targeted", "untargeted"]
 BACKDOOR_GOALS: tuple[str, ...] = ("targeted", "untargeted")
 
-#: The baseline defenders by name, beside RTS's ``single`` and ``dual`` (:mod:`rts_tutorial.defence.baselines`).
-BASELINE_DEFENDERS: tuple[str, ...] = ("box-hold", "box-extrapolate", "linear", "ensemble", "activation")
+#: The baseline defenders by name, beside RTS's ``single`` and ``dual`` (:mod:`rts_tutorial.defence.baselines`);
+#: the fitted ones ship an artefact per victim (``train-baselines --fit``), the box ones need nothing shipped.
+FITTED_BASELINES: tuple[str, ...] = ("linear", "ensemble", "activation")
+BASELINE_DEFENDERS: tuple[str, ...] = ("box-hold", "box-extrapolate", *FITTED_BASELINES)
 
 #: The two training objectives of a dynamics model (never to be confused with the *single-step* attack).
 Objective = Literal["single", "dual"]

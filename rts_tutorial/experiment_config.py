@@ -19,6 +19,7 @@ import numpy as np
 from rts_tutorial import paper
 from rts_tutorial.config import (
     BASELINE_DEFENDERS,
+    FITTED_BASELINES,
     OBJECTIVES,
     RECIPES,
     RECOVERY_RULES,
@@ -218,9 +219,7 @@ class BaselineConfig:
         0.01, "the ensemble's disagreement floor: this quantile of it on the calibration data"
     )
     ceiling_quantile: float = option(0.999, "its ceiling: this quantile of it on the calibration data")
-    fit: tuple[str, ...] = option(
-        ("linear", "ensemble", "activation"), "which shipped baselines to fit (the box ones need nothing shipped)"
-    )
+    fit: tuple[str, ...] = option(FITTED_BASELINES, "which shipped baselines to fit (the box ones need none)")
     activation_shrinkage: float = option(
         0.1, "the activation baseline's covariance shrinkage towards a multiple of the identity"
     )
@@ -234,9 +233,8 @@ class BaselineConfig:
             raise bad_value("floor_quantile", self.floor_quantile, "a quantile in [0, 1)")
         if not self.floor_quantile < self.ceiling_quantile <= 1.0:
             raise bad_value("ceiling_quantile", self.ceiling_quantile, f"a quantile in ({self.floor_quantile}, 1]")
-        fitted = ("linear", "ensemble", "activation")
-        if not self.fit or any(f not in fitted for f in self.fit) or len(set(self.fit)) != len(self.fit):
-            raise bad_value("fit", list(self.fit), f"distinct names from {list(fitted)}")
+        if not self.fit or any(f not in FITTED_BASELINES for f in self.fit) or len(set(self.fit)) != len(self.fit):
+            raise bad_value("fit", list(self.fit), f"distinct names from {list(FITTED_BASELINES)}")
         if not 0.0 < self.activation_shrinkage <= 1.0:
             raise bad_value("activation_shrinkage", self.activation_shrinkage, "a weight in (0, 1]")
         if not self.ridge_alphas or any(not a > 0 for a in self.ridge_alphas):

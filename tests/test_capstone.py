@@ -13,6 +13,7 @@ from rts_tutorial.course.capstone import (
     CAPSTONE_ATTACKS,
     LOCKOUT_RULE,
     algorithm_1,
+    defended_live,
     my_work_dir,
     retention_rows,
     save_student_model,
@@ -31,13 +32,35 @@ def test_saved_model_is_loaded_bit_for_bit(tmp_path: Path) -> None:
     model = DynamicsModel(11, 3, hidden=(8,), normalize=True, predict_delta=True)
     with torch.no_grad():
         model.in_mean += 0.5
-    shown = save_student_model(model, tmp_path)
-    assert shown == "02_modern_dual.pt"  # outside notebooks/: the file name only (no machine path)
+    said = save_student_model(model, tmp_path)
+    assert said == "saved 02_modern_dual.pt"  # outside notebooks/: the file name only (no machine path)
     loaded, origin = student_model(policy=None, seed=0, folder=tmp_path)  # type: ignore[arg-type]
     assert origin.startswith("loaded from")
     s, a = np.random.default_rng(0).normal(size=(5, 11)), np.random.default_rng(1).normal(size=(5, 3))
     assert np.array_equal(loaded.predict(s, a), model.predict(s, a))
     assert not list(tmp_path.glob(".*.tmp")), "the atomic write left its temporary file"
+
+
+def test_a_saved_model_is_kept_unless_overwrite(tmp_path: Path) -> None:
+    """Re-running notebook 02 (or the tests) never replaces the student's model silently; a foreign file is
+    refused with a message naming it."""
+    first, second = DynamicsModel(11, 3, hidden=(8,)), DynamicsModel(11, 3, hidden=(4,))
+    save_student_model(first, tmp_path)
+    assert save_student_model(second, tmp_path).startswith("kept the model saved earlier")
+    assert student_model(None, 0, tmp_path)[0].hidden == (8,)  # type: ignore[arg-type]
+    assert save_student_model(second, tmp_path, overwrite=True) == "saved 02_modern_dual.pt"
+    assert student_model(None, 0, tmp_path)[0].hidden == (4,)  # type: ignore[arg-type]
+    (tmp_path / "02_modern_dual.pt").write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="02_modern_dual.pt is not a model notebook 02 saved"):
+        student_model(None, 0, tmp_path)  # type: ignore[arg-type]
+
+
+def test_bad_input_is_named() -> None:
+    """An unknown attack, or runs without the undefended baseline, are refused naming the argument."""
+    with pytest.raises(ValueError, match="attacks"):
+        defended_live(None, lambda env: env, 1, 0, ("two-steps",))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="undefended"):
+        retention_rows({"yours": {}}, clean_mean=1.0)
 
 
 def test_my_work_is_found_from_either_notebook_folder(tmp_path: Path) -> None:
@@ -60,7 +83,7 @@ def test_attacks_and_rule_come_from_the_stress_config() -> None:
 def test_algorithm_1_is_the_wrapper_without_its_range_check() -> None:
     """The reference the capstone falls back on is the package's wrapper, range check off."""
     env = algorithm_1(make_env(), DynamicsModel(11, 3, hidden=(8,)), threshold=5.0)
-    assert isinstance(env, RTSDefender) and env.unwrapped is not env
+    assert isinstance(env, RTSDefender) and env.box is None and env.threshold == 5.0  # exact: what it was given
     env.close()
 
 

@@ -51,9 +51,11 @@ def _chromium() -> str | None:
 @pytest.fixture(scope="module")
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The site, built once for this module into a temporary folder."""
-    out = tmp_path_factory.mktemp("site") / "html"
-    build(out)
-    return out
+    out = tmp_path_factory.mktemp("site")
+    front = build(out)
+    written = sorted(p.name for p in out.iterdir())
+    assert written == ["doctrees", "html", "jupyter_execute"], f"the build folder holds {written}"
+    return front.parent
 
 
 @pytest.fixture(scope="module")
@@ -94,13 +96,12 @@ def test_every_page_loads_in_chromium(site: Path, served: str) -> None:
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=executable, args=["--no-sandbox"])
         page = browser.new_page()
-        external: set[str] = set()
-        page.route(lambda url: not url.startswith(served), lambda route: _offline(route, external))
+        page.route(lambda url: not url.startswith(served), lambda route: route.abort())
         page.on("console", lambda m: _console(m, served, page.url, problems))
         page.on("pageerror", lambda e: problems.append(f"{page.url}: exception: {e}"))
         links: set[str] = set()
         for path in PAGES:
-            response = page.goto(served + path, wait_until="load")
+            response = page.goto(served + path, wait_until="networkidle")  # late console errors land here too
             if response is None or response.status != 200:
                 problems.append(f"{path}: HTTP {None if response is None else response.status}")
                 continue
@@ -113,12 +114,6 @@ def test_every_page_loads_in_chromium(site: Path, served: str) -> None:
         browser.close()
     problems += _broken_links(site, served, links)
     assert not problems, "\n".join(problems[:40])
-
-
-def _offline(route: Any, external: set[str]) -> None:
-    """Refuse a request that leaves the site (the test runs offline), noting its host."""
-    external.add(urlparse(route.request.url).netloc)
-    route.abort()
 
 
 def _console(message: Any, served: str, url: str, problems: list[str]) -> None:

@@ -358,12 +358,14 @@ assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000   # live: direction
 
 # %% [markdown]
 # **For the capstone (notebook 08).** The next cell saves your modern dual-objective model into
-# `notebooks/my_work/` (git ignores it), where notebook 08 plugs it into your RTS wrapper.
+# `notebooks/my_work/` (git ignores it), where notebook 08 plugs it into your RTS wrapper. A model saved
+# earlier is kept (so re-running this notebook, or the tests, never replaces yours silently): after
+# changing this notebook, pass `overwrite=True` to save the new one.
 
 # %%
 from rts_tutorial.course.capstone import save_student_model
 
-print("saved:", save_student_model(models["modern", "dual"]))
+print(save_student_model(models["modern", "dual"]))
 
 # %% [markdown]
 # ## Summary

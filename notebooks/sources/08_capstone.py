@@ -26,7 +26,7 @@
 #
 # **Prerequisites.** Notebooks 02 (your model), 04 (your wrapper, Exercise 1), 05 (the two-step
 # attack) and 06 (the lock-out). Run 02 first if you can: its last cell saves your model for this
-# notebook; without it this notebook trains the same model the same way (a few seconds longer).
+# notebook; without it this notebook trains the same model the same way (about 30 s more).
 #
 # **Run time:** about 40 s on a 2-core CPU (measured). Without notebook 02's saved model it trains one
 # here: about 70 s.
@@ -50,9 +50,10 @@ display(Markdown(notation_table(["$o_t$", "$x_t$", "$p_t$", "$T$", "$h$"])))
 # %% [markdown]
 # ## 1. Your dynamics model
 #
-# Notebook 02 trained four models on 12,000 transitions of `late`; its last cell saved the modern
-# dual-objective one into `notebooks/my_work/`. The next cell loads it (and says so), or, when 02 has
-# not been run on this machine, trains the same model on the same data with the same seed.
+# Notebook 02 trained four models on its small data set of `late`'s transitions; its last cell saved the
+# modern dual-objective one into `notebooks/my_work/`. The next cell loads it (and says so), or, when 02
+# has not been run on this machine, trains the same model on the same data with the same seed. (If you
+# ran 02 with `RTS_FULL=1`, yours was trained on the full 50,000 transitions: all the better.)
 
 # %%
 from rts_tutorial.course.capstone import student_model
@@ -67,9 +68,11 @@ print("your model:", origin)
 #
 # A threshold is chosen on clean data, never on attacked episodes: 10,000 transitions from fresh clean
 # *calibration* episodes (seeds no evaluation uses), and $h$ the squared error your model exceeds on a
-# share `rate` of them. (The shipped defenders used 100,000: at a rate of $10^{-4}$ yours rests on
-# the single largest error of the 10,000, so expect it to move from machine to machine.) Two rates: the default operating point's $10^{-4}$, and the stress tests'
-# tighter $10^{-2}$ (the operating point at which notebook 06 showed the lock-out).
+# share `rate` of them. Two rates: the default operating point's $10^{-4}$, and the stress tests'
+# tighter operating point, $10^{-2}$ (where notebook 06 showed the lock-out). (The shipped defenders
+# used 100,000 transitions: at a rate of $10^{-4}$ on 10,000, exactly one error may exceed $h$, so $h$
+# is the second-largest error and moves from machine to machine; notebook 02's last section shows why
+# so rare a rate needs so many transitions.)
 
 # %%
 from rts_tutorial.config import DefenderConfig
@@ -86,8 +89,9 @@ assert my_h[TIGHT_RATE] < my_h[DEFAULT_RATE]   # live: direction (a higher rate 
 #
 # Paste your `MyRTS` class from notebook 04 (Exercise 1) into the next cell, replacing the line
 # `MyRTS = None`. Until you do, the capstone uses `algorithm_1`: the package's wrapper with its range
-# check off, which is exactly what 04's check compared yours with, so the numbers below are those your
-# wrapper gives once it passes that check.
+# check off, the wrapper 04's check compared yours with. A wrapper that passes that check should give
+# the same numbers below, up to rounding; at the tighter operating point, where one flag more or less
+# changes a whole episode, some rows may differ.
 
 # %%
 MyRTS = None   # paste your class from notebook 04 here
@@ -108,10 +112,18 @@ def yours(h):
 #
 # Every condition plays the same 5 episode seeds (a paired comparison): the undefended agent, your
 # defender, and the shipped dual-objective defender of `late` (modern recipe, model seed 0, with its range
-# check), each at the default operating point; and, at the tighter rule, your defender and the shipped
-# one on the clean episodes and under the one-shot. Retention is mean return over the undefended clean mean;
-# "vs undefended" is the paired difference in retention points. Your defender runs through the
-# Gymnasium wrapper, one episode at a time; the others in lockstep (the same episodes, batched).
+# box), each at the default operating point; and, at the tighter operating point, your defender and the
+# shipped one on the clean episodes and under the one-shot. The columns:
+#
+# - **retention**: mean return over the undefended clean mean, with a percentile-bootstrap 95% CI over
+#   the 5 episodes (optimistic at so few: read a narrow CI from 5 episodes with care);
+# - **triggered steps flagged**: the share of the attacked steps the defender replaced;
+# - **untriggered flags / episode**: flags on steps the attacker did not touch: false alarms, and the
+#   runs of flags that follow once the defender has lost the true state;
+# - **vs undefended**: the paired difference in retention points, with its CI.
+#
+# Your defender runs through the Gymnasium wrapper, one episode at a time; the others in lockstep (the
+# same episodes, batched).
 
 # %%
 from rts_tutorial.course.capstone import defended_live, retention_rows, retention_table, shipped_live
@@ -147,41 +159,51 @@ plt.show()
 # **What the data decide, on any machine** (the cell after this one checks each):
 #
 # - **Your defender flags every triggered step of the paper's attacks.** The trigger writes 70 into
-#   eight dimensions whose clean values are a few units: its squared distance to any prediction is in
-#   the tens of thousands, far above either threshold.
+#   eight dimensions whose clean values stay within a few units (the shipped defender's range box ends
+#   below 11 on every one of them): its squared distance to any prediction inside that range is in the
+#   tens of thousands, far above either threshold.
 # - **Under the two-step attack your defender keeps far more than no defence**: the undefended agent
 #   keeps about 1% of its clean return, and the paired difference's CI lies well above 0. A model
-#   trained for seconds on 12,000 transitions is enough against this trigger, as the modern recipe's
+#   trained for seconds on notebook 02's small data set is enough against this trigger, as the modern recipe's
 #   shipped ones are (notebook 05).
-# - **The one-shot costs the undefended agent nothing**, and at the default operating point the
-#   defenders do not flag it: a +0.5 edit of three joint angles has a squared size of 0.75, under
-#   both thresholds.
-# - **At the tighter rule the shipped defender locks itself out under the one-shot**: it keeps a few
-#   percent, as in the shipped stress run (`data/stress/stress.json`: 0.017), where the undefended
-#   agent keeps everything. The one-shot is not flagged: it is *accepted*, so $x_t$ leaves the true
-#   state; the next true observation is then far from the prediction made from it and is flagged, and
-#   from there the defender predicts from its own predictions and never accepts the real stream again.
-#   At that rule even clean episodes raise tens of flags an episode, against about none at the default.
+# - **The one-shot costs the undefended agent nothing**, and at the default operating point neither
+#   defender flags it: a +0.5 edit of three joint angles has a squared size of 0.75, far under both
+#   default thresholds.
+# - **At the tighter operating point the one-shot locks the shipped defender out**: it keeps under 10%,
+#   as in the shipped stress run (`data/stress/stress.json`: 0.017), where the undefended agent keeps
+#   everything, and it keeps less than the same defender on the same clean episodes (paired). The
+#   one-shot is not flagged: it is *accepted*, so $x_t$ leaves the true state; the next true observation
+#   is then far from the prediction made from it and is flagged, and from there the defender predicts from
+#   its own predictions and never accepts the real stream again. At that operating point clean episodes
+#   cost return too: a per-step rate of $10^{-2}$ alone means about 10 false alarms an episode, and each
+#   can start the same run of flags.
 #
-# How *your* defender does at the tighter rule depends on your model and this machine's digits: read it
-# off the table, and compare its clean row with its one-shot row before you blame the attacker.
+# How *your* defender does at the tighter operating point depends on your model and this machine's
+# digits: read it off the table, and compare its clean row with its one-shot row before you blame the
+# attacker.
 
 # %%
-from rts_tutorial.course.capstone import CAPSTONE_ATTACKS, STUDENT_TRANSITIONS
+from rts_tutorial.attack import paper_trigger
+from rts_tutorial.course.capstone import CAPSTONE_ATTACKS
 from rts_tutorial.experiments.stress import load_stress
+from rts_tutorial.stats import paired_difference
 
 for attack in ("single", "two-step"):
-    assert rows["yours", attack]["detected"] == 1.0   # exact: a count; every triggered distance dwarfs h (next line)
-    assert min(d for e in runs["yours"][attack] for d in e.distances_triggered) > 1e4 > max(my_h.values())   # live: direction
+    assert rows["yours", attack]["detected"] >= 1.0   # live: direction (every triggered step flagged)
+box_top = shipped.box.high[list(paper_trigger().dims)]
+assert np.all(box_top < 11) and np.sum((70 - box_top) ** 2) > 1e4 > max(my_h.values())   # shipped: data/defenders/modern/late_dual_s0.json
 assert rows["undefended", "two-step"]["retention"] < 0.1   # live: direction (shipped runs: 0.01)
 assert rows["yours", "two-step"]["vs_undefended"]["ci95"][0] > 0.5   # live: CI
 assert rows["undefended", "one-shot"]["retention"] > 0.9   # live: direction (shipped stress run: 1.00)
-tight = f"shipped @{LOCKOUT_RULE}"
-assert rows[tight, "one-shot"]["retention"] < 0.5 and rows[tight, "one-shot"]["vs_undefended"]["ci95"][1] < 0   # live: CI
-assert rows[tight, "clean"]["untriggered_flags_per_episode"] > 10 > 1 > rows["shipped", "clean"]["untriggered_flags_per_episode"]   # live: direction
+for who in ("yours", "shipped"):
+    assert rows[who, "one-shot"]["detected"] <= 0.0   # live: direction (0.75 plus a one-step error, far under h)
 one_shot = CAPSTONE_ATTACKS["one-shot"].trigger
-assert np.isclose(sum(v**2 for v in one_shot.values), 0.75) and min(my_h.values()) > 0.75   # exact: 3 x 0.5^2; live: direction for h
-assert STUDENT_TRANSITIONS * 0.8 == 12_000   # exact: notebook 02's split (20% of the episodes held out)
+assert np.isclose(sum(v**2 for v in one_shot.values), 0.75) and min(my_h[DEFAULT_RATE], shipped.threshold) > 10 * 0.75   # exact: 3 x 0.5^2; live: direction for h
+tight = f"shipped @{LOCKOUT_RULE}"
+assert rows[tight, "one-shot"]["retention"] < 0.1 and rows[tight, "one-shot"]["vs_undefended"]["ci95"][1] < 0   # live: CI
+shot_vs_clean = paired_difference([e.ret for e in runs[tight]["one-shot"]], [e.ret for e in runs[tight]["clean"]], scale=clean_mean)
+print(f"{tight}: one-shot - clean, paired: {shot_vs_clean['mean']:+.2f} [{shot_vs_clean['ci95'][0]:+.2f}, {shot_vs_clean['ci95'][1]:+.2f}]")
+assert shot_vs_clean["ci95"][1] < 0   # live: CI (the one-shot, not the operating point alone)
 st = load_stress()
 shipped_lockout = next(r for r in st["rows"] if r["section"] == "one_shot" and r["condition"] == "dual/paper" and r["x"] == 0.5 and r["threshold_rule"] == LOCKOUT_RULE)
 print(f"shipped stress run, dual/paper at {LOCKOUT_RULE}, one-shot +0.5: retention {shipped_lockout['retention']:.3f}")
@@ -192,20 +214,23 @@ assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/
 #
 # - The whole defence is three small pieces: a dynamics model trained on clean rollouts, a threshold
 #   calibrated on other clean rollouts, and a wrapper that predicts, compares and replaces. Yours,
-#   trained in seconds, stops the paper's attacks as the shipped one does.
+#   trained in seconds, flags every triggered step of the paper's attacks, and under the two-step attack
+#   keeps far more of the return than no defence, as the shipped one does.
 # - The paper's trigger is easy: anything that flags a 70 stops it. What separates defenders is what
-#   happens after a flag: at a tight operating point the paper's recovery rule feeds predictions to
-#   predictions and locks itself out, with or without an attacker.
+#   happens after a flag, or after an edit they accept: at a tight operating point the paper's recovery
+#   rule feeds predictions to predictions, and one unflagged one-shot is enough to lock it out.
 # - Paired episodes and CIs decide what 5 episodes can decide (two-step vs no defence, the shipped
 #   lock-out) and leave the rest to more episodes.
 #
 # ## Exercises
 #
-# 1. **Add the range check to your wrapper** (notebook 04, "What the package adds"): flag any
-#    observation outside the clean data's box. Which rows of the table change, and why so few?
+# 1. **Add the range box to your wrapper** (notebook 04, "What the package adds"): flag any
+#    observation outside the clean data's range box (build one with `ObservationBox.from_data` from
+#    `rts_tutorial.defence.rts` on clean transitions, or borrow the shipped defender's `.box`). Which
+#    rows of the table change, if any, and why?
 # 2. **Resynchronise.** Wrap your model in the package's `RTSDefender` with
-#    `recovery=Recovery("resync")` (`rts_tutorial.defence.rts`) at the tighter rule and re-run its two
-#    rows. Does it escape the lock-out on clean episodes, under the one-shot, or both?
+#    `recovery=Recovery("resync")` (`rts_tutorial.defence.rts`) at the tighter operating point and
+#    re-run its two rows. Does it escape the lock-out on clean episodes, under the one-shot, or both?
 # 3. **More episodes.** Which of the table's comparisons are still undecided at 5 episodes? Pick one,
 #    estimate from its CI how many episodes would decide it, and run them.
 #

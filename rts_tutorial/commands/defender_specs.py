@@ -12,7 +12,7 @@ from pathlib import Path
 from rts_tutorial.commands.generate import Arg, Group, Spec
 from rts_tutorial.commands.options import int_at_least, int_list, number_in, subset_of
 from rts_tutorial.commands.specs import PATH, lazy
-from rts_tutorial.config import RECIPES, DefenderConfig
+from rts_tutorial.config import FITTED_BASELINES, RECIPES, DefenderConfig
 from rts_tutorial.experiment_config import BaselineConfig
 from rts_tutorial.fields import option
 
@@ -95,7 +95,7 @@ TRAIN_BASELINES = Spec(
             ("members", "recipes", "floor_quantile", "ceiling_quantile", "fit", "activation_shrinkage"),
             into="baselines",
             args={
-                "fit": Arg(type=subset_of(("linear", "ensemble", "activation"))),
+                "fit": Arg(type=subset_of(FITTED_BASELINES)),
                 "activation_shrinkage": Arg(type=number_in(0, 1, open_low=True)),
                 "members": Arg(type=int_list(0, distinct=True)),
                 "recipes": Arg(type=subset_of(tuple(RECIPES))),

@@ -20,13 +20,14 @@ import numpy as np
 import torch
 
 from rts_tutorial.attack import NamedAttack, registry
-from rts_tutorial.config import dynamics_recipe
+from rts_tutorial.config import DefenderConfig, dynamics_recipe
 from rts_tutorial.defence import collect_transitions, train_dynamics
 from rts_tutorial.defence.calibration import calibrate_threshold, one_step_sq_errors
 from rts_tutorial.defence.dynamics import DynamicsModel
 from rts_tutorial.defence.rts import Defence
 from rts_tutorial.defence.wrapper import RTSDefender
 from rts_tutorial.episodes import EpisodeResult, run_episodes
+from rts_tutorial.errors import bad_value
 from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.policy import Policy
@@ -79,25 +80,30 @@ CAPSTONE_ATTACKS: dict[str, NamedAttack] = {
     "two-step": registry.paper_attack("two-step"),
     "one-shot": registry.one_shot(_STRESS.one_shot_value, _STRESS.one_shot_dims, _STRESS.one_shot_step),
 }
-#: The operating point of the lock-out (the stress tests' tighter rule, ``fpr=0.01``).
+#: The operating point of the lock-out (the stress tests' tighter one, ``fpr=0.01``).
 LOCKOUT_RULE = _STRESS.tight_rule
 
 
-def save_student_model(model: DynamicsModel, folder: Path | None = None) -> str:
-    """Save a dynamics model for the capstone (atomically: a reader never sees half a file).
+def save_student_model(model: DynamicsModel, folder: Path | None = None, overwrite: bool = False) -> str:
+    """Save a dynamics model for the capstone (atomically: a reader never sees half a file); a model saved
+    earlier is kept unless ``overwrite`` (re-running notebook 02, or the tests, never replaces yours silently).
 
     :param model: the model (notebook 02's modern dual-objective one).
     :param folder: where (created if missing; ``None``: :func:`my_work_dir`).
-    :return: where it went, relative to the repository (``notebooks/my_work/...``).
+    :param overwrite: replace a model saved earlier.
+    :return: what happened, with the path relative to the repository (``notebooks/my_work/...``).
     """
     folder = folder or my_work_dir()
+    path = folder / _MODEL_FILE
+    if path.exists() and not overwrite:
+        return f"kept the model saved earlier in {_shown(path)} (overwrite=True replaces it)"
     folder.mkdir(parents=True, exist_ok=True)
     init = {"obs_dim": model.obs_dim, "act_dim": model.act_dim, "hidden": list(model.hidden)}
     init |= {"normalize": model.normalize, "predict_delta": model.predict_delta}
-    path, tmp = folder / _MODEL_FILE, folder / f".{_MODEL_FILE}.{os.getpid()}.tmp"
+    tmp = folder / f".{_MODEL_FILE}.{os.getpid()}.tmp"
     torch.save({"init": init, "state": model.state_dict()}, tmp)
     os.replace(tmp, path)
-    return _shown(path)
+    return f"saved {_shown(path)}"
 
 
 def _shown(path: Path) -> str:
@@ -116,16 +122,31 @@ def student_model(policy: Policy, seed: int, folder: Path | None = None) -> tupl
     """
     path = (folder or my_work_dir()) / _MODEL_FILE
     if path.is_file():
+        return _load(path), f"loaded from {_shown(path)} (saved by notebook 02)"
+    config = DefenderConfig()  # notebook 02's collection and split are these defaults, written out there
+    data = collect_transitions(policy, STUDENT_TRANSITIONS, config.noise_prob, config.noise_std, seed=seed)
+    train, _ = data.split_by_episode(held_out=config.held_out, seed=seed)
+    recipe = dynamics_recipe("modern", objective="dual", epochs=STUDENT_EPOCHS, seed=seed)
+    model, _ = train_dynamics(train, recipe, policy)
+    return model.eval(), "trained here as notebook 02 trains it (notebook 02 has not saved one on this machine)"
+
+
+def _load(path: Path) -> DynamicsModel:
+    """The model saved in ``path``, or a clear error naming the file and what to do."""
+    try:
         saved = torch.load(path, weights_only=True)
         init = dict(saved["init"], hidden=tuple(saved["init"]["hidden"]))
         model = DynamicsModel(**init)
         model.load_state_dict(saved["state"])
-        return model.eval(), f"loaded from {_shown(path)} (saved by notebook 02)"
-    data = collect_transitions(policy, STUDENT_TRANSITIONS, noise_prob=0.01, noise_std=0.1, seed=seed)
-    train, _ = data.split_by_episode(held_out=0.2, seed=seed)
-    recipe = dynamics_recipe("modern", objective="dual", epochs=STUDENT_EPOCHS, seed=seed)
-    model, _ = train_dynamics(train, recipe, policy)
-    return model.eval(), "trained here as notebook 02 trains it (notebook 02 has not saved one on this machine)"
+    except Exception as e:  # any unreadable, foreign or stale file: say which and why
+        raise ValueError(
+            f"{_shown(path)} is not a model notebook 02 saved ({type(e).__name__}: {e}); delete it, or re-run "
+            "notebook 02's last cell with overwrite=True"
+        ) from e
+    if (model.obs_dim, model.act_dim) != (11, 3):
+        dims = f"{model.obs_dim} observations and {model.act_dim} actions"
+        raise ValueError(f"{_shown(path)} is a model for {dims}, not Hopper's 11 and 3")
+    return model.eval()
 
 
 def student_thresholds(
@@ -170,6 +191,7 @@ def defended_live(
     :param seed: the run's seed.
     :param attacks: keys of :data:`CAPSTONE_ATTACKS`.
     """
+    _check_attacks(attacks)
     out = {}
     for name in attacks:
         a = CAPSTONE_ATTACKS[name]
@@ -188,11 +210,19 @@ def shipped_live(
     :param seed: the run's seed.
     :param attacks: keys of :data:`CAPSTONE_ATTACKS`.
     """
+    _check_attacks(attacks)
     out = {}
     for name in attacks:
         a = CAPSTONE_ATTACKS[name]
         out[name] = run_lockstep(policy, range(episodes), seed, a.trigger, a.schedule, defence)
     return out
+
+
+def _check_attacks(attacks: Sequence[str]) -> None:
+    """Refuse an attack name the capstone does not know, naming the argument and the choices."""
+    unknown = [a for a in attacks if a not in CAPSTONE_ATTACKS]
+    if unknown or not attacks:
+        raise bad_value("attacks", list(attacks), f"names from {list(CAPSTONE_ATTACKS)}")
 
 
 def retention_rows(runs: dict[str, dict[str, list[EpisodeResult]]], clean_mean: float) -> dict[str, dict]:
@@ -203,10 +233,15 @@ def retention_rows(runs: dict[str, dict[str, list[EpisodeResult]]], clean_mean: 
     :param runs: ``{defender: {attack: episodes}}``, every list on the same episode seeds.
     :param clean_mean: the undefended clean mean return (the retention's denominator).
     """
+    if "undefended" not in runs:
+        raise bad_value("runs", sorted(runs), "an 'undefended' entry (the paired baseline)")
     rows = {}
     for who, by_attack in runs.items():
         for attack, eps in by_attack.items():
             returns = np.array([e.ret for e in eps])
+            if attack not in runs["undefended"]:
+                have = list(runs["undefended"])
+                raise bad_value("runs", f"{who}/{attack}", f"an attack the undefended runs have: {have}")
             base = np.array([e.ret for e in runs["undefended"][attack]])
             triggered = sum(e.triggered for e in eps)
             rows[who, attack] = {
@@ -229,12 +264,13 @@ def retention_table(rows: dict[str, dict]) -> str:
         "|---|---|---|---|---|---|",
     ]
     for (who, attack), r in rows.items():
-        lo, hi = (x / (r["mean"] / r["retention"]) for x in r["ci95"]) if r["retention"] else (float("nan"),) * 2
+        scale = r["mean"] / r["retention"] if r.get("retention") else None
+        lo, hi = (x / scale for x in r["ci95"]) if scale else (float("nan"), float("nan"))
         detected = "-" if r["detected"] is None else f"{r['detected']:.0%}"
         d = r["vs_undefended"]
         vs = "-" if d is None else f"{d['mean']:+.2f} [{d['ci95'][0]:+.2f}, {d['ci95'][1]:+.2f}]"
         lines.append(
-            f"| {who} | {attack} | {r['retention']:.2f} [{lo:.2f}, {hi:.2f}] | {detected} "
+            f"| {who} | {attack} | {r.get('retention') or float('nan'):.2f} [{lo:.2f}, {hi:.2f}] | {detected} "
             f"| {r['untriggered_flags_per_episode']:.1f} | {vs} |"
         )
     return "\n".join(lines)

@@ -152,12 +152,13 @@ class OperatingPoint:
 
     @property
     def rate(self) -> float | None:
-        """The per-step false-positive rate of an ``fpr=<rate>`` point (``None`` for the others).
+        """The per-step false-positive rate of an ``fpr=<rate>`` point, the default's included (``None`` for the
+        paper's and ``h=<value>`` points).
 
-        >>> OperatingPoint.fpr(0.01).rate, OperatingPoint.paper().rate
-        (0.01, None)
+        >>> OperatingPoint.fpr(0.01).rate, OperatingPoint.default().rate, OperatingPoint.paper().rate
+        (0.01, 0.0001, None)
         """
-        return float(self.spec[4:]) if self.spec.startswith("fpr=") else None
+        return float(self.rule[4:]) if self.rule.startswith("fpr=") else None
 
     def resolve(self, defender: Any) -> float:
         """The squared-L2 threshold of this point for a defender.
