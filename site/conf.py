@@ -2,9 +2,9 @@
 
 The site is built from the committed notebooks *without executing them* (``nb_execution_mode = "off"``):
 what a reader sees is their committed outputs, as last executed by ``tools/execute_notebooks.sh`` (CI
-re-executes every notebook with nbval and checks its asserts; it does not compare the stored outputs). The source directory is the repository
-root and only the files in ``include_patterns`` are pages, so the README, the docs, the notebooks and the
-shipped reports are read where they live (no copies to go stale).
+re-executes every notebook with nbval and checks its asserts; it does not compare the stored outputs).
+The source directory is the repository root and only the files in ``include_patterns`` are pages, so the
+README, the docs, the notebooks and the shipped reports are read where they live (no copies to go stale).
 """
 
 project = "rts-tutorial"

@@ -406,6 +406,9 @@ for recipe, ls in (("paper", "-"), ("modern", "--")):
 axes[0].set(xscale="log", yscale="log", xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)")
 axes[1].set(xscale="log", xlabel="lambda (0 drawn at 0.01)", ylabel="two-step retention", title="late, default operating point")
 for a in axes:
+    a.minorticks_off()   # log-axis minor labels overprint; label the swept lambdas instead
+axes[1].set_xticks(xs, [f"{x:g}" for x in lams])
+for a in axes:
     a.legend(fontsize=8)
 fig.tight_layout(); plt.show()
 for r in sorted(lam, key=lambda r: (r["recipe"], r["lambda"], r["model_seed"])):

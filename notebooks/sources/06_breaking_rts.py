@@ -102,8 +102,9 @@ natural_falls = [i for i, r in enumerate(runs["undefended"]) if r.length < 1000]
 print(f"the perturbation's own squared size {shot_distance:.2f} < h = {h_tight:.2f}")
 
 # %% [markdown]
-# Episode 0, the joint angle dim 2: black is the true state $s_t$, orange dashed what the agent
-# acts on ($x_t$); green marks the attacked step, red the flagged ones.
+# Episode 0, the joint angle dim 2: black is the true state $s_t$, green dashed what the agent
+# acts on ($x_t$); a red line marks the attacked step, blue bands the flagged ones (the colours of
+# notebooks 04 and 05).
 
 # %%
 ep = {name: rs[0] for name, rs in runs.items()}
@@ -274,7 +275,7 @@ assert all(paired["headline_tight"][a]["ci95"][0] > 0 for a in ("clean", "single
 # 20, $k = 1..10$.
 
 # %%
-fig = plot_sweeps(st, ("bursts",))
+fig = plot_sweeps(st, ("bursts",), flagged=False)   # every attacked step of a burst is flagged: no second row
 plt.show()
 bursts = {c: {r["x"]: r["retention"] for r in rows_of(st, "bursts", c)} for c in ("undefended", "single/paper", "dual/paper", "dual/resync")}
 

@@ -18,6 +18,7 @@ from rts_tutorial.defence.rts import Recovery, Screen
 from rts_tutorial.defence.store import load_defender
 from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.lockstep import run_lockstep
+from rts_tutorial.palette import ACTED_ON, FLAGGED, TRIGGERED, TRUE_STATE
 from rts_tutorial.victim.store import load_victim
 
 __all__ = ["one_shot_trigger", "BENCH_ATTACKS", "bench_rules", "plot_trajectories", "longest_run"]
@@ -124,16 +125,16 @@ def plot_trajectories(traces: Mapping[str, Any], dim: int = 2, steps: int = 120,
         tr = res.trace
         n = min(steps, len(tr["obs"]))
         t = np.arange(n)
-        ax.plot(t, [o[dim] for o in tr["clean_obs"][:n]], color="k", lw=1.2, label="true state $s_t$")
-        ax.plot(t, [o[dim] for o in tr["obs"][:n]], color="C1", lw=1.0, ls="--", label="acted on $x_t$")
+        ax.plot(t, [o[dim] for o in tr["clean_obs"][:n]], color=TRUE_STATE, lw=1.2, label="true state $s_t$")
+        ax.plot(t, [o[dim] for o in tr["obs"][:n]], color=ACTED_ON, lw=1.0, ls="--", label="acted on $x_t$")
         for k in range(n):
             if tr["flagged"][k]:
-                ax.axvspan(k - 0.5, k + 0.5, color="C3", alpha=0.15, lw=0)
+                ax.axvspan(k - 0.5, k + 0.5, color=FLAGGED, alpha=0.15, lw=0)
             if tr["triggered"][k]:
-                ax.axvline(k, color="C2", lw=1.5)
+                ax.axvline(k, color=TRIGGERED, lw=1.5)
         fell = f"fell at step {res.length}" if res.length < 1000 else "did not fall"
         ax.set_title(f"{label}: return {res.ret:.0f}, {fell}", fontsize=9)
-        ax.set_xlabel("step (green: attacked; red: flagged)")
+        ax.set_xlabel("step (red line: attacked; blue bands: flagged)")
     axes[0, 0].set_ylabel(f"observation dim {dim}")
     axes[0, 0].legend(fontsize=7)
     if title:

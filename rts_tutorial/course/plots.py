@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from rts_tutorial.environment import HOPPER_OBS_NAMES
+from rts_tutorial.palette import ACTED_ON, FLAGGED, TRIGGERED, TRUE_STATE
 
 __all__ = [
     "plot_learning_curves",
@@ -132,18 +133,18 @@ def plot_trajectory(
     axes = np.atleast_1d(axes)
     t = np.arange(len(clean))
     for ax, d in zip(axes, dims):
-        ax.plot(t, clean[:, d], color="k", lw=1.2, label="real state")
+        ax.plot(t, clean[:, d], color=TRUE_STATE, lw=1.2, label="real state")
         ax.plot(
             t,
             np.where(np.abs(acted[:, d]) < 20, acted[:, d], np.nan),
-            color="tab:green",
+            color=ACTED_ON,
             ls="--",
             lw=1,
             label="what the agent acted on",
         )
         for s in t[trig]:
-            ax.axvspan(s - 0.5, s + 0.5, color="tab:red", alpha=0.2, lw=0)
-        ax.plot(t[flag], clean[flag, d], "x", color="tab:blue", ms=5, label="flagged by RTS")
+            ax.axvspan(s - 0.5, s + 0.5, color=TRIGGERED, alpha=0.2, lw=0)
+        ax.plot(t[flag], clean[flag, d], "x", color=FLAGGED, ms=5, label="flagged by RTS")
         ax.set_ylabel(HOPPER_OBS_NAMES[d] if d < len(HOPPER_OBS_NAMES) else f"dim {d}", fontsize=8)
     axes[0].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("step (red bands: triggered)")

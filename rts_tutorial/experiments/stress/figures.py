@@ -1,17 +1,19 @@
-"""The stress run's figures: the sweeps, the lock-out curve, the ROC curves per attack."""
+"""The stress run's figures: the sweeps, the lock-out curve, the ROC curves per attack.
+
+Colours follow :mod:`rts_tutorial.palette` (undefended red, single-objective orange, dual-objective blue,
+``resync`` dashed), the same in every panel and every figure.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from rts_tutorial.experiments.stress.grid import SWEEP, condition_name
 from rts_tutorial.experiments.stress.rows import rows_of
+from rts_tutorial.palette import condition_style
 
 __all__ = ["SWEEP_AXES", "plot_sweeps", "plot_lockout", "plot_roc", "STRESS_FIGURES"]
-
-
-def _style(condition: str) -> dict[str, Any]:
-    return {"ls": "--" if condition.endswith("resync") else "-", "marker": "o", "ms": 3, "label": condition}
 
 
 #: The sweeps of :func:`plot_sweeps`: section -> (x-axis label, log scale).
@@ -22,80 +24,99 @@ SWEEP_AXES = {
 }
 
 
-def plot_sweeps(result: dict[str, Any], sections: tuple[str, ...] = tuple(SWEEP_AXES)) -> Any:
-    """Retention (top) and the share of attacked steps flagged (bottom) along each sweep, per condition.
+def _ticks_at(ax: Any, xs: Sequence[float], log: bool) -> None:
+    """Ticks at the swept values only (on a log axis matplotlib's own minor labels overprint them)."""
+    if log:
+        ax.set_xscale("log")
+        ax.minorticks_off()
+    ax.set_xticks(list(xs), [f"{x:g}" for x in xs])
+
+
+def plot_sweeps(result: dict[str, Any], sections: tuple[str, ...] = tuple(SWEEP_AXES), flagged: bool = True) -> Any:
+    """Retention (top) and, with ``flagged``, the share of attacked steps flagged (bottom) along each sweep,
+    per condition (the undefended agent flags nothing: its line sits at 0).
 
     :param result: :func:`stress`'s (or :func:`load_stress`'s) result.
     :param sections: which sweeps (keys of :data:`SWEEP_AXES`).
+    :param flagged: draw the flagged-share row (off for a sweep where every attacked step is flagged).
     :return: the matplotlib figure.
     """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(sections), figsize=(5 * len(sections), 7), sharex="col", squeeze=False)
+    n_rows = 2 if flagged else 1
+    size = (5 * len(sections), 3.6 * n_rows)
+    fig, axes = plt.subplots(n_rows, len(sections), figsize=size, sharex="col", squeeze=False)
     for j, section in enumerate(sections):
         xlabel, log = SWEEP_AXES[section]
         for objective, recovery in SWEEP:
             name = condition_name(objective, recovery)
             rs = rows_of(result, section, name)
             xs = [r["x"] for r in rs]
-            axes[0, j].plot(xs, [r["retention"] for r in rs], **_style(name))
-            if objective != "none":
-                axes[1, j].plot(xs, [r["flagged_attacked"] for r in rs], **_style(name))
+            axes[0, j].plot(xs, [r["retention"] for r in rs], **condition_style(name))
+            if flagged:
+                shares = [r["flagged_attacked"] if objective != "none" else 0.0 for r in rs]
+                axes[1, j].plot(xs, shares, **condition_style(name))
         axes[0, j].set_title(section.replace("_", " "), fontsize=10)
-        axes[1, j].set_xlabel(xlabel, fontsize=8)
-        if log:
-            axes[0, j].set_xscale("log")
+        axes[-1, j].set_xlabel(xlabel, fontsize=8)
+        _ticks_at(axes[-1, j], xs, log)
         axes[0, j].axhline(1.0, color="grey", lw=0.6)
     axes[0, 0].set_ylabel("retention (return / clean return)")
-    axes[1, 0].set_ylabel("share of attacked steps flagged")
+    if flagged:
+        axes[1, 0].set_ylabel("share of attacked steps flagged")
     axes[0, -1].legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
 def plot_lockout(result: dict[str, Any]) -> Any:
-    """The lock-out curve: retention against the one-shot magnitude, per operating point and recovery rule.
+    """The lock-out curve: retention against the one-shot magnitude, one panel per operating point, the
+    paper's recovery rule (solid) and ``resync`` (dashed) beside the undefended agent.
 
     :param result: :func:`stress`'s (or :func:`load_stress`'s) result.
     :return: the matplotlib figure.
     """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    rules = result["config"]["one_shot_rules"]
+    fig, axes = plt.subplots(1, len(rules), figsize=(4.2 * len(rules), 3.6), sharey=True, squeeze=False)
     undef = rows_of(result, "one_shot", "undefended")
-    ax.plot([r["x"] for r in undef], [r["retention"] for r in undef], color="k", marker="o", ms=3, label="undefended")
-    for k, rule in enumerate(result["config"]["one_shot_rules"]):
+    for ax, rule in zip(axes[0], rules):
+        ax.plot([r["x"] for r in undef], [r["retention"] for r in undef], **condition_style("undefended"))
         for cond in ("dual/paper", "dual/resync"):
             rs = [r for r in rows_of(result, "one_shot", cond) if r["threshold_rule"] == rule]
-            style = {**_style(cond), "label": f"{cond} @{rule}", "color": f"C{k}"}
-            ax.plot([r["x"] for r in rs], [r["retention"] for r in rs], **style)
-    ax.set_xscale("log")
-    ax.set_xlabel("one-shot value added to the joint angles at step 20")
-    ax.set_ylabel("retention")
-    ax.set_title("the lock-out curve (solid: the paper's rule; dashed: resync)", fontsize=10)
-    ax.legend(fontsize=7)
+            ax.plot([r["x"] for r in rs], [r["retention"] for r in rs], **condition_style(cond))
+        ax.set_title(f"operating point {rule}", fontsize=9)
+        ax.set_xlabel("one-shot value added to the joint angles at step 20", fontsize=8)
+        _ticks_at(ax, [r["x"] for r in undef], log=True)
+        ax.axhline(1.0, color="grey", lw=0.6)
+    axes[0, 0].set_ylabel("retention")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("the lock-out curve (dual defender: the paper's recovery rule solid, resync dashed)", fontsize=10)
     fig.tight_layout()
     return fig
 
 
 def plot_roc(result: dict[str, Any], sections: tuple[str, ...] = ("headline", "attackers", "adaptive")) -> Any:
-    """ROC curves of the distance score (dual defender, the paper's rule), one per attack of ``sections``.
+    """ROC curves of the distance score (dual defender, the paper's recovery rule), one panel per section, one
+    curve per attack with its AUROC.
 
     :param result: :func:`stress`'s (or :func:`load_stress`'s) result.
-    :param sections: which sections' attacks.
+    :param sections: which sections' attacks (one panel each).
     :return: the matplotlib figure.
     """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4.8))
-    for key, roc in result["roc"].items():
-        if key.split(":")[0] in sections:
-            ax.plot(roc["fpr"], roc["tpr"], label=f"{key} (AUROC {roc['auroc']:.2f})")
-    ax.plot([0, 1], [0, 1], color="grey", lw=0.6)
-    ax.set_xlabel("false-positive rate (clean steps)")
-    ax.set_ylabel("true-positive rate (attacked steps)")
-    ax.set_title("distance score, dual defender, per attack", fontsize=10)
-    ax.legend(fontsize=6)
+    fig, axes = plt.subplots(1, len(sections), figsize=(4.4 * len(sections), 4.2), sharey=True, squeeze=False)
+    for ax, section in zip(axes[0], sections):
+        curves = [(k, roc) for k, roc in result["roc"].items() if k.split(":")[0] == section]
+        for i, (key, roc) in enumerate(curves):
+            ax.plot(roc["fpr"], roc["tpr"], color=f"C{i}", label=f"{key.split(':', 1)[1]} (AUROC {roc['auroc']:.2f})")
+        ax.plot([0, 1], [0, 1], color="grey", lw=0.6)
+        ax.set_title(section, fontsize=10)
+        ax.set_xlabel("false-positive rate (clean steps)", fontsize=8)
+        ax.legend(fontsize=7, loc="lower right")
+    axes[0, 0].set_ylabel("true-positive rate (attacked steps)")
+    fig.suptitle("distance score of the dual defender, per attack", fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -1,0 +1,29 @@
+"""The course's colours, one meaning each, shared by every figure (notebooks 04-06, the stress report).
+
+Trajectories: the true state black, what the agent acted on green (dashed), triggered steps red, flagged
+steps blue. Conditions: the undefended agent red, the single-objective defender orange, the dual-objective
+one blue; the ``resync`` recovery rule is drawn dashed in its objective's colour.
+"""
+
+from __future__ import annotations
+
+__all__ = ["TRUE_STATE", "ACTED_ON", "TRIGGERED", "FLAGGED", "condition_style"]
+
+TRUE_STATE, ACTED_ON, TRIGGERED, FLAGGED = "k", "tab:green", "tab:red", "tab:blue"
+
+#: A condition's colour by its objective (``none``: undefended), beside the trajectory colours' meanings.
+_OBJECTIVE_COLOURS = {"none": "tab:red", "undefended": "tab:red", "single": "tab:orange", "dual": "tab:blue"}
+
+
+def condition_style(condition: str) -> dict[str, object]:
+    """Line style of a condition label such as ``dual/resync`` or ``undefended``: colour by objective, dashed
+    for ``resync``, a marker, and the label itself.
+
+    >>> condition_style("dual/resync")["color"], condition_style("dual/resync")["ls"]
+    ('tab:blue', '--')
+    >>> condition_style("undefended")["color"]
+    'tab:red'
+    """
+    objective, _, recovery = condition.partition("/")
+    colour = _OBJECTIVE_COLOURS.get(objective, "tab:grey")
+    return {"color": colour, "ls": "--" if recovery == "resync" else "-", "marker": "o", "ms": 3, "label": condition}
