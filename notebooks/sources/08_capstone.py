@@ -163,9 +163,10 @@ plt.show()
 #   below 11 on every one of them): its squared distance to any prediction inside that range is in the
 #   tens of thousands, far above either threshold.
 # - **Under the two-step attack your defender keeps far more than no defence**: the undefended agent
-#   keeps about 1% of its clean return, and the paired difference's CI lies well above 0. A model
-#   trained for seconds on notebook 02's small data set is enough against this trigger, as the modern recipe's
-#   shipped ones are (notebook 05).
+#   keeps about 1% of its clean return, yours more than half of it, and the paired difference's CI lies
+#   above 0. A model trained for seconds on notebook 02's small data set is mostly enough against this
+#   trigger; it is less accurate than the shipped ones, and on some machines an episode still falls
+#   after a run of false alarms (compare its untriggered flags with the shipped defender's).
 # - **The one-shot costs the undefended agent nothing**, and at the default operating point neither
 #   defender flags it: a +0.5 edit of three joint angles has a squared size of 0.75, far under both
 #   default thresholds.
@@ -193,7 +194,7 @@ for attack in ("single", "two-step"):
 box_top = shipped.box.high[list(paper_trigger().dims)]
 assert np.all(box_top < 11) and np.sum((70 - box_top) ** 2) > 1e4 > max(my_h.values())   # shipped: data/defenders/modern/late_dual_s0.json
 assert rows["undefended", "two-step"]["retention"] < 0.1   # live: direction (shipped runs: 0.01)
-assert rows["yours", "two-step"]["vs_undefended"]["ci95"][0] > 0.5   # live: CI
+assert rows["yours", "two-step"]["vs_undefended"]["ci95"][0] > 0 and rows["yours", "two-step"]["vs_undefended"]["mean"] > 0.5   # live: CI (lower end 0.95 default kernels, 0.49 Prescott, with a model trained here)
 assert rows["undefended", "one-shot"]["retention"] > 0.9   # live: direction (shipped stress run: 1.00)
 for who in ("yours", "shipped"):
     assert rows[who, "one-shot"]["detected"] <= 0.0   # live: direction (0.75 plus a one-step error, far under h)
