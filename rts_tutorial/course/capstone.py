@@ -191,12 +191,9 @@ def defended_live(
     :param seed: the run's seed.
     :param attacks: keys of :data:`CAPSTONE_ATTACKS`.
     """
-    _check_attacks(attacks)
-    out = {}
-    for name in attacks:
-        a = CAPSTONE_ATTACKS[name]
-        out[name] = run_episodes(policy, episodes, seed, trigger=a.trigger, schedule=a.schedule, wrap=wrapper)
-    return out
+    return _per_attack(
+        attacks, lambda a: run_episodes(policy, episodes, seed, trigger=a.trigger, schedule=a.schedule, wrap=wrapper)
+    )
 
 
 def shipped_live(
@@ -210,19 +207,20 @@ def shipped_live(
     :param seed: the run's seed.
     :param attacks: keys of :data:`CAPSTONE_ATTACKS`.
     """
-    _check_attacks(attacks)
-    out = {}
-    for name in attacks:
-        a = CAPSTONE_ATTACKS[name]
-        out[name] = run_lockstep(policy, range(episodes), seed, a.trigger, a.schedule, defence)
-    return out
+    return _per_attack(attacks, lambda a: run_lockstep(policy, range(episodes), seed, a.trigger, a.schedule, defence))
 
 
-def _check_attacks(attacks: Sequence[str]) -> None:
-    """Refuse an attack name the capstone does not know, naming the argument and the choices."""
-    unknown = [a for a in attacks if a not in CAPSTONE_ATTACKS]
-    if unknown or not attacks:
+def _per_attack(
+    attacks: Sequence[str], run: Callable[[NamedAttack], list[EpisodeResult]]
+) -> dict[str, list[EpisodeResult]]:
+    """``run`` on each named attack, in order; an unknown name is refused before any episode runs.
+
+    :param attacks: keys of :data:`CAPSTONE_ATTACKS`.
+    :param run: the episodes of one attack.
+    """
+    if not attacks or any(a not in CAPSTONE_ATTACKS for a in attacks):
         raise bad_value("attacks", list(attacks), f"names from {list(CAPSTONE_ATTACKS)}")
+    return {name: run(CAPSTONE_ATTACKS[name]) for name in attacks}
 
 
 def retention_rows(runs: dict[str, dict[str, list[EpisodeResult]]], clean_mean: float) -> dict[str, dict]:
