@@ -21,20 +21,37 @@ __all__ = [
 ]
 
 
-def plot_learning_curves(curves: dict[str, list[dict[str, float]]]):
-    """Clean return, attacked return and backdoor distance against training steps, one line per run."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
-    for name, rows in curves.items():
-        steps = [r["step"] / 1000 for r in rows]
-        (line,) = axes[0].plot(steps, [r["clean_return"] for r in rows], label=f"{name} clean")
-        axes[0].plot(
-            steps, [r["attacked_return"] for r in rows], ls=":", color=line.get_color(), label=f"{name} attacked"
-        )
-        axes[1].plot(steps, [r["backdoor_distance"] for r in rows], label=name, color=line.get_color())
-    axes[0].set(xlabel="training steps (K)", ylabel="return (3 episodes)", title="task")
-    axes[1].set(xlabel="training steps (K)", ylabel="||pi(trigger(s)) - target||", title="backdoor (0 = on target)")
-    axes[0].legend(fontsize=7)
-    axes[1].legend(fontsize=7)
+def _rolling(values: Sequence[float], window: int) -> np.ndarray:
+    """The mean of each point and its ``window - 1`` predecessors (fewer at the start)."""
+    x = np.asarray(values, dtype=np.float64)
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    idx = np.arange(1, len(x) + 1)
+    lo = np.maximum(idx - window, 0)
+    return (c[idx] - c[lo]) / (idx - lo)
+
+
+def plot_learning_curves(curves: dict[str, list[dict[str, float]]], window: int = 5):
+    """Clean return, attacked return and backdoor distance against training steps: one panel each, one colour
+    per run; each point is a mean of a few episodes, so the line is a rolling mean over ``window`` points (at
+    most a quarter of a run's points) and the points themselves are drawn faintly.
+
+    :param curves: run name -> its learning-curve rows.
+    :param window: points per rolling mean, at most.
+    """
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.6), sharex=True)
+    keys = (("clean_return", "clean return"), ("attacked_return", "return under the single-step attack"))
+    for k, (name, rows) in enumerate(curves.items()):
+        steps = np.array([r["step"] / 1000 for r in rows])
+        colour = f"C{k}"
+        for ax, (key, _) in zip(axes[:2], keys):
+            y = [r[key] for r in rows]
+            ax.plot(steps, y, ".", color=colour, alpha=0.25, ms=3)
+            ax.plot(steps, _rolling(y, min(window, max(1, len(y) // 4))), color=colour, lw=1.4, label=name)
+        axes[2].plot(steps, [r["backdoor_distance"] for r in rows], color=colour, lw=1.2, label=name)
+    for ax, (_, title) in zip(axes[:2], keys):
+        ax.set(xlabel="training steps (K)", ylabel="return (a few episodes)", title=title)
+    axes[2].set(xlabel="training steps (K)", ylabel="||pi(trigger(s)) - target||", title="backdoor (0 = on target)")
+    axes[0].legend(fontsize=7, title=f"rolling mean of up to {window} points", title_fontsize=7)
     fig.tight_layout()
     return fig
 
