@@ -89,7 +89,7 @@ class EvaluateConfig:
     :class:`~rts_tutorial.defence.operating_point.OperatingPoint` after construction.
     """
 
-    agent: str = option("late", "the shipped victim")
+    agent: str = option("late", "the shipped victim (early, late, clean, or a shipped pool run)")
     episodes: int = option(default_of(ReproduceConfig, "episodes"), "episodes (report seeds 0 .. episodes-1)")
     seed: int = option(0, "the run's seed")
     env_id: str = option(DEFAULT_ENV_ID, "Gymnasium id of the task (the victim's own)")

@@ -149,11 +149,26 @@ def test_train_defenders_refuses_a_pool_run_not_shipped_before_any_work(capsys):
     from rts_tutorial.cli import main
     from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
 
-    unshipped = [v for v in poisoned_victims() if v.startswith("poisoned_") and v not in shipped_pool()]
+    unshipped = [v for v in poisoned_victims() if v not in ("early", "late") and v not in shipped_pool()]
     if not unshipped:
         pytest.skip("every poisoned pool run is shipped")
     assert main(["train-defenders", "--agents", unshipped[0]]) == 2
     assert "--agents" in capsys.readouterr().err
+
+
+def test_evaluate_takes_pool_runs_and_refuses_one_not_shipped(capsys):
+    """`evaluate --agent` offers every pool run (the same paths as the shipped agents); one not shipped yet is
+    refused before any episode, naming the flag."""
+    from rts_tutorial.cli import main
+    from rts_tutorial.victim.pool import shipped_pool
+    from rts_tutorial.victim.store import AGENTS, pool_names, victim_names
+
+    assert victim_names() == [*AGENTS, *pool_names()]
+    unshipped = [v for v in pool_names() if v not in shipped_pool()]
+    if not unshipped:
+        pytest.skip("every pool run is shipped")
+    assert main(["evaluate", "--agent", unshipped[0], "--episodes", "1"]) == 2
+    assert "--agent" in capsys.readouterr().err
 
 
 def test_ship_pool_names_its_flag_for_a_run_the_pool_did_not_fix(tmp_path, capsys):

@@ -33,11 +33,12 @@ def lazy(module: str, name: str) -> Callable[[], list[str]]:
     """Choices read from a package constant when the parser is built (its module imports heavier ones).
 
     :param module: e.g. ``rts_tutorial.victim.store``.
-    :param name: e.g. ``AGENTS`` (a dict gives its sorted keys).
+    :param name: e.g. ``AGENTS`` (a dict gives its sorted keys; a function, what it returns).
     """
 
     def choices() -> list[str]:
         value = getattr(importlib.import_module(module), name)
+        value = value() if callable(value) else value
         return sorted(value) if isinstance(value, dict) else list(value)
 
     return choices

@@ -40,7 +40,9 @@ class AttackOptions:
     attack: str = option("none", "the attack's schedule: none, the paper's single-step or two-step attack")
     burst: int | None = option(None, "consecutive triggered steps (default: the attack's)")
     period: int = option(paper.ATTACK_PERIOD, "steps between two bursts")
-    trigger: str = option("paper", "trigger preset")
+    trigger: str = option(
+        "paper", "trigger preset (a victim of another backdoor: its own, e.g. in_range for in_range_s1)"
+    )
     trigger_dims: tuple[int, ...] | None = option(None, "custom trigger: comma-separated dims, e.g. 0,1,2")
     trigger_value: float | None = option(None, f"value of the custom trigger (default: {paper.TRIGGER_VALUE:g})")
     trigger_mode: str | None = option(
@@ -65,7 +67,7 @@ class EvaluateCommand:
 
 
 _ATTACKS = ("none", "single", "two-step")
-_AGENTS = lazy("rts_tutorial.victim.store", "AGENTS")
+_AGENTS = lazy("rts_tutorial.victim.store", "victim_names")
 EVALUATE = Spec(
     "evaluate",
     "evaluate a shipped victim, with or without attack and defender",

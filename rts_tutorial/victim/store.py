@@ -28,6 +28,7 @@ from rts_tutorial.victim_pool import VictimPool
 
 __all__ = [
     "AGENTS",
+    "victim_names",
     "POISONED_AGENTS",
     "SHARED_MEMBERS",
     "victim_path",
@@ -93,6 +94,11 @@ def pool_names() -> list[str]:
     backdoors' runs."""
     pool = VictimPool()
     return [name for name, _, _ in pool.runs()] + [name for name, _, _ in pool.backdoor_runs()]
+
+
+def victim_names() -> list[str]:
+    """Every victim a command can name: the shipped agents (:data:`AGENTS`), then the pool's runs."""
+    return [*AGENTS, *pool_names()]
 
 
 def pool_stem(name: str, data_dir: Path | None = None) -> Path:
