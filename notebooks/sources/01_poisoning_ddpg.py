@@ -26,7 +26,7 @@
 # **Prerequisites.** Notebook 00 (notation, threat model); DDPG in outline: an actor $\pi(s)$, a
 # critic $Q(s, a)$ trained on Bellman targets from a replay buffer, the actor ascending $Q(s, \pi(s))$.
 #
-# **Run time:** about 50 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
