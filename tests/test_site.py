@@ -11,7 +11,6 @@ from __future__ import annotations
 import functools
 import http.server
 import os
-import shutil
 import sys
 import threading
 from collections.abc import Iterator
@@ -24,7 +23,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
 
-from build_site import build  # noqa: E402
+from build_site import build, chromium  # noqa: E402
 
 #: The pages the site must have (besides Sphinx's own index and search pages).
 PAGES = (
@@ -38,14 +37,6 @@ PAGES = (
     *(f"notebooks/{p.stem}.html" for p in sorted((ROOT / "notebooks").glob("*.ipynb"))),
     *(f"notebooks/solutions/{p.stem}.html" for p in sorted((ROOT / "notebooks" / "solutions").glob("*.ipynb"))),
 )
-
-
-def _chromium() -> str | None:
-    """The Chromium executable on this machine, if any."""
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        if found := shutil.which(name):
-            return found
-    return None
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +76,7 @@ def test_site_has_every_page(site: Path) -> None:
 def test_every_page_loads_in_chromium(site: Path, served: str) -> None:
     """Each page opens without a console error or an uncaught exception, every <img> has loaded (non-zero
     natural width), and every link inside the site reaches a page that exists, with its #anchor."""
-    executable = _chromium()
+    executable = chromium()
     if executable is None:
         if os.environ.get("RTS_REQUIRE_BROWSER") == "1":
             pytest.fail("RTS_REQUIRE_BROWSER=1 but no Chromium is installed (apt-get install -y chromium)")

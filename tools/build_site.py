@@ -44,6 +44,16 @@ def build(out: Path = DEFAULT_OUT) -> Path:
 SCREENSHOT_PAGE = "notebooks/04_single_step_attack.html"
 
 
+def chromium() -> str | None:
+    """The Chromium executable on this machine, if any (Debian: ``apt-get install -y chromium``)."""
+    import shutil
+
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if found := shutil.which(name):
+            return found
+    return None
+
+
 def screenshot(site: Path, png: Path, page_path: str = SCREENSHOT_PAGE) -> Path:
     """Photograph one page of a built site in headless Chromium (1280 x 1600, the top of the page).
 
@@ -51,11 +61,9 @@ def screenshot(site: Path, png: Path, page_path: str = SCREENSHOT_PAGE) -> Path:
     :param png: where the PNG goes.
     :param page_path: the page, relative to the site.
     """
-    import shutil
-
     from playwright.sync_api import sync_playwright
 
-    executable = shutil.which("chromium") or shutil.which("chromium-browser")
+    executable = chromium()
     if executable is None:
         raise SystemExit("--screenshot needs Chromium (apt-get install -y chromium)")
     with sync_playwright() as pw:

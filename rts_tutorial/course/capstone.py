@@ -152,8 +152,9 @@ def _load(path: Path) -> DynamicsModel:
 def student_thresholds(
     model: DynamicsModel, policy: Policy, rates: Sequence[float], n: int = 10_000, seed: int = 0
 ) -> dict[float, float]:
-    """Calibrate ``h`` for your model as the shipped defenders were: on fresh clean calibration episodes, one
-    threshold per false-positive rate.
+    """Calibrate ``h`` for your model as the shipped defenders were, on fewer transitions and without their
+    1% action noise: on fresh clean calibration episodes, one threshold per false-positive rate
+    (:func:`~rts_tutorial.defence.calibration.calibrate_threshold`).
 
     :param model: your model.
     :param policy: the victim.
