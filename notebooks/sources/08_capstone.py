@@ -28,7 +28,7 @@
 # attack) and 06 (the lock-out). Run 02 first if you can: its last cell saves your model for this
 # notebook; without it this notebook trains the same model the same way (about 30 s more).
 #
-# **Run time:** about 40 s on a 2-core CPU (measured). Without notebook 02's saved model it trains one
+# **Run time:** about 50 s on a 2-core CPU (measured). Without notebook 02's saved model it trains one
 # here: about 70 s.
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
@@ -83,6 +83,12 @@ DEFAULT_RATE, TIGHT_RATE = DefenderConfig().default_rate, OperatingPoint.of(LOCK
 my_h = student_thresholds(my_model, late, (DEFAULT_RATE, TIGHT_RATE), seed=SEED)
 print({f"fpr={r:g}": round(h, 2) for r, h in my_h.items()})
 assert my_h[TIGHT_RATE] < my_h[DEFAULT_RATE]   # live: direction (a higher rate is a lower threshold)
+import inspect
+
+from rts_tutorial.defence import load_defender
+
+assert inspect.signature(student_thresholds).parameters["n"].default == 10_000   # exact: the helper's default
+assert load_defender("late", "dual", 0).manifest["calibration_transitions"] == 100_000   # shipped: data/defenders/modern/late_dual_s0.json
 
 # %% [markdown]
 # ## 3. Your wrapper
