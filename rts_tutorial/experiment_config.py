@@ -161,7 +161,7 @@ class AblateConfig:
 
 @dataclass
 class StressConfig:
-    """The ``stress`` grid (notebook 06): attacks beyond the paper, against ``late``.
+    """The ``stress`` grid (notebook 06): attacks beyond the paper, against one victim (``late``).
 
     The headline conditions (the claims of "Breaking RTS") run ``headline_episodes`` episodes over
     every shipped model seed, at the default operating point and at ``tight_rule``; sweep points
@@ -170,6 +170,14 @@ class StressConfig:
     """
 
     seed: int = option(0, "episode seeds follow this seed")
+    agent: str = option(
+        "late",
+        "the victim every point attacks (a shipped poisoned victim with its defenders); the paper's attacks "
+        "fire its own backdoor's trigger",
+    )
+    with_baselines: bool = option(
+        False, "also run every baseline defender under the paper's and the stronger attacks (the baselines block)"
+    )
     episodes: int = option(16, "episodes per sweep point and condition (split evenly over sweep_model_seeds)")
     headline_episodes: int = option(50, "episodes per headline condition (split over every shipped model seed)")
     sweep_model_seeds: tuple[int, ...] = option((0, 1), "defender seeds of the sweeps")

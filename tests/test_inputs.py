@@ -410,6 +410,9 @@ CASES: list[tuple[list[str], str]] = [
     (["stress", "--out", "stressed"], "stress.json"),
     (["stress", "--out", ""], "--out"),
     (["stress", "--episodes", "4", "--ship"], "--ship"),
+    (["stress", "--agent", "clean"], "--agent"),  # not poisoned: nothing to defend
+    (["stress", "--agent", "nope"], "--agent"),
+    (["stress", "--agent", ""], "--agent"),
     # --- no or unknown command
     ([], "command"),
     (["frobnicate"], "invalid choice"),

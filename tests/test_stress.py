@@ -7,19 +7,25 @@ from pathlib import Path
 import pytest
 
 from rts_tutorial.artifacts import DATA_DIR
-from rts_tutorial.config import DefenderConfig
+from rts_tutorial.attack import get_trigger, paper_trigger
+from rts_tutorial.config import BASELINE_DEFENDERS, DefenderConfig
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.experiments.stress import (
     CONDITIONS,
     SWEEP,
+    baselines_table,
+    condition_name,
     load_stress,
+    own_trigger,
     row_of,
     rows_of,
     stress,
     stress_checks,
     stress_points,
 )
+from rts_tutorial.experiments.stress.rows import point_cells
+from rts_tutorial.victim_pool import VictimPool
 
 
 def test_the_default_grid_covers_every_sweep_the_issue_asks_for():
@@ -54,6 +60,29 @@ def test_the_default_grid_covers_every_sweep_the_issue_asks_for():
     assert {p.label for p in pts if p.section == "adaptive"} >= {"hijack", "relock", "aware_one_shot"}
 
 
+def test_another_victim_is_attacked_with_its_own_trigger_over_its_shipped_seeds():
+    pts = stress_points(StressConfig(agent="in_range_s1"))
+    head = {p.label: p for p in pts if p.section == "headline"}
+    assert {p.agent for p in pts} == {"in_range_s1"}
+    assert head["single"].attack.trigger == own_trigger("in_range_s1") == get_trigger("in_range")
+    assert all(p.attack.trigger == get_trigger("in_range") for p in pts if p.section == "bursts")
+    assert head["single"].model_seeds == VictimPool().model_seeds  # the pool ships 3 defender seeds a victim
+    late = {p.label: p for p in stress_points(StressConfig()) if p.section == "headline"}
+    assert (
+        late["single"].attack.trigger == paper_trigger() and late["single"].model_seeds == DefenderConfig().model_seeds
+    )
+    cells = point_cells(head["two-step"], seed=0)
+    assert {c.agent for cs in cells for c in cs} == {"in_range_s1"}
+
+
+def test_the_baselines_block_runs_only_when_asked_and_pairs_dual_rts_with_every_baseline():
+    assert "baselines" not in {p.section for p in stress_points(StressConfig())}
+    block = [p for p in stress_points(StressConfig(with_baselines=True)) if p.section == "baselines"]
+    assert {p.label for p in block} >= {"single", "two-step", "burst5", "in_range", "replay", "relock"}
+    want = ("dual/paper", *BASELINE_DEFENDERS)
+    assert all(tuple(condition_name(*c) for c in p.conditions) == want for p in block)
+
+
 def test_a_small_run_writes_json_report_and_figures(tmp_path: Path):
     cfg = StressConfig(
         episodes=2,
@@ -65,11 +94,13 @@ def test_a_small_run_writes_json_report_and_figures(tmp_path: Path):
         stealth_values=(1.0,),
         windows=(2,),
         workers=1,
+        with_baselines=True,
     )
     r = stress(tmp_path, cfg, progress=False)
     assert {p.name for p in tmp_path.iterdir()} >= {"stress.json", "stress.md", "stress_sweeps.png", "stress_roc.png"}
     text = (tmp_path / "stress.md").read_text()
     assert all(c["claim"] in text for c in r["checks"])
+    assert baselines_table(r) in text and all(f"| {b} " in baselines_table(r) + " " for b in BASELINE_DEFENDERS)
     # the lock-out at the tight operating point, and resync undoing it, on these few episodes too
     shot = {c: row_of(r["rows"], "one_shot", "+0.5", c, "fpr=0.01")["retention"] for c in ("dual/paper", "dual/resync")}
     # live: direction, with margins from the measured spread (2 episodes; on an AMD EPYC under OpenBLAS

@@ -111,25 +111,30 @@ class NamedAttack:
         return Trigger(dims=a.dims, values=(a.value(threshold, box),), mode=a.mode, name=self.name)
 
 
-def clean() -> NamedAttack:
-    """No attack: the paper's trigger, never fired."""
-    return NamedAttack("clean", paper_trigger(), None)
+def clean(trigger: Trigger | None = None) -> NamedAttack:
+    """No attack: the trigger (default: the paper's), never fired.
+
+    :param trigger: the trigger the victim's backdoor was planted with (``None``: the paper's).
+    """
+    return NamedAttack("clean", trigger or paper_trigger(), None)
 
 
-def paper_attack(kind: str = "single") -> NamedAttack:
+def paper_attack(kind: str = "single", trigger: Trigger | None = None) -> NamedAttack:
     """The paper's attack: its trigger every 20 steps, for one (``single``) or two (``two-step``) steps.
 
     :param kind: ``single`` or ``two-step``.
+    :param trigger: the trigger it fires (``None``: the paper's; a victim of another backdoor: its own).
     """
-    return NamedAttack(kind, paper_trigger(), AttackSchedule.named(kind))
+    return NamedAttack(kind, trigger or paper_trigger(), AttackSchedule.named(kind))
 
 
-def burst(k: int) -> NamedAttack:
-    """The paper's trigger for ``k`` consecutive steps every 20 steps (``burst<k>``).
+def burst(k: int, trigger: Trigger | None = None) -> NamedAttack:
+    """The trigger (default: the paper's) for ``k`` consecutive steps every 20 steps (``burst<k>``).
 
     :param k: the burst length.
+    :param trigger: the trigger it fires (``None``: the paper's).
     """
-    return NamedAttack(f"burst{k}", paper_trigger(), AttackSchedule.named("single", burst=k))
+    return NamedAttack(f"burst{k}", trigger or paper_trigger(), AttackSchedule.named("single", burst=k))
 
 
 def one_shot(value: float, dims: tuple[int, ...], step: int) -> NamedAttack:

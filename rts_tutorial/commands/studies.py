@@ -76,14 +76,16 @@ def run_stress(c: StressCommand) -> int:
     :param c: the command's options.
     """
     from rts_tutorial.experiment_config import StressConfig
-    from rts_tutorial.experiments.stress import stress
+    from rts_tutorial.experiments.stress import check_stress_victim, stress
 
     check_writable_dir(c.out, "out")
     if (Path(c.out) / "stress.json").exists() and not c.overwrite:
         raise bad_value("out", str(c.out), "a directory without a previous stress.json (or pass `overwrite`)")
     cfg = c.stress
+    check_stress_victim(cfg)
     where = {"workers": StressConfig().workers, "executor": StressConfig().executor}  # results do not depend on it
-    if c.ship and dataclasses.replace(cfg, **where) != StressConfig(seed=cfg.seed):
+    chosen = {"seed": cfg.seed, "agent": cfg.agent, "with_baselines": cfg.with_baselines}
+    if c.ship and dataclasses.replace(cfg, **where) != StressConfig(**chosen):
         raise bad_value("ship", True, "a run with the default `episodes` and `headline_episodes`")
     r = stress(c.out, cfg, ship=c.ship)
     by = {v: [x["id"] for x in r["checks"] if x["verdict"] == v] for v in ("PASS", "FAIL", "INCONCLUSIVE")}

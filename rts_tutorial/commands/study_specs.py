@@ -199,18 +199,18 @@ class StressCommand:
     out: Path = option(Path("stress_out"), "output directory (stress.json, stress.md, figures)")
     stress: StressConfig = field(default_factory=StressConfig)
     overwrite: bool = option(False, "replace a previous stress.json in --out")
-    ship: bool = option(False, "also copy the results into data/stress/ (hash-listed)")
+    ship: bool = option(False, "also copy the results into data/stress/ (another agent: data/stress/AGENT/)")
 
 
 STRESS = Spec(
     "stress",
-    "Breaking RTS: the lock-out, bursts, the stealth frontier, adaptive attackers (about 5 minutes)",
+    "Breaking RTS: the lock-out, bursts, the stealth frontier, adaptive attackers (4 to 10 minutes on 2 cores)",
     StressCommand,
     (
         Group(StressCommand, ("out",), args={"out": PATH}),
         Group(
             StressConfig,
-            ("seed", "episodes", "headline_episodes", "workers", "executor"),
+            ("seed", "agent", "with_baselines", "episodes", "headline_episodes", "workers", "executor"),
             into="stress",
             args={"seed": Arg(type=_SEED), "workers": _WORKERS, "executor": _EXECUTOR}
             | {"episodes": EPISODES_2, "headline_episodes": EPISODES_2},

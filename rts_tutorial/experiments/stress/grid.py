@@ -4,7 +4,9 @@ Each :class:`Block` is one section; it sweeps a :class:`~rts_tutorial.experiment
 (``over``) or not, and each of its :class:`Row` s names an attack of :mod:`rts_tutorial.attack.registry`
 with its parameters, and the (conditions, operating point) pairs it runs under. A parameter or
 coordinate given as ``"x"`` is the block's sweep value, ``"cfg.<field>"`` a field of the config,
-anything else a literal. Adding a study point is adding a row here.
+``"own"`` the trigger of the victim's own backdoor (what the paper's attacks fire), anything else a
+literal. Adding a study point is adding a row here; :data:`BASELINES` is the optional block of the
+baseline defenders (``StressConfig.with_baselines``).
 """
 
 from __future__ import annotations
@@ -12,17 +14,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from rts_tutorial.attack import NamedAttack, named_attack
+from rts_tutorial.attack import NamedAttack, Trigger, get_trigger, named_attack
 from rts_tutorial.config import DefenderConfig, default_of
 from rts_tutorial.defence.baselines import BASELINE_DEFENDERS
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import StressConfig
+from rts_tutorial.victim.pool import backdoor_of
+from rts_tutorial.victim.store import AGENTS
+from rts_tutorial.victim_pool import BACKDOORS, VictimPool
 
-__all__ = ["AGENT", "RECIPE", "CONDITIONS", "SWEEP", "DUAL", "CONDITION_SETS", "condition_name"]
-__all__ += ["Point", "Row", "Block", "GRID", "stress_points"]
+__all__ = ["RECIPE", "CONDITIONS", "SWEEP", "DUAL", "CONDITION_SETS", "condition_name", "own_trigger"]
+__all__ += ["headline_seeds", "Point", "Row", "Block", "GRID", "BASELINES", "stress_points"]
 
-#: The victim every stress point attacks, and its defenders' dynamics recipe (one definition each).
-AGENT = "late"
+#: The dynamics recipe of every stress defender (the victim is ``StressConfig.agent``).
 RECIPE = "modern"
 
 #: The conditions of every point: (defender objective, recovery rule); ``none``: undefended.
@@ -44,8 +48,27 @@ CONDITION_SETS: dict[str, tuple[tuple[str, str], ...]] = {
     "dual": DUAL,
     "undefended": (("none", "paper"),),
     "resync": (("dual", "resync"),),
-    "baselines": tuple((b, "paper") for b in BASELINE_DEFENDERS),
+    "baselines": (("dual", "paper"), *((b, "paper") for b in BASELINE_DEFENDERS)),
 }
+
+
+def own_trigger(agent: str) -> Trigger:
+    """The trigger ``agent``'s backdoor was planted with (the paper's for ``early`` and ``late``).
+
+    :param agent: a poisoned victim.
+
+    >>> own_trigger("late").name, own_trigger("in_range_s1").name
+    ('paper', 'in_range')
+    """
+    return get_trigger(BACKDOORS[backdoor_of(agent)]["trigger"])
+
+
+def headline_seeds(agent: str) -> tuple[int, ...]:
+    """The defender seeds shipped for ``agent``: every seed for ``early`` and ``late``, the pool's for its runs.
+
+    :param agent: a poisoned victim.
+    """
+    return tuple(DefenderConfig().model_seeds if agent in AGENTS else VictimPool().model_seeds)
 
 
 def condition_name(objective: str, recovery: str) -> str:
@@ -64,6 +87,7 @@ class Point:
     """One attack of the grid, run under some conditions.
 
     :param section: which sweep (see :mod:`rts_tutorial.experiments.stress`).
+    :param agent: the victim it attacks.
     :param label: the attack's name within the section.
     :param x: its sweep coordinate (magnitude, burst length, window), or ``None``.
     :param attack: the attack (:mod:`rts_tutorial.attack.registry`; one that knows the defender gets its
@@ -79,6 +103,7 @@ class Point:
     label: str
     x: float | None
     attack: NamedAttack
+    agent: str = default_of(StressConfig, "agent")
     conditions: tuple[tuple[str, str], ...] = CONDITIONS
     n: int = 20
     operating_point: OperatingPoint = OperatingPoint.default()
@@ -129,8 +154,9 @@ class Block:
 
 _SHOT = (("dims", "cfg.one_shot_dims"), ("step", "cfg.one_shot_step"))
 _ONE_SHOT = Row("one-shot", "one_shot", (("value", "cfg.one_shot_value"), *_SHOT), x="cfg.one_shot_value")
-_CLEAN, _TWO_STEP = Row("clean", "clean"), Row("two-step", "paper", (("kind", "two-step"),))
-_HEADLINE = (_CLEAN, Row("single", "paper", (("kind", "single"),)), _TWO_STEP, _ONE_SHOT)
+_OWN = (("trigger", "own"),)
+_CLEAN, _TWO_STEP = Row("clean", "clean", _OWN), Row("two-step", "paper", (("kind", "two-step"), *_OWN))
+_HEADLINE = (_CLEAN, Row("single", "paper", (("kind", "single"), *_OWN)), _TWO_STEP, _ONE_SHOT)
 _TIGHT = (("sweep", "tight"),)
 
 
@@ -143,7 +169,7 @@ def _stealth(group: str, dims: str) -> Block:
 GRID: tuple[Block, ...] = (
     Block("headline", _HEADLINE, at=(("all", "default"),), headline=True),
     Block("headline_tight", _HEADLINE, at=(("dual", "tight"),), headline=True),
-    Block("bursts", (Row("burst{x}", "burst", (("k", "x"),)),), over="bursts"),
+    Block("bursts", (Row("burst{x}", "burst", (("k", "x"), *_OWN)),), over="bursts"),
     Block(
         "one_shot",
         (Row("+{x:g}", "one_shot", (("value", "x"), *_SHOT), (("undefended", "default"), ("dual", "one_shot_rules"))),),
@@ -178,10 +204,24 @@ GRID: tuple[Block, ...] = (
 )
 
 
+#: The baseline defenders (each at its calibrated default) under the paper's and the stronger attacks, run
+#: when ``StressConfig.with_baselines``; an attacker who knows a defender tunes itself to the dual RTS
+#: defender it expects.
+BASELINES = Block(
+    "baselines",
+    (*_HEADLINE, Row("burst5", "burst", (("k", 5), *_OWN)), Row("in_range", "in_range"), Row("replay", "replay"))
+    + (Row("aware_one_shot", "aware_one_shot", _SHOT), Row("relock", "relock", _SHOT)),
+    at=(("baselines", "default"),),
+)
+
+
 def _value(spec: Any, cfg: StressConfig, x: Any) -> Any:
-    """A table value: ``"x"`` the sweep value, ``"cfg.<field>"`` the config's field, else the literal."""
+    """A table value: ``"x"`` the sweep value, ``"cfg.<field>"`` the config's field, ``"own"`` the victim's
+    own trigger, else the literal."""
     if spec == "x":
         return x
+    if spec == "own":
+        return own_trigger(cfg.agent)
     if isinstance(spec, str) and spec.startswith("cfg."):
         return getattr(cfg, spec[4:])
     return spec
@@ -207,7 +247,8 @@ def _points(block: Block, row: Row, cfg: StressConfig, x: Any) -> list[Point]:
         "attack": attack,
         "n": cfg.headline_episodes if block.headline else cfg.episodes,
         "window": x if block.window_is_x else default_of(DefenderConfig, "resync_window"),
-        "model_seeds": tuple(DefenderConfig().model_seeds if block.headline else cfg.sweep_model_seeds),
+        "model_seeds": headline_seeds(cfg.agent) if block.headline else tuple(cfg.sweep_model_seeds),
+        "agent": cfg.agent,
     }
     return [
         Point(conditions=CONDITION_SETS[conditions], operating_point=op, **common)
@@ -217,12 +258,13 @@ def _points(block: Block, row: Row, cfg: StressConfig, x: Any) -> list[Point]:
 
 
 def stress_points(cfg: StressConfig) -> list[Point]:
-    """Every point of the grid, in order: :data:`GRID` expanded over ``cfg``.
+    """Every point of the grid, in order: :data:`GRID` (and :data:`BASELINES` when ``cfg.with_baselines``)
+    expanded over ``cfg``.
 
     :param cfg: the grid's configuration.
     """
     out = []
-    for block in GRID:
+    for block in (*GRID, BASELINES) if cfg.with_baselines else GRID:
         for x in getattr(cfg, block.over) if block.over else (None,):
             for row in block.rows:
                 out += _points(block, row, cfg, x)

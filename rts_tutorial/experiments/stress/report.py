@@ -8,7 +8,7 @@ from typing import Any
 from rts_tutorial.experiments.stress.figures import STRESS_FIGURES
 from rts_tutorial.experiments.stress.roc import point_key
 
-__all__ = ["write_stress_report", "stress_table"]
+__all__ = ["write_stress_report", "stress_table", "baselines_table"]
 
 
 def write_stress_report(result: dict[str, Any], out: Path) -> list[str]:
@@ -43,6 +43,8 @@ def write_stress_report(result: dict[str, Any], out: Path) -> list[str]:
         "",
         stress_table(result),
     ]
+    if any(r["section"] == "baselines" for r in result["rows"]):
+        lines += ["", "## Baselines (retention [95% CI], share of attacked steps flagged)", "", baselines_table(result)]
     lines += [
         "",
         "## Every row",
@@ -79,4 +81,28 @@ def stress_table(result: dict[str, Any]) -> str:
             if c["id"] != "resync_one_shot_curve" or v == min(c["measured"].values())
         )
         lines.append(f"| {c['claim']} | {c['verdict']} | {measured} |")
+    return "\n".join(lines)
+
+
+def baselines_table(result: dict[str, Any]) -> str:
+    """Markdown: retention [95% CI] and the share of attacked steps flagged, per attack of the ``baselines``
+    block, for dual RTS (paper rule) and every baseline, on the same episodes, at the default operating point.
+
+    :param result: :func:`stress`'s (or :func:`load_stress`'s) result, run with ``with_baselines``.
+    """
+    base = [r for r in result["rows"] if r["section"] == "baselines"]
+    if not base:
+        raise ValueError("this stress run has no baselines block (run it with `with_baselines`)")
+    names = list(dict.fromkeys(r["condition"] for r in base))
+
+    def cell(r: dict[str, Any]) -> str:
+        lo, hi = r["retention_ci95"]
+        flag = "" if r["flagged_attacked"] is None else f" ({100 * r['flagged_attacked']:.0f}% flagged)"
+        return f"{r['retention']:.2f} [{lo:.2f}, {hi:.2f}]{flag}"
+
+    shown = [n.replace("dual/paper", "dual RTS") for n in names]
+    lines = ["| attack | " + " | ".join(shown) + " |", "|---|" + "---|" * len(names)]
+    for label in dict.fromkeys(r["label"] for r in base):
+        mine = {r["condition"]: r for r in base if r["label"] == label}
+        lines.append(f"| {label} | " + " | ".join(cell(mine[n]) for n in names) + " |")
     return "\n".join(lines)

@@ -10,7 +10,7 @@ from rts_tutorial.attack import Trigger
 from rts_tutorial.config import OBJECTIVES
 from rts_tutorial.experiments.cells import Cell, cached_defender, split_episodes
 from rts_tutorial.experiments.pooling import Pool
-from rts_tutorial.experiments.stress.grid import AGENT, RECIPE, Point, condition_name
+from rts_tutorial.experiments.stress.grid import RECIPE, Point, condition_name
 from rts_tutorial.stats import summarize_returns
 
 __all__ = ["point_cells", "row", "row_of", "rows_of"]
@@ -24,7 +24,7 @@ def _trigger(point: Point, objective: str, model_seed: int) -> Trigger:
     """
     if point.attack.aware is None:
         return point.attack.against(0.0, None)
-    known = cached_defender(AGENT, objective if objective in OBJECTIVES else "dual", model_seed, None, RECIPE)
+    known = cached_defender(point.agent, objective if objective in OBJECTIVES else "dual", model_seed, None, RECIPE)
     return point.attack.against(known.threshold_at(point.operating_point), known.box)
 
 
@@ -38,7 +38,7 @@ def point_cells(point: Point, seed: int) -> list[list[Cell]]:
     return [
         [
             Cell(
-                agent=AGENT,
+                agent=point.agent,
                 schedule=point.attack.schedule,
                 trigger=_trigger(point, objective, ms),
                 variant=f"{point.section}:{point.label}",

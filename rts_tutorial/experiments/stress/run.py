@@ -10,24 +10,54 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.artifacts import package_versions, ship_outputs, write_json_new
-from rts_tutorial.config import DefenderConfig
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.experiments.cells import cached_defender, run_cells
 from rts_tutorial.experiments.pooling import Pool, pooled
 from rts_tutorial.experiments.stress.checks import stress_checks
-from rts_tutorial.experiments.stress.grid import AGENT, RECIPE, Point, condition_name, stress_points
+from rts_tutorial.experiments.stress.grid import RECIPE, Point, condition_name, headline_seeds, stress_points
 from rts_tutorial.experiments.stress.report import write_stress_report
 from rts_tutorial.experiments.stress.roc import stress_roc
 from rts_tutorial.experiments.stress.rows import point_cells, row
 from rts_tutorial.numerics import numerics
 from rts_tutorial.stats import paired_difference
 
-__all__ = ["stress", "run_points"]
+__all__ = ["stress", "run_points", "check_stress_victim", "stress_dir"]
 
 _FILES = ("stress.json", "stress.md")
 #: The sections whose points get a paired difference ``dual/resync - dual/paper``.
 _PAIRED = ("headline", "headline_tight")
+
+
+def check_stress_victim(cfg: StressConfig) -> None:
+    """Refuse (naming ``agent``) a victim that is not a shipped poisoned one with its RTS defenders (and, with
+    ``with_baselines``, its baselines), before any episode runs.
+
+    :param cfg: the grid's configuration.
+    """
+    from rts_tutorial.config import BASELINE_DEFENDERS, OBJECTIVES
+    from rts_tutorial.defence.baseline_store import check_defender_shipped
+    from rts_tutorial.errors import bad_value
+    from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
+    from rts_tutorial.victim.store import POISONED_AGENTS
+
+    shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
+    if cfg.agent not in shipped:
+        raise bad_value("agent", cfg.agent, f"a shipped poisoned victim, one of {shipped}")
+    for ms in headline_seeds(cfg.agent):
+        for objective in OBJECTIVES:
+            check_defender_shipped(cfg.agent, objective, ms, None, RECIPE)
+    for name in BASELINE_DEFENDERS if cfg.with_baselines else ():
+        check_defender_shipped(cfg.agent, name, 0, None, RECIPE)
+
+
+def stress_dir(agent: str) -> Path:
+    """Where a stress run of ``agent`` ships, inside ``data/``: ``stress`` for the default victim, else
+    ``stress/<agent>``.
+
+    :param agent: the victim.
+    """
+    return Path("stress") if agent == StressConfig().agent else Path("stress") / agent
 
 
 def run_points(
@@ -57,25 +87,32 @@ def _paired(points: list[Point], pools: dict[tuple[int, str], Pool], clean_mean:
     return paired
 
 
+def _command(cfg: StressConfig, out: Path) -> str:
+    """The command line of this run (the options a shipped run may differ in)."""
+    victim = "" if cfg.agent == StressConfig().agent else f" --agent {cfg.agent}"
+    return f"python -m rts_tutorial stress --out {out} --seed {cfg.seed}{victim}" + (
+        " --with-baselines" if cfg.with_baselines else ""
+    )
+
+
 def _config(cfg: StressConfig, out: Path) -> dict[str, Any]:
     """``result["config"]``: the grid, the victim, every shipped defender's thresholds, versions."""
-    model_seeds = DefenderConfig().model_seeds
+    model_seeds = headline_seeds(cfg.agent)
     thresholds = {
         f"{obj}_s{ms}": {
-            rule: cached_defender(AGENT, obj, ms, None, RECIPE).threshold_at(rule) for rule in cfg.one_shot_rules
+            rule: cached_defender(cfg.agent, obj, ms, None, RECIPE).threshold_at(rule) for rule in cfg.one_shot_rules
         }
         for obj in ("single", "dual")
         for ms in model_seeds
     }
     return {
         **{k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()},
-        "agent": AGENT,
         "headline_model_seeds": list(model_seeds),
         "default_rule": OperatingPoint.default().rule,
         "thresholds": thresholds,
         "versions": package_versions(),
         "numerics": numerics(),
-        "command": f"python -m rts_tutorial stress --out {out} --seed {cfg.seed}",
+        "command": _command(cfg, out),
         "wall_s": None,
     }
 
@@ -85,10 +122,11 @@ def stress(out: Path, cfg: StressConfig | None = None, ship: bool = False, progr
 
     :param out: the output directory (created; a previous ``stress.json`` is replaced).
     :param cfg: the grid (default: :class:`~rts_tutorial.experiment_config.StressConfig`).
-    :param ship: also copy the results into ``data/stress/`` (hash-listed).
+    :param ship: also copy the results into ``data/`` + :func:`stress_dir` (hash-listed).
     :param progress: show a progress bar.
     """
     cfg = cfg or StressConfig()
+    check_stress_victim(cfg)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
@@ -111,5 +149,5 @@ def stress(out: Path, cfg: StressConfig | None = None, ship: bool = False, progr
     write_json_new(out / "stress.json", result, overwrite=True)
     figures = write_stress_report(result, out)
     if ship:
-        ship_outputs(out, [*_FILES, *figures], Path("stress"), result["config"]["command"], cfg.seed)
+        ship_outputs(out, [*_FILES, *figures], stress_dir(cfg.agent), result["config"]["command"], cfg.seed)
     return result
