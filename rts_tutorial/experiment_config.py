@@ -161,7 +161,7 @@ class AblateConfig:
 
 @dataclass
 class StressConfig:
-    """The ``stress`` grid (notebook 06): attacks beyond the paper, against one victim (``late``).
+    """The ``stress`` grid (notebook 06): attacks beyond the paper, against one victim (``agent``, default ``late``).
 
     The headline conditions (the claims of "Breaking RTS") run ``headline_episodes`` episodes over
     every shipped model seed, at the default operating point and at ``tight_rule``; sweep points
@@ -183,7 +183,7 @@ class StressConfig:
     sweep_model_seeds: tuple[int, ...] = option((0, 1), "defender seeds of the sweeps")
     workers: int = option(2, "worker processes (results do not depend on it)")
     executor: str = option("local", _EXECUTOR_HELP)
-    bursts: tuple[int, ...] = option(tuple(range(1, 11)), "burst lengths k of the paper's trigger, every 20 steps")
+    bursts: tuple[int, ...] = option(tuple(range(1, 11)), "burst lengths k of the victim's trigger, every 20 steps")
     one_shot_step: int = option(20, "the step of the one-shot perturbation")
     one_shot_dims: tuple[int, ...] = option((2, 3, 4), "dims of the one-shot perturbation (Hopper's joint angles)")
     one_shot_value: float = option(0.5, "the headline one-shot perturbation, added to each of those dims")

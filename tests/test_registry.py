@@ -17,7 +17,7 @@ from rts_tutorial.attack import (
 from rts_tutorial.errors import RTSInputError
 from rts_tutorial.experiment_config import StressConfig
 from rts_tutorial.experiments.grids import BEYOND_VARIANTS
-from rts_tutorial.experiments.stress.grid import CONDITION_SETS, GRID, stress_points
+from rts_tutorial.experiments.stress.grid import BASELINES, CONDITION_SETS, GRID, stress_points
 
 
 class _Box:
@@ -62,7 +62,7 @@ def test_every_family_is_named_once_and_unknown_ones_are_refused():
 
 def test_the_grids_name_only_registry_attacks():
     assert BEYOND_VARIANTS == ("in_range", "threshold_aware", "burst5")
-    for block in GRID:
+    for block in (*GRID, BASELINES):
         for row in block.rows:
             assert row.attack in ATTACK_FAMILIES
             assert all(c in CONDITION_SETS for c, _ in row.at or block.at)

@@ -1,4 +1,4 @@
-"""Figures of the course: learning curves, the threat model, returns per episode, trajectories."""
+"""Figures of the course: learning curves, the threat model, returns per episode, trajectories, baselines."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from rts_tutorial.environment import HOPPER_OBS_NAMES
-from rts_tutorial.palette import ACTED_ON, FLAGGED, TRIGGERED, TRUE_STATE
+from rts_tutorial.palette import ACTED_ON, FLAGGED, TRIGGERED, TRUE_STATE, condition_style
 
 __all__ = [
     "plot_learning_curves",
@@ -18,6 +18,7 @@ __all__ = [
     "plot_returns_per_episode",
     "plot_trajectory",
     "plot_error_distributions",
+    "plot_baselines",
 ]
 
 
@@ -181,5 +182,31 @@ def plot_error_distributions(errors: dict[str, np.ndarray], xlabel: str, thresho
     ax.set_xscale("log")
     ax.set(xlabel=xlabel, ylabel="transitions")
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_baselines(baselines: dict[str, Any], attacks: Sequence[str] = ("single", "two-step")):
+    """Retention (mean and 95% CI over victims) of RTS and every baseline defender, one panel per attack:
+    RTS in its objective's colour, the baselines grey; the dashed line is the clean return.
+
+    :param baselines: ``summary["pool"]["baselines"]`` of ``reproduce``.
+    :param attacks: the attacks to show (``single``, ``two-step``, ``none``).
+    """
+    by = {(r["defender"], r["attack"]): r for r in baselines["table"]}
+    defenders = list(dict.fromkeys(r["defender"] for r in baselines["table"]))
+    fig, axes = plt.subplots(1, len(attacks), figsize=(4.2 * len(attacks), 0.45 * len(defenders) + 1.2), squeeze=False)
+    for ax, attack in zip(axes[0], attacks):
+        for y, d in enumerate(defenders):
+            ret = by[(d, attack)]["retention"]
+            lo, hi = ret["ci95"]
+            colour = condition_style(d)["color"] if d in ("single", "dual") else "tab:grey"
+            ax.barh(y, ret["mean"], color=colour, alpha=0.8)
+            ax.errorbar(ret["mean"], y, xerr=[[ret["mean"] - lo], [hi - ret["mean"]]], color="k", capsize=3, lw=1)
+        ax.axvline(1.0, color="k", ls="--", lw=0.8)
+        ax.set_yticks(range(len(defenders)), [f"RTS {d}" if d in ("single", "dual") else d for d in defenders])
+        ax.invert_yaxis()
+        ax.set_xlabel("retention (return / clean return)")
+        ax.set_title({"single": "single-step attack", "two-step": "two-step attack"}.get(attack, "clean episodes"))
     fig.tight_layout()
     return fig

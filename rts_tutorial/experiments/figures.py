@@ -97,20 +97,27 @@ def write_figures(summary: dict[str, Any], out: Path) -> list[str]:
 
 def plot_backdoor_frontier(rows: list[dict[str, Any]]) -> Any:
     """The stealth frontier of the other backdoors' victims: against the trigger's scale, the undefended
-    retention (does the backdoor still cost the return) and the dual defender's detection, one line per victim.
+    retention (does the backdoor still cost the return) and the dual defender's detection, one line per victim
+    (dashed: untargeted), on fixed axes (retention from 0, detection 0 to 1).
 
-    :param rows: ``summary["backdoors"]["frontier"]``.
+    :param rows: ``summary["backdoors"]["frontier"]`` (or some of its rows; at least one).
     """
     import matplotlib.pyplot as plt
+
+    if not rows:
+        raise ValueError("no frontier rows to plot (is a victim of the other backdoors shipped and evaluated?)")
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), sharex=True)
     for victim in dict.fromkeys(r["victim"] for r in rows):
         mine = [r for r in rows if r["victim"] == victim]
         x = [r["scale"] for r in mine]
-        axes[0].plot(x, [r["undefended_retention"] for r in mine], "o-", label=victim)
-        axes[1].plot(x, [r["detection"] for r in mine], "o-", label=victim)
+        style = {"ls": "--" if mine[0]["backdoor"] == "untargeted" else "-", "marker": "o", "label": victim}
+        axes[0].plot(x, [r["undefended_retention"] for r in mine], **style)
+        axes[1].plot(x, [r["detection"] for r in mine], **style)
     axes[0].set_ylabel("undefended retention (low: it fires)")
+    axes[0].set_ylim(0, max([1.1, *(r["undefended_retention"] + 0.05 for r in rows)]))
     axes[1].set_ylabel("detected share of triggered steps")
+    axes[1].set_ylim(-0.02, 1.02)
     scales = sorted({r["scale"] for r in rows})
     for ax in axes:
         ax.set_xscale("log", base=2)

@@ -28,9 +28,9 @@ parameters, :data:`~.grid.GRID` its table:
 
 An attacker who knows the defender adds ``sqrt(share * h / len(dims))`` per dim, capped at a quarter of
 the range box's width so that it stays inside the box (:mod:`rts_tutorial.attack.registry`; it knows
-the defender it expects: the cell's, or the dual one of its model seed when undefended). Sweep points run ``episodes``
-over ``sweep_model_seeds``. The ROC curve and AUROC of the distance score per attack (dual, paper
-rule; negatives: the clean episodes' steps). ``OUT/stress.json``, ``OUT/stress.md`` and figures;
+the defender it expects: the cell's, or the dual one of its model seed when undefended or a baseline).
+Sweep points run ``episodes`` over ``sweep_model_seeds``. The ROC curve and AUROC of the distance score
+per attack (dual, paper rule; negatives: the clean episodes' steps). ``OUT/stress.json``, ``OUT/stress.md`` and figures;
 ``--ship`` copies them into ``data/stress/`` (another victim's into ``data/stress/<agent>/``; hash-listed,
 with a manifest) for the notebook.
 

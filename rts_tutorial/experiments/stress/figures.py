@@ -18,7 +18,7 @@ __all__ = ["SWEEP_AXES", "plot_sweeps", "plot_lockout", "plot_roc", "STRESS_FIGU
 
 #: The sweeps of :func:`plot_sweeps`: section -> (x-axis label, log scale).
 SWEEP_AXES = {
-    "bursts": ("burst length k (paper's trigger, every 20 steps)", False),
+    "bursts": ("burst length k (the victim's trigger, every 20 steps)", False),
     "stealth_positions": ("value added to the joint angles every 20 steps", True),
     "stealth_velocities": ("value added to the joint velocities every 20 steps", True),
 }

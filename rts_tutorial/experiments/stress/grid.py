@@ -87,11 +87,11 @@ class Point:
     """One attack of the grid, run under some conditions.
 
     :param section: which sweep (see :mod:`rts_tutorial.experiments.stress`).
-    :param agent: the victim it attacks.
     :param label: the attack's name within the section.
     :param x: its sweep coordinate (magnitude, burst length, window), or ``None``.
     :param attack: the attack (:mod:`rts_tutorial.attack.registry`; one that knows the defender gets its
         trigger per model seed, from the defender it expects).
+    :param agent: the victim it attacks.
     :param conditions: which :data:`CONDITIONS`.
     :param n: episodes per condition.
     :param operating_point: the defender's operating point.

@@ -34,7 +34,7 @@ def write_stress_report(result: dict[str, Any], out: Path) -> list[str]:
         "# Breaking RTS: stress tests",
         "",
         f"Victim `{cfg['agent']}`; operating point `{cfg['default_rule']}` unless a row says otherwise. "
-        f"Headline: {cfg['headline_episodes']} episodes per condition over model seeds "
+        f"Headline: {_headline_n(result)} episodes per condition over model seeds "
         f"{cfg['headline_model_seeds']}; sweeps: {cfg['episodes']} over {cfg['sweep_model_seeds']}; report "
         f"seeds of seed {cfg['seed']}. Made by `{cfg['command']}` in {cfg['wall_s']} s. Retention: mean "
         "return / mean clean undefended return on the same episode seeds (its CI treats the clean mean as fixed).",
@@ -66,6 +66,11 @@ def write_stress_report(result: dict[str, Any], out: Path) -> list[str]:
     lines += ["", *(f"![{n}]({n})" for n in names), ""]
     (out / "stress.md").write_text("\n".join(lines), encoding="utf-8")
     return names
+
+
+def _headline_n(result: dict[str, Any]) -> int:
+    """Episodes of a headline condition as run (``headline_episodes`` rounded up to a multiple of the seeds)."""
+    return next(r["n"] for r in result["rows"] if r["section"] == "headline")
 
 
 def stress_table(result: dict[str, Any]) -> str:

@@ -37,18 +37,22 @@ def check_stress_victim(cfg: StressConfig) -> None:
     """
     from rts_tutorial.config import BASELINE_DEFENDERS, OBJECTIVES
     from rts_tutorial.defence.baseline_store import check_defender_shipped
-    from rts_tutorial.errors import bad_value
+    from rts_tutorial.errors import RTSInputError, bad_value
     from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
     from rts_tutorial.victim.store import POISONED_AGENTS
 
     shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
     if cfg.agent not in shipped:
         raise bad_value("agent", cfg.agent, f"a shipped poisoned victim, one of {shipped}")
-    for ms in headline_seeds(cfg.agent):
-        for objective in OBJECTIVES:
-            check_defender_shipped(cfg.agent, objective, ms, None, RECIPE)
-    for name in BASELINE_DEFENDERS if cfg.with_baselines else ():
-        check_defender_shipped(cfg.agent, name, 0, None, RECIPE)
+    seeds = sorted({*headline_seeds(cfg.agent), *cfg.sweep_model_seeds})
+    need = [(objective, ms) for ms in seeds for objective in OBJECTIVES]
+    need += [(name, 0) for name in (BASELINE_DEFENDERS if cfg.with_baselines else ())]
+    for defender, ms in need:
+        try:
+            check_defender_shipped(cfg.agent, defender, ms, None, RECIPE)
+        except RTSInputError as e:
+            what = f"a victim with its {RECIPE} {defender} defender of model seed {ms} shipped ({e})"
+            raise bad_value("agent", cfg.agent, what) from None
 
 
 def stress_dir(agent: str) -> Path:
