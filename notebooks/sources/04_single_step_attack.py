@@ -638,7 +638,42 @@ assert length["dual RTS"] >= length["undefended"]  # live: direction
 # keeps hopping. Across the seeds searched, the defended hopper never fell; most undefended falls
 # came right after the first trigger, as the exercise on the attack's period explores.
 #
-# ## 9. Where this breaks
+# ## 9. Does the box alone do it? Baseline defenders
+#
+# The paper's trigger writes 70 into dims 0-7, far outside anything a clean Hopper shows, so the
+# *range box* alone flags every triggered step. Is the dynamics model worth having, then? A defender
+# that flags by the box and hands the agent the **last accepted observation** (*box + hold*) needs no
+# model at all. `reproduce` ran it, four more baselines (`rts_tutorial.defence.baselines`; see the
+# glossary) and RTS on the same episodes of every victim of the pool, each at its calibrated default
+# operating point: the table below is `pool["baselines"]` of `data/results/summary.json`, retention
+# with a CI that resamples victims, then model seeds, then episodes.
+
+# %%
+from rts_tutorial.course.plots import plot_baselines
+from rts_tutorial.experiments.pool_report import baselines_table_md
+
+base = s["pool"]["baselines"]
+display(Markdown(baselines_table_md(base)))
+plot_baselines(base, ("single",))
+plt.show()
+cell = {(r["defender"], r["attack"]): r for r in base["table"]}
+beats = {c["id"]: c for c in base["claims"]}["rts_beats_box_hold_single"]
+print(f"victims: {s['pool']['baseline_victims']['compared']}; {cell['dual', 'single']['episodes']} episodes a condition")
+r2 = lambda x: [round(v, 2) for v in x["ci95"]]  # noqa: E731 - as the prose rounds
+assert all(cell[d, "single"]["detection"] == 1.0 for d in ("box-hold", "dual", "activation"))  # shipped: data/results/summary.json
+assert round(cell["box-hold", "single"]["retention"]["mean"], 2) == 0.84 and r2(cell["box-hold", "single"]["retention"]) == [0.44, 1.28]  # shipped: data/results/summary.json
+assert round(cell["dual", "single"]["retention"]["mean"], 2) == 1.06  # shipped: data/results/summary.json
+assert beats["verdict"] == "inconclusive" and r2(beats["measures"]["rts_minus_box_hold"]) == [-0.05, 0.52]  # shipped: data/results/summary.json
+
+# %% [markdown]
+# Every defender flags every triggered step: detection is not where they differ. Under the
+# single-step attack, box + hold keeps 0.84 of the clean return (CI 0.44 to 1.28) where dual RTS
+# keeps 1.06, and the claim "RTS beats box + hold under the single-step attack" is **inconclusive**
+# (difference CI -0.05 to 0.52): one held observation every 20 steps is usually survivable, on some
+# victims not. What the model adds shows under two consecutive triggered steps, where holding costs
+# the agent its balance: notebook 05, section 7.
+#
+# ## 10. Where this breaks
 #
 # Everything here rests on one fact: the paper's trigger is enormous, so every triggered step is
 # flagged and the threshold only decides the false alarms. An attacker need not oblige. Notebook
@@ -659,6 +694,8 @@ assert length["dual RTS"] >= length["undefended"]  # live: direction
 #   the dual one 101%. That 64% is barely above the undefended 56%, where the paper's
 #   single-objective defender lifted its agent from 33% to 74%: in our run the single-step attack
 #   hurts less, and the single objective adds little.
+# - A defender without a model (flag by the range box, hold the last accepted observation) keeps
+#   0.84 under the single-step attack; whether RTS beats it there is inconclusive (section 9).
 # - Detection of the paper's trigger is trivial: TPR 1 for every defender. The FPR is set by the
 #   operating point, chosen on held-out clean data before evaluation at $10^{-4}$ per step: with
 #   the modern recipe it costs almost nothing on clean episodes; a loose rule (1%) costs a clear

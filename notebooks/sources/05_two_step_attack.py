@@ -518,6 +518,80 @@ assert round(ir_rate, 3) == 0.002 and 5 * clean_fpr < ir_rate < 10 * clean_fpr  
 # - **Five-step bursts** of the paper's trigger: undefended 1%, modern dual defender 96%. With an
 #   accurate model, compounding over five steps is survivable.
 #
+# ## 7. Does the learned model add anything? Baseline defenders
+#
+# **Question.** The paper's trigger leaves the range box on every triggered step, so the box alone
+# flags it (notebook 04, section 9). Is RTS's dynamics model worth having, or would a defender that
+# flags by the box and hands the agent the last accepted observation (*box + hold*) do as well under
+# two consecutive triggered steps? **Measurement, over victims:** `reproduce` ran every baseline
+# (`rts_tutorial.defence.baselines`, glossary: *baseline defender*) on the same episodes as RTS on
+# every victim of the pool, each at its calibrated default operating point
+# (`pool["baselines"]` in `data/results/summary.json`): *box + hold*, *box + extrapolate* (constant
+# velocity from the last two accepted observations), RTS with a *linear* (ridge) model, an *ensemble*
+# of dynamics models whose disagreement scales the threshold, and the *activation* detector after
+# Vyas et al. (2024), which watches the policy's own last hidden layer.
+
+# %%
+from rts_tutorial.course.plots import plot_baselines
+
+base = s["pool"]["baselines"]
+plot_baselines(base)
+plt.show()
+two = {r["defender"]: r for r in base["table"] if r["attack"] == "two-step"}
+beats = {c["id"]: c for c in base["claims"]}["rts_beats_box_hold_two_step"]
+print(f"victims {s['pool']['baseline_victims']['compared']}, {two['dual']['episodes']} episodes a condition; "
+      f"RTS - box + hold, two-step: {beats['measures']['rts_minus_box_hold']['mean']:.2f} {beats['verdict']}")
+r2 = lambda x: [round(v, 2) for v in x["ci95"]]  # noqa: E731 - as the prose rounds
+assert {d: round(r["retention"]["mean"], 2) for d, r in two.items()} == {"single": 1.08, "dual": 1.09, "box-hold": 0.44, "box-extrapolate": 0.49, "linear": 1.02, "ensemble": 1.05, "activation": 0.35}  # shipped: data/results/summary.json
+assert all(r["detection"] == 1.0 for r in two.values())  # shipped: data/results/summary.json
+assert beats["verdict"] == "holds" and r2(beats["measures"]["rts_minus_box_hold"]) == [0.49, 0.80]  # shipped: data/results/summary.json
+assert {v["verdict"] for v in beats["per_victim"].values()} == {"holds"}  # shipped: data/results/summary.json
+
+# %% [markdown]
+# Every defender flags every triggered step: detection is not where they differ. **Recovery is.**
+# Under the two-step attack box + hold keeps 0.44 of the clean return and box + extrapolate 0.49,
+# where dual RTS keeps 1.09: "RTS beats box + hold under the two-step attack" **holds**, by 0.65 (CI
+# 0.49 to 0.80), on every victim. Holding a stale observation for two steps costs the hopper its
+# balance; a prediction of the next state does not. The activation detector recovers by holding too,
+# and loses as much (0.35). The ridge model (1.02) and the ensemble (1.05), which predict, keep about
+# what RTS keeps: what the model adds is its prediction, and one or two steps ahead a linear model
+# predicts nearly as well.
+#
+# **Under stronger attacks** (`late` only): `python -m rts_tutorial stress --with-baselines` runs
+# every baseline beside dual RTS on the same episodes under a five-step burst of the paper's
+# trigger, the in-range trigger, replay, and the two adaptive one-shots of notebook 06
+# (`data/stress/stress.json`, 16 episodes over 2 model seeds; retention [95% CI] and the share of
+# attacked steps flagged):
+
+# %%
+from rts_tutorial.experiments.stress import baselines_table, load_stress, row_of
+
+st = load_stress()
+display(Markdown(baselines_table(st)))
+ret = lambda label, cond: round(100 * row_of(st["rows"], "baselines", label, cond)["retention"])  # noqa: E731 - as the prose rounds
+assert [ret("two-step", c) for c in ("dual/paper", "box-hold", "box-extrapolate", "linear", "ensemble", "activation")] == [103, 24, 45, 92, 104, 7]  # shipped: data/stress/stress.json
+assert [ret("burst5", c) for c in ("dual/paper", "box-hold", "linear", "ensemble")] == [103, 5, 22, 99]  # shipped: data/stress/stress.json
+assert all(row_of(st["rows"], "baselines", lab, c)["flagged_attacked"] == 1.0 for lab in ("two-step", "burst5") for c in ("box-hold", "activation"))  # shipped: data/stress/stress.json
+assert [round(100 * row_of(st["rows"], "baselines", "in_range", c)["flagged_attacked"]) for c in ("dual/paper", "ensemble", "activation")] == [0, 68, 6]  # shipped: data/stress/stress.json
+assert [ret("relock", c) for c in ("dual/paper", "box-hold", "ensemble")] == [2, 13, 7]  # shipped: data/stress/stress.json
+assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and row_of(st["rows"], "baselines", "replay", "box-hold")["flagged_attacked"] == 0  # shipped: data/stress/stress.json
+
+# %% [markdown]
+# The same picture, sharper. Under the two-step attack box + hold keeps 24% and the activation
+# detector, which also holds, 7%; under five-step bursts the box baselines keep 4-5% and the ridge
+# model 22%, where dual RTS keeps 103% and the ensemble's averaged prediction 99%: the longer the
+# gap to bridge, the more the quality of the prediction matters. Three more lines to read:
+#
+# - **Replay** (the true observation of 20 steps earlier) stays inside the box, so the box
+#   baselines flag none of it and keep 47%; RTS's prediction sees that it is inconsistent with the
+#   state (95% flagged) and keeps 84%.
+# - **The in-range trigger** (`late` was not poisoned with it): RTS flags 0% of its steps, the
+#   ensemble, whose threshold tightens where its members agree, 68%, the activation detector 6%.
+#   Uncertainty-aware detection sees what one model's distance does not (notebook 06, section 7,
+#   asks what happens when a backdoor *is* planted with such a trigger).
+# - **The re-lock attacker** (notebook 06) breaks every defender here (2% to 13%): it knows the
+#   threshold and the box, and none of these defences has a signal it cannot stay under.
+#
 # ## Summary
 #
 # - Consecutive recoveries compound: the second step's state and action errors exceed the first's,
@@ -530,6 +604,9 @@ assert round(ir_rate, 3) == 0.002 and 5 * clean_fpr < ir_rate < 10 * clean_fpr  
 #   hardly needs the dual term. On `early` the differences are not significant.
 # - The threshold matters as much as the objective, and detection is the whole game: an in-range
 #   trigger passes; notebook 06 breaks the defence on purpose.
+# - What the learned model adds is the recovery: flagging by the box alone and holding the last
+#   observation keeps 0.44 under the two-step attack over the pool's victims, where dual RTS keeps
+#   1.09 (section 7); a ridge model, which also predicts, keeps 1.02.
 #
 # ## Exercises
 #
