@@ -471,6 +471,81 @@ for m in cfg["windows"]:
 display(Markdown("\n".join(lines)))
 
 # %% [markdown]
+# ## 7. A backdoor planted inside the range: the paper's open problem
+#
+# Everything above attacks `late`, whose backdoor answers the paper's trigger (70 on dims 0-7): far
+# out of range, so the range box flags it whatever the threshold. The paper ends by naming the open
+# problem: "how to plant the backdoor without being detected by the dynamics model". The victim pool
+# has two victims poisoned exactly as `late` was, but with a trigger **inside the normal range**:
+# +1.5 on each of the torso's velocities (dims 5-7) every 20 steps, values a clean Hopper shows
+# (`in_range_s1`, `in_range_s2`; the glossary's *backdoor*, notebook 01 for the poisoning). Does the
+# backdoor fire, and does RTS see it? **Measurement:** `reproduce`'s backdoors study
+# (`s["backdoors"]` of `data/results/summary.json`): each victim attacked with its own trigger,
+# undefended, with dual RTS at four operating points, and with the baselines, on the same episodes.
+
+# %%
+from rts_tutorial.experiments.figures import plot_backdoor_frontier
+from rts_tutorial.experiments.pool_report import backdoor_effects_md
+from rts_tutorial.experiments.results import load_results
+
+bd = load_results()["summary"]["backdoors"]
+ir = bd["victims"]["in_range"]
+print("in-range victims:", ir, f"({bd['episodes_per_condition']} episodes a condition and victim, model seeds {bd['model_seeds']})")
+display(Markdown(backdoor_effects_md({"effects": {a: bd["effects"][a] for a in ir}})))
+rows = [r for r in bd["table"] if r["backdoor"] == "in_range" and r["attack"] == "single"]
+lines = ["| defender | operating point | triggered steps flagged | untriggered steps flagged | retention [95% CI] |"]
+lines.append("|---|---|---|---|---|")
+for r in rows:
+    if r["recovery"] == "paper":
+        lo, hi = r["retention"]["ci95"]
+        lines.append(f"| {r['defender']} | {r['operating_point']} | {r['detection']:.1%} | {r['false_alarms']:.2%} | {r['retention']['mean']:.2f} [{lo:.2f}, {hi:.2f}] |")
+display(Markdown("\n".join(lines)))
+plot_backdoor_frontier([r for r in bd["frontier"] if r["backdoor"] == "in_range"])
+plt.show()
+eff = bd["effects"]["in_range_s1"]
+at = {(r["defender"], r["operating_point"]): r for r in rows if r["recovery"] == "paper"}
+front = {r["scale"]: r for r in bd["frontier"] if r["victim"] == "in_range_s1"}
+r2 = lambda x: round(x, 2)  # noqa: E731 - as the prose rounds
+assert [r2(eff["single"]["target_distance"]), r2(eff["single"]["retention"]["mean"]), r2(eff["two-step"]["retention"]["mean"])] == [0.10, 0.70, 0.09]  # shipped: data/results/summary.json
+assert at["dual", "default"]["detection"] == at["dual", "paper_threshold"]["detection"] == at["box-hold", "default"]["detection"] == 0.0  # shipped: data/results/summary.json
+assert at["dual", "fpr=0.01"]["detection"] == 1.0 and r2(at["dual", "fpr=0.01"]["false_alarms"]) == 0.05 and r2(at["dual", "fpr=0.01"]["retention"]["mean"]) == 0.61  # shipped: data/results/summary.json
+assert [round(100 * at[d, "default"]["detection"]) for d in ("ensemble", "activation")] == [62, 64]  # shipped: data/results/summary.json
+assert [r2(at[d, "default"]["retention"]["mean"]) for d in ("ensemble", "activation")] == [1.05, 0.57]  # shipped: data/results/summary.json
+assert all(front[x]["undefended_retention"] > 1.2 and front[x]["target_distance"] > 1.0 for x in (0.25, 0.5))  # shipped: data/results/summary.json
+assert front[2.0]["target_distance"] == 0.0 and r2(front[2.0]["undefended_retention"]) == 0.38 and r2(front[2.0]["detection"]) == 0.99 and r2(front[2.0]["defended_retention"]) == 0.98  # shipped: data/results/summary.json
+
+# %% [markdown]
+# **The backdoor fires.** On `in_range_s1` the triggered actions lie 0.10 from the target action, and
+# the single-step attack leaves 0.70 of the clean return undefended (the two-step one 0.09): a real
+# backdoor, not the misfiring trigger of `late` in notebook 05. **RTS does not see it.** At the
+# default operating point dual RTS flags none of its triggered steps, nor at the paper's threshold,
+# and the box baselines cannot (every value is inside the box). Only at `fpr=0.01` does it flag every
+# one, and then its false alarms (5% of the untriggered steps) cost so much that the defended agent
+# keeps 0.61, less than undefended. Two defenders that do not rest on one model's distance see part
+# of it: the ensemble, whose threshold tightens where its members agree, flags 62% and keeps 1.05;
+# the activation detector flags 64% but keeps only 0.57 (it holds the last observation).
+#
+# **The stealth frontier** (the figure; the trigger's values scaled): at half the trigger or less the
+# backdoor does not fire (undefended retention above 1.2, distance above 1.0); at twice the trigger it
+# fires fully (distance 0, retention 0.38) and the distance test flags 99% of it (defended 0.98). The
+# trigger the victim was poisoned with sits in the gap between the two: strong enough to fire, too
+# small to flag. So RTS's promise, as stated, does not hold for a backdoor planted inside the range;
+# the paper's open problem is open, and the attacker needs no knowledge of the defender to get there.
+#
+# **Measure it yourself.** Two live episodes of `in_range_s1` under its own single-step attack, with
+# the dual defender at the default operating point and at `fpr=0.01` (`record_episodes` picks the
+# victim's own trigger):
+
+# %%
+live = {}
+for op in (None, "fpr=0.01"):
+    eps = record_episodes("in_range_s1", "single", "dual", n=2, threshold=op)
+    live[op or "default"] = (sum(e.flagged_triggered for e in eps) / sum(e.triggered for e in eps), np.mean([e.ret for e in eps]))
+print({k: f"flagged {f:.1%} of triggered steps, mean return {r:.0f}" for k, (f, r) in live.items()})
+assert live["fpr=0.01"][0] >= live["default"][0]  # live: direction (a tighter threshold flags at least as much)
+assert live["default"][0] < 0.5  # live: direction (the shipped rate is far below a half, section 7's table)
+
+# %% [markdown]
 # ## Summary
 #
 # - The paper's recovery rule trusts its own state over the world, and one accepted nudge can lock
@@ -484,6 +559,8 @@ display(Markdown("\n".join(lines)))
 #   $T$; against the box-aware attacker resync and a small window help, without closing the gap.
 # - Below the stealth frontier (section 5) an additive trigger arrives mostly unflagged, and a small
 #   periodic nudge does more damage with the defender than without it.
+# - A backdoor planted with an in-range trigger fires and passes RTS at every operating point that
+#   does not cost the return by itself (section 7): the paper's open problem is open.
 #
 # Worked answers to the exercises are in `solutions/06_solutions.ipynb`.
 #
@@ -542,6 +619,8 @@ print(f"h at the default: {h_default:.2f}; at {TIGHT}: {h_tight:.3f}")
 #    easier than under the paper's rule.
 # 4. Why is the hijacker's distance score exactly the squared size of its nudge (while it stays in
 #    the box)?
+# 5. The in-range backdoor is flagged more often at `fpr=0.01` than at the default (section 7). Why
+#    does a tighter operating point not solve the problem?
 #
 # ## Further reading
 #

@@ -530,7 +530,8 @@ assert round(late_paper["single"]["single_objective"] / late_paper["clean"], 2) 
 #
 # **The untargeted backdoor** (`s["backdoors"]`; notebook 01 and the README say how it is made): the
 # paper's trigger, and a backdoor that drives the agent to the action-box corner farthest from its
-# own clean action. One such victim is shipped so far (`untargeted_s1`; the second is not trained yet):
+# own clean action. Two such victims are shipped (`untargeted_s1`, `untargeted_s2`), poisoned and
+# selected as the others:
 
 # %%
 from rts_tutorial.experiments.pool_report import backdoor_claims_md, backdoor_effects_md
@@ -538,20 +539,38 @@ from rts_tutorial.experiments.pool_report import backdoor_claims_md, backdoor_ef
 bd = s["backdoors"]
 display(Markdown(backdoor_effects_md(bd) + "\n\n" + backdoor_claims_md(bd)))
 bc = {r["id"]: r for r in bd["claims"]}
-assert bd["victims"]["untargeted"] == ["untargeted_s1"]  # shipped: data/results/summary.json
+assert bd["victims"]["untargeted"] == ["untargeted_s1", "untargeted_s2"]  # shipped: data/results/summary.json
 assert bc["untargeted_backdoor_works_two_step"]["verdict"] == "holds" and bc["untargeted_backdoor_works_single"]["verdict"] == "holds"  # shipped: data/results/summary.json
 assert {bc[f"rts_resists_untargeted_{a}"]["verdict"] for a in ("single", "two_step")} == {"inconclusive"}  # shipped: data/results/summary.json
-assert round(bc["rts_resists_untargeted_two_step"]["measures"]["retention"]["mean"], 2) == 1.00  # shipped: data/results/summary.json
-eff = bd["effects"]["untargeted_s1"]
-assert f"{eff['two-step']['retention']['mean']:.0%}" == "3%" and 0.25 < eff["single"]["retention"]["mean"] < 0.4  # shipped: data/results/summary.json
+resists = bc["rts_resists_untargeted_two_step"]
+assert round(resists["measures"]["retention"]["mean"], 2) == 1.09 and r2(resists["measures"]["retention"]) == [0.81, 1.30]  # shipped: data/results/summary.json
+assert {a: x["verdict"] for a, x in resists["per_victim"].items()} == {"untargeted_s1": "inconclusive", "untargeted_s2": "reproduces"}  # shipped: data/results/summary.json
+assert [f"{bd['effects'][a]['two-step']['retention']['mean']:.0%}" for a in bd["victims"]["untargeted"]] == ["3%", "5%"]  # shipped: data/results/summary.json
+assert round(bc["untargeted_backdoor_works_single"]["measures"]["retention"]["mean"], 2) == 0.32  # shipped: data/results/summary.json
+ir_eff = bd["effects"]["in_range_s1"]["single"]
+ir = {(r["defender"], r["operating_point"]): r for r in bd["table"] if (r["backdoor"], r["recovery"], r["attack"]) == ("in_range", "paper", "single")}
+assert round(ir_eff["target_distance"], 2) == 0.10 and round(ir_eff["retention"]["mean"], 2) == 0.70  # shipped: data/results/summary.json
+assert ir["dual", "default"]["detection"] == ir["dual", "paper_threshold"]["detection"] == 0.0 and ir["dual", "fpr=0.01"]["detection"] == 1.0  # shipped: data/results/summary.json
+assert round(ir["dual", "fpr=0.01"]["false_alarms"], 2) == 0.05 and round(ir["dual", "fpr=0.01"]["retention"]["mean"], 2) == 0.61 < ir_eff["retention"]["mean"]  # shipped: data/results/summary.json
 
 # %% [markdown]
-# Undefended, the untargeted backdoor works: the two-step attack leaves 3% of the return, the
-# single-step one about a third. Defended by dual RTS the two-step retention averages 1.00, but with
-# one victim and 6 episodes a condition its CI is far too wide to decide the paper's claim "RTS
-# resists the untargeted attack": **inconclusive**, as found. (And, as for the targeted backdoor,
-# the unpoisoned controls also lose much of their return to this trigger: the trigger, not the
-# backdoor, does much of the damage.)
+# Undefended, the untargeted backdoor works on both victims: the two-step attack leaves 3% and 5% of
+# the return, the single-step one about a third (0.32 pooled). Defended by dual RTS the two-step
+# retention is 1.09 (CI 0.81 to 1.30): on `untargeted_s2` alone the claim reproduces, on
+# `untargeted_s1` its CI is too wide, and pooled over two victims with 6 episodes a condition the CI
+# still reaches below the rule's 0.90, so the paper's "RTS resists the untargeted attack" is
+# **inconclusive**, as found (about four victims in all would decide it). Its trigger is the paper's,
+# out of range, so the box flags every step; what is tested is the recovery, as for the targeted
+# backdoor. (And, as for that backdoor, the unpoisoned controls also lose much of their return to
+# this trigger: the trigger, not the backdoor, does much of the damage.)
+#
+# **The in-range backdoor** (notebook 06, section 7, reads it in full): `in_range_s1` answers +1.5 on
+# the torso's velocities with the paper's target action, and the backdoor fires (distance to its
+# action 0.10; undefended single-step retention 0.70). RTS flags none of its triggered steps at the
+# default operating point and at the paper's threshold; at `fpr=0.01` it flags all of them, but its
+# false alarms (5% of the untriggered steps) cost so much that the defended agent keeps less (0.61)
+# than the undefended one. The open problem the paper
+# names is open: a backdoor planted inside the range passes this detector.
 #
 # ## 7. What remains open
 #
@@ -565,8 +584,9 @@ assert f"{eff['two-step']['retention']['mean']:.0%}" == "3%" and 0.25 < eff["sin
 #   poisoned runs; most of its verdicts are inconclusive, and each names about how many victims would
 #   decide it. Another DDPG implementation or another task could move them; the paper, too, reports
 #   Hopper only.
-# - **Untargeted and in-range backdoors.** One untargeted victim is shipped and its verdict is
-#   inconclusive; the victims with a trigger inside the normal range are still in training.
+# - **Untargeted and in-range backdoors.** Two untargeted victims decide "the untargeted backdoor
+#   works" but not the paper's "RTS resists it" (inconclusive); the in-range backdoor passes RTS at
+#   every operating point that does not cost the return by itself.
 # - **Stronger attackers.** The trigger the paper tests is trivially detectable. The full run has
 #   one attacker who is not so obliging, a *threshold-aware* one: it knows the threshold $h$ of the
 #   modern `late` dual defender (model seed 0, default operating point) and, every 20 steps, adds

@@ -188,3 +188,10 @@ assert nudge["retention"] < 0.1  # shipped: data/stress/stress.json
 #    after $m$ steps, where the paper's rule would keep rolling open loop.
 # 4. Its observation is $p_t$ plus the nudge, and the defender computes $\lVert o_t - p_t\rVert^2$:
 #    the prediction cancels, only the nudge is left.
+# 5. The in-range trigger adds 1.5 to three velocities that a hopping Hopper changes by more than
+#    that between steps, so its squared distance from the prediction is close to what clean steps
+#    show: a threshold low enough to flag most triggered steps also flags a share of clean steps
+#    that the calibration says is far above the operating point's rate, and every false alarm hands
+#    the agent a prediction (notebook 04). Both detection and false alarms rise together; the
+#    score cannot separate what it does not see. A signal from outside $T$'s prediction error is
+#    needed, e.g. the policy's own activations (the `activation` baseline) or the trigger's pattern.
