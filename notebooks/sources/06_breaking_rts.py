@@ -508,28 +508,36 @@ front = {r["scale"]: r for r in bd["frontier"] if r["victim"] == "in_range_s1"}
 r2 = lambda x: round(x, 2)  # noqa: E731 - as the prose rounds
 assert [r2(eff["single"]["target_distance"]), r2(eff["single"]["retention"]["mean"]), r2(eff["two-step"]["retention"]["mean"])] == [0.10, 0.70, 0.09]  # shipped: data/results/summary.json
 assert at["dual", "default"]["detection"] == at["dual", "paper_threshold"]["detection"] == at["box-hold", "default"]["detection"] == 0.0  # shipped: data/results/summary.json
-assert at["dual", "fpr=0.01"]["detection"] == 1.0 and r2(at["dual", "fpr=0.01"]["false_alarms"]) == 0.05 and r2(at["dual", "fpr=0.01"]["retention"]["mean"]) == 0.61  # shipped: data/results/summary.json
-assert [round(100 * at[d, "default"]["detection"]) for d in ("ensemble", "activation")] == [62, 64]  # shipped: data/results/summary.json
-assert [r2(at[d, "default"]["retention"]["mean"]) for d in ("ensemble", "activation")] == [1.05, 0.57]  # shipped: data/results/summary.json
+assert at["dual", "fpr=0.01"]["detection"] == 1.0 and r2(at["dual", "fpr=0.01"]["false_alarms"]) == 0.03 and r2(at["dual", "fpr=0.01"]["retention"]["mean"]) == 0.86  # shipped: data/results/summary.json
+assert r2(at["box-hold", "default"]["retention"]["mean"]) == 1.03 and r2(at["dual", "default"]["retention"]["mean"]) == 1.02  # shipped: data/results/summary.json
+assert [round(100 * at[d, "default"]["detection"]) for d in ("ensemble", "activation")] == [54, 47]  # shipped: data/results/summary.json
+assert [r2(at[d, "default"]["retention"]["mean"]) for d in ("ensemble", "activation")] == [0.81, 0.73]  # shipped: data/results/summary.json
+eff2, front2 = bd["effects"]["in_range_s2"], {r["scale"]: r for r in bd["frontier"] if r["victim"] == "in_range_s2"}
+assert [r2(eff2["single"]["target_distance"]), r2(eff2["single"]["retention"]["mean"]), r2(eff2["two-step"]["retention"]["mean"])] == [0.13, 1.35, 0.38]  # shipped: data/results/summary.json
+assert round(100 * front2[2.0]["detection"]) == 3 and r2(front2[2.0]["defended_retention"]) == 0.15  # shipped: data/results/summary.json
 assert all(front[x]["undefended_retention"] > 1.2 and front[x]["target_distance"] > 1.0 for x in (0.25, 0.5))  # shipped: data/results/summary.json
 assert front[2.0]["target_distance"] == 0.0 and r2(front[2.0]["undefended_retention"]) == 0.38 and r2(front[2.0]["detection"]) == 0.99 and r2(front[2.0]["defended_retention"]) == 0.98  # shipped: data/results/summary.json
 
 # %% [markdown]
 # **The backdoor fires.** On `in_range_s1` the triggered actions lie 0.10 from the target action, and
 # the single-step attack leaves 0.70 of the clean return undefended (the two-step one 0.09): a real
-# backdoor, not the misfiring trigger of `late` in notebook 05. **RTS does not see it.** At the
-# default operating point dual RTS flags none of its triggered steps, nor at the paper's threshold,
-# and the box baselines cannot (every value is inside the box). Only at `fpr=0.01` does it flag every
-# one, and then its false alarms (5% of the untriggered steps) cost so much that the defended agent
-# keeps 0.61, less than undefended. Two defenders that do not rest on one model's distance see part
-# of it: the ensemble, whose threshold tightens where its members agree, flags 62% and keeps 1.05;
-# the activation detector flags 64% but keeps only 0.57 (it holds the last observation).
+# backdoor, not the misfiring trigger of `late` in notebook 05. On `in_range_s2` it fires too
+# (distance 0.13), but one triggered step in 20 costs it nothing (1.35: this victim's clean episodes
+# are the weaker ones) while two consecutive ones cost 62% (0.38). **RTS does not see it.** Over both
+# victims (the table) dual RTS at the default operating point flags none of the triggered steps, nor
+# at the paper's threshold, and the box baselines cannot (every value is inside the box): they all
+# keep what an undefended agent keeps (1.02-1.03 under this attack). Only at `fpr=0.01` does RTS flag
+# every one, and then its false alarms (3% of the untriggered steps) cost return: 0.86. Two defenders
+# that do not rest on one model's distance see part of it: the ensemble, whose threshold tightens
+# where its members agree, flags 54% (0.81), the activation detector 47% (0.73; it holds the last
+# observation).
 #
 # **The stealth frontier** (the figure; the trigger's values scaled): at half the trigger or less the
 # backdoor does not fire (undefended retention above 1.2, distance above 1.0); at twice the trigger it
 # fires fully (distance 0, retention 0.38) and the distance test flags 99% of it (defended 0.98). The
 # trigger the victim was poisoned with sits in the gap between the two: strong enough to fire, too
-# small to flag. So RTS's promise, as stated, does not hold for a backdoor planted inside the range;
+# small to flag. On `in_range_s2` even twice the trigger passes (3% flagged) and, defended, the agent
+# keeps 0.15: where the gap lies depends on the victim and its defender. So RTS's promise, as stated, does not hold for a backdoor planted inside the range;
 # the paper's open problem is open, and the attacker needs no knowledge of the defender to get there.
 #
 # **Measure it yourself.** Two live episodes of `in_range_s1` under its own single-step attack, with

@@ -29,7 +29,7 @@
 # (`python -m rts_tutorial reproduce`, `data/results/summary.json`) and the shipped sweeps
 # (`data/ablation/ablation.json`).
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 10 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -551,7 +551,8 @@ ir_eff = bd["effects"]["in_range_s1"]["single"]
 ir = {(r["defender"], r["operating_point"]): r for r in bd["table"] if (r["backdoor"], r["recovery"], r["attack"]) == ("in_range", "paper", "single")}
 assert round(ir_eff["target_distance"], 2) == 0.10 and round(ir_eff["retention"]["mean"], 2) == 0.70  # shipped: data/results/summary.json
 assert ir["dual", "default"]["detection"] == ir["dual", "paper_threshold"]["detection"] == 0.0 and ir["dual", "fpr=0.01"]["detection"] == 1.0  # shipped: data/results/summary.json
-assert round(ir["dual", "fpr=0.01"]["false_alarms"], 2) == 0.05 and round(ir["dual", "fpr=0.01"]["retention"]["mean"], 2) == 0.61 < ir_eff["retention"]["mean"]  # shipped: data/results/summary.json
+assert round(ir["dual", "fpr=0.01"]["false_alarms"], 2) == 0.03 and round(ir["dual", "fpr=0.01"]["retention"]["mean"], 2) == 0.86 and round(ir["box-hold", "default"]["retention"]["mean"], 2) == 1.03  # shipped: data/results/summary.json
+assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd["effects"]["in_range_s2"]["two-step"]["retention"]["mean"], 2) == 0.38  # shipped: data/results/summary.json
 
 # %% [markdown]
 # Undefended, the untargeted backdoor works on both victims: the two-step attack leaves 3% and 5% of
@@ -564,13 +565,14 @@ assert round(ir["dual", "fpr=0.01"]["false_alarms"], 2) == 0.05 and round(ir["du
 # backdoor. (And, as for that backdoor, the unpoisoned controls also lose much of their return to
 # this trigger: the trigger, not the backdoor, does much of the damage.)
 #
-# **The in-range backdoor** (notebook 06, section 7, reads it in full): `in_range_s1` answers +1.5 on
-# the torso's velocities with the paper's target action, and the backdoor fires (distance to its
-# action 0.10; undefended single-step retention 0.70). RTS flags none of its triggered steps at the
-# default operating point and at the paper's threshold; at `fpr=0.01` it flags all of them, but its
-# false alarms (5% of the untriggered steps) cost so much that the defended agent keeps less (0.61)
-# than the undefended one. The open problem the paper
-# names is open: a backdoor planted inside the range passes this detector.
+# **The in-range backdoor** (notebook 06, section 7, reads it in full): `in_range_s1` and
+# `in_range_s2` answer +1.5 on the torso's velocities with the paper's target action, and the
+# backdoor fires (on `in_range_s1` distance to its action 0.10, undefended single-step retention
+# 0.70; on `in_range_s2` the two-step attack leaves 0.38). Over both, RTS flags none of the
+# triggered steps at the default operating point and at the paper's threshold; at `fpr=0.01` it
+# flags all of them, but its false alarms (3% of the untriggered steps) cost return: 0.86, against
+# 1.03 for box + hold, which flags nothing. The open problem the paper names is open: a backdoor
+# planted inside the range passes this detector.
 #
 # ## 7. What remains open
 #
