@@ -47,6 +47,24 @@ def test_readme_statements_hold_on_the_shipped_summary():
     assert min(late_modern["single_objective"]["retention"], late_modern["dual_objective"]["retention"]) >= 0.95
 
 
+def test_readme_in_range_backdoor_statement_holds_on_the_shipped_summary():
+    """The "What it means" bullet on the in-range backdoor, checked on data/results/summary.json."""
+    from rts_tutorial.experiments.results import load_results
+
+    b = load_results()["summary"]["backdoors"]
+    assert len(b["victims"]["in_range"]) >= 2
+    assert all(b["effects"][a]["single"]["target_distance"] < 0.15 for a in b["victims"]["in_range"])
+    rows = {
+        (r["defender"], r["operating_point"]): r
+        for r in b["table"]
+        if (r["backdoor"], r["attack"], r["recovery"]) == ("in_range", "single", "paper")
+    }
+    assert rows["dual", "default"]["detection"] == rows["dual", "paper_threshold"]["detection"] == 0.0
+    assert rows["dual", "fpr=0.01"]["detection"] == 1.0
+    assert rows["dual", "fpr=0.01"]["retention"]["mean"] < rows["dual", "default"]["retention"]["mean"]
+    assert all(0.4 <= rows[d, "default"]["detection"] <= 0.6 for d in ("ensemble", "activation"))
+
+
 def test_readme_notation_table_is_the_courses():
     from rts_tutorial.course.notation import notation_table
 
