@@ -59,8 +59,10 @@ def test_readme_in_range_backdoor_statement_holds_on_the_shipped_summary():
         for r in b["table"]
         if (r["backdoor"], r["attack"], r["recovery"]) == ("in_range", "single", "paper")
     }
-    assert rows["dual", "default"]["detection"] == rows["dual", "paper_threshold"]["detection"] == 0.0
-    assert rows["dual", "fpr=0.01"]["detection"] == 1.0
+    assert (
+        rows["dual", "default"]["detection"] == rows["dual", "paper_threshold"]["detection"] == 0.0
+    )  # shipped: data/results/summary.json
+    assert rows["dual", "fpr=0.01"]["detection"] == 1.0  # shipped: data/results/summary.json
     assert rows["dual", "fpr=0.01"]["retention"]["mean"] < rows["dual", "default"]["retention"]["mean"]
     assert all(0.4 <= rows[d, "default"]["detection"] <= 0.6 for d in ("ensemble", "activation"))
 
