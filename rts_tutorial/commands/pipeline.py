@@ -158,11 +158,11 @@ def shipped_victims(agents: tuple[str, ...] | None, name: str = "agents") -> tup
     :param agents: what the user asked for.
     :param name: the parameter they were given as.
     """
-    from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
+    from rts_tutorial.victim.pool import shipped_poisoned
     from rts_tutorial.victim.store import POISONED_AGENTS
 
     agents = agents or POISONED_AGENTS
-    shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
+    shipped = shipped_poisoned()
     missing = [a for a in agents if a not in shipped]  # a pool run not yet shipped fails before any work
     if missing:
         raise bad_value(name, ",".join(missing), f"shipped poisoned victims, a subset of {shipped}")

@@ -49,6 +49,7 @@ __all__ = [
     "choose_pool_checkpoint",
     "ship_pool_member",
     "shipped_pool",
+    "shipped_poisoned",
     "load_pool_member",
     "load_pool_table",
     "pool_config",
@@ -187,6 +188,11 @@ def shipped_pool(data_dir: Path | None = None) -> list[str]:
     :param data_dir: the data directory (default: the package's ``data/``).
     """
     return [n for n in pool_names() if pool_stem(n, data_dir).with_suffix(".json").exists()]
+
+
+def shipped_poisoned() -> list[str]:
+    """The poisoned victims a command can defend now: ``early``, ``late`` and the shipped poisoned pool runs."""
+    return [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
 
 
 def load_pool_member(name: str, data_dir: Path | None = None) -> tuple[Policy, dict[str, Any]]:

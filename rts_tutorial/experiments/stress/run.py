@@ -38,10 +38,9 @@ def check_stress_victim(cfg: StressConfig) -> None:
     from rts_tutorial.config import BASELINE_DEFENDERS, OBJECTIVES
     from rts_tutorial.defence.baseline_store import check_defender_shipped
     from rts_tutorial.errors import RTSInputError, bad_value
-    from rts_tutorial.victim.pool import poisoned_victims, shipped_pool
-    from rts_tutorial.victim.store import POISONED_AGENTS
+    from rts_tutorial.victim.pool import shipped_poisoned
 
-    shipped = [v for v in poisoned_victims() if v in POISONED_AGENTS or v in shipped_pool()]
+    shipped = shipped_poisoned()
     if cfg.agent not in shipped:
         raise bad_value("agent", cfg.agent, f"a shipped poisoned victim, one of {shipped}")
     seeds = sorted({*headline_seeds(cfg.agent), *cfg.sweep_model_seeds})
