@@ -7,7 +7,15 @@ import numpy as np
 import pytest
 
 from rts_tutorial.config import RECIPES
-from rts_tutorial.experiments.factorial import FACTORS, combinations, error_trend, factor_effects, factorial_jobs
+from rts_tutorial.experiments.factorial_design import (
+    FACTORS,
+    combinations,
+    effects_by_victim,
+    error_effects,
+    error_trend,
+    factor_effects,
+    factorial_jobs,
+)
 
 
 def test_the_design_spans_the_two_recipes():
@@ -77,3 +85,47 @@ def test_ablate_refuses_bad_factorial_input(argv, flag, capsys, tmp_path):
 
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     assert flag in capsys.readouterr().err
+
+
+def test_the_trend_band_holds_the_line_and_widens_away_from_the_points():
+    out = error_trend(_rows({}, slope=0.8), n_boot=300)
+    band = out["band"]
+    line = [out["intercept"] + out["slope"] * x for x in band["x"]]
+    assert all(lo <= y <= hi for lo, y, hi in zip(band["low"], line, band["high"]))
+    width = np.subtract(band["high"], band["low"])
+    assert width[0] > width[len(width) // 2] < width[-1]  # a line's band is narrowest inside the data
+
+
+def test_effects_by_victim_find_an_effect_built_into_one_victim_only():
+    rows = _rows({"lr": 0.3})
+    for r in rows:
+        if r["victim"] == "poisoned_s2":  # no effect on this victim
+            r["dual_minus_single"] = 0.0
+            r["dual"]["returns"] = list(r["single"]["returns"])
+    out = effects_by_victim(rows, n_boot=300)
+    assert out["late"]["explaining"] == ["lr"] and out["late"]["effects"]["lr"]["verdict"] == "raises it"
+    assert out["poisoned_s2"]["explaining"] == []
+
+
+def test_error_effects_give_the_ratio_a_factor_was_built_with():
+    rows = _rows({})
+    for r in rows:  # normalising halves the state error, nothing else matters
+        r["single"] = {**r["single"], "state_l2": 0.5 if r["normalize"] else 1.0, "action_l2": 0.2}
+    out = error_effects(rows, n_boot=200)
+    assert out["state_l2"]["normalize"]["ratio"] == pytest.approx(0.5)  # exact: synthetic
+    assert out["state_l2"]["lr"]["ratio"] == pytest.approx(1.0)  # exact: synthetic
+    assert out["action_l2"]["lr"]["ci95"] == [pytest.approx(1.0), pytest.approx(1.0)]  # exact: synthetic
+
+
+def test_the_factorial_figure_draws_from_a_result(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rts_tutorial.experiments.figures import plot_factorial
+
+    rows = _rows({}, slope=0.5)
+    result = {"victims": ["late", "poisoned_s2"], "points": rows}
+    result["trends"] = [error_trend(rows, e, n_boot=50) for e in ("state_l2", "action_l2")]
+    fig = plot_factorial(result)
+    fig.savefig(tmp_path / "f.png")
+    assert len(fig.axes) == 2 and (tmp_path / "f.png").stat().st_size > 10_000

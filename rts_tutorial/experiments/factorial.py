@@ -2,57 +2,40 @@
 
 The paper and modern recipes (:data:`rts_tutorial.config.RECIPES`) differ in four factors at once:
 input standardisation, predicting the state change, the learning rate (2e-4 vs 1e-3) and weight
-decay (0.01 vs 0). :func:`factorial_study` trains every combination (:data:`FACTORS`, 16), both
+decay (0.01 vs 0). :func:`factorial_study` trains every combination
+(:data:`~rts_tutorial.experiments.factorial_design.FACTORS`, 16), both
 objectives, on several model seeds and victims, on the victim's own clean data (as ``train-defenders``
 collects it), calibrates each model's default threshold on the same calibration transitions, and
 runs the paper's two-step attack on the same episodes for both objectives. One *point* per
 (combination, model seed, victim): the paired dual - single two-step retention difference, beside the
 single-objective model's held-out state and action errors.
 
-:func:`factor_effects` estimates each factor's main effect on that difference (mean at the modern
-level - mean at the paper level, a balanced contrast over the other three factors) and
-:func:`error_trend` the linear trend of the difference against the single model's held-out state
-error; both with bootstrap CIs that resample model seeds within each victim x combination, and the
-episodes (one draw per victim, shared by its points; the victims and combinations are the design,
-not a sample). A factor
-"explains" the difference when its effect's CI excludes 0 (four unadjusted 95% CIs: with no factor
-mattering, one of them excludes 0 by chance about one time in five; read a lone marginal effect so).
+What the points say (each factor's main effect, the trend against the single model's error, each
+factor's effect on that error; per victim and pooled) is :mod:`rts_tutorial.experiments.factorial_design`.
 The design and its rule were fixed (and committed) before it was run.
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rts_tutorial.config import RECIPES, DefenderConfig, DynamicsConfig
+from rts_tutorial.config import DefenderConfig, DynamicsConfig
 from rts_tutorial.errors import bad_value
 from rts_tutorial.experiment_config import AblateConfig
-from rts_tutorial.stats import decide
+from rts_tutorial.experiments.factorial_design import (
+    FACTORS,
+    effects_by_victim,
+    error_effects,
+    error_trend,
+    factor_effects,
+    factorial_jobs,
+)
 
-__all__ = ["FACTORS", "combinations", "factorial_jobs", "factorial_point", "factor_effects", "error_trend"]
-__all__ += ["factorial_study", "run_factorial", "load_factorial"]
-
-#: factor -> (the paper recipe's level, the modern recipe's level), read from the recipes themselves.
-FACTORS: dict[str, tuple[Any, Any]] = {k: (RECIPES["paper"][k], RECIPES["modern"][k]) for k in RECIPES["modern"]}
-
-
-def combinations() -> list[dict[str, Any]]:
-    """The 16 combinations of :data:`FACTORS`' levels, the paper recipe first and the modern one last."""
-    return [dict(zip(FACTORS, levels)) for levels in itertools.product(*FACTORS.values())]
-
-
-def factorial_jobs(victims: Sequence[str], seeds: Sequence[int]) -> list[tuple[str, dict[str, Any], int]]:
-    """``(victim, combination, model seed)`` of every point, victim-major.
-
-    :param victims: the victims.
-    :param seeds: the model seeds.
-    """
-    return [(v, combo, s) for v in victims for combo in combinations() for s in seeds]
+__all__ = ["factorial_point", "factorial_study", "run_factorial", "load_factorial"]
 
 
 def factorial_point(
@@ -93,78 +76,6 @@ def factorial_point(
     diffs = np.subtract(row["dual"]["returns"], row["single"]["returns"]) / clean
     row["dual_minus_single"] = float(np.mean(diffs))
     return row
-
-
-def _resampled(rows: Sequence[dict[str, Any]], n_boot: int, seed: int) -> list[list[dict[str, Any]]]:
-    """Bootstrap replicates of ``rows``: within each victim x combination the model seeds are resampled;
-    the episodes are resampled once per victim and replicate (every point of a victim runs the same
-    episodes, so one draw serves them all); a replicate point's ``dual_minus_single`` is the mean of its
-    paired episode differences over the drawn episodes."""
-    rng = np.random.default_rng(seed)
-    cells: dict[tuple, list[dict[str, Any]]] = {}
-    for r in rows:
-        cells.setdefault((r["victim"], *(r[k] for k in FACTORS)), []).append(r)
-    groups = list(cells.values())
-    diffs = {id(r): np.subtract(r["dual"]["returns"], r["single"]["returns"]) / r["clean_mean"] for r in rows}
-    lengths = {r["victim"]: len(diffs[id(r)]) for r in rows}
-    reps = []
-    for _ in range(n_boot):
-        episodes = {v: rng.integers(0, n, n) for v, n in lengths.items()}
-        picked = [g[i] for g in groups for i in rng.integers(0, len(g), len(g))]
-        reps.append([{**r, "dual_minus_single": float(diffs[id(r)][episodes[r["victim"]]].mean())} for r in picked])
-    return reps
-
-
-def _effect(rows: Sequence[dict[str, Any]], factor: str) -> float:
-    modern = FACTORS[factor][1]
-    hi = [r["dual_minus_single"] for r in rows if r[factor] == modern]
-    lo = [r["dual_minus_single"] for r in rows if r[factor] != modern]
-    return float(np.mean(hi) - np.mean(lo))
-
-
-def factor_effects(rows: Sequence[dict[str, Any]], n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
-    """Each factor's main effect on dual - single (modern level - paper level), its CI, and which explain it.
-
-    :param rows: :func:`factorial_point` rows.
-    :param n_boot: bootstrap replicates.
-    :param seed: seeds the bootstrap.
-    :return: ``{"effects": {factor: {mean, ci95, verdict}}, "explaining": [...], "conclusion": str}``.
-    """
-    reps = _resampled(rows, n_boot, seed)
-    effects = {}
-    for factor in FACTORS:
-        boot = [_effect(rep, factor) for rep in reps]
-        ci = [float(x) for x in np.percentile(boot, [2.5, 97.5])]
-        verdict = {"PASS": "lowers it", "FAIL": "raises it", "INCONCLUSIVE": "no effect shown"}[decide(ci, "<=", 0.0)]
-        effects[factor] = {"mean": _effect(rows, factor), "ci95": ci, "verdict": verdict}
-    explaining = [f for f, e in effects.items() if e["verdict"] != "no effect shown"]
-    conclusion = (
-        f"{', '.join(explaining)} explain{'s' if len(explaining) == 1 else ''} the difference"
-        if explaining
-        else "no factor alone explains the difference"
-    )
-    return {"effects": effects, "explaining": explaining, "conclusion": conclusion}
-
-
-def _slope(rows: Sequence[dict[str, Any]], error: str) -> tuple[float, float]:
-    x = np.array([r["single"][error] for r in rows])
-    y = np.array([r["dual_minus_single"] for r in rows])
-    b, a = np.polyfit(x, y, 1)
-    return float(a), float(b)
-
-
-def error_trend(rows: Sequence[dict[str, Any]], error: str = "state_l2", n_boot: int = 2000, seed: int = 0) -> dict:
-    """The least-squares line of dual - single against the single model's held-out ``error``, slope CI.
-
-    :param rows: :func:`factorial_point` rows.
-    :param error: ``state_l2`` or ``action_l2``.
-    :param n_boot: bootstrap replicates.
-    :param seed: seeds the bootstrap.
-    """
-    a, b = _slope(rows, error)
-    boot = [_slope(rep, error)[1] for rep in _resampled(rows, n_boot, seed)]
-    ci = [float(x) for x in np.percentile(boot, [2.5, 97.5])]
-    return {"error": error, "intercept": a, "slope": b, "slope_ci95": ci, "points": len(rows)}
 
 
 def _point_job(job: tuple) -> dict[str, Any]:
@@ -213,7 +124,9 @@ def factorial_study(
         "quick": quick,
         "points": rows,
         "effects": factor_effects(rows, seed=seed),
+        "effects_by_victim": effects_by_victim(rows, seed=seed),
         "trends": [error_trend(rows, e, seed=seed) for e in ("state_l2", "action_l2")],
+        "error_effects": error_effects(rows, seed=seed),
     }
 
 

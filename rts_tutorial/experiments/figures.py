@@ -132,7 +132,7 @@ def plot_backdoor_frontier(rows: list[dict[str, Any]]) -> Any:
 
 def plot_factorial(result: dict[str, Any]) -> Any:
     """Dual - single two-step retention against the single model's held-out state and action error, one
-    point per (combination, seed, victim), coloured by victim, with the fitted line.
+    point per (combination, seed, victim), coloured by victim, with the fitted line and its 95% band.
 
     :param result: :func:`factorial_study`'s result.
     :return: the matplotlib figure.
@@ -147,8 +147,10 @@ def plot_factorial(result: dict[str, Any]) -> Any:
             mine = [r for r in rows if r["victim"] == v]
             xs = [r["single"][error] for r in mine]
             ax.scatter(xs, [r["dual_minus_single"] for r in mine], s=14, color=f"C{k}", label=v)
-        xs = np.linspace(min(r["single"][error] for r in rows), max(r["single"][error] for r in rows), 50)
+        band = trend["band"]
+        xs = np.asarray(band["x"])
         lo, hi = trend["slope_ci95"]
+        ax.fill_between(xs, band["low"], band["high"], color="k", alpha=0.12, lw=0, label="95% band of the line")
         ax.plot(
             xs,
             trend["intercept"] + trend["slope"] * xs,
