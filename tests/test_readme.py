@@ -67,6 +67,29 @@ def test_readme_in_range_backdoor_statement_holds_on_the_shipped_summary():
     assert all(0.4 <= rows[d, "default"]["detection"] <= 0.6 for d in ("ensemble", "activation"))
 
 
+def test_readme_factorial_statement_holds_on_the_shipped_factorial():
+    """The "What it means" sentence on the recipe factorial, checked on data/factorial/factorial.json."""
+    from rts_tutorial.experiments.factorial import load_factorial
+
+    f = load_factorial()
+    text = (ROOT / "README.md").read_text()
+    wd = f["effects"]["effects"]["weight_decay"]
+    assert (
+        f["effects"]["explaining"][-1] == "weight_decay" and len(f["points"]) == 96
+    )  # shipped: data/factorial/factorial.json
+    assert [round(-v, 2) for v in (wd["mean"], *wd["ci95"][::-1])] == [
+        0.45,
+        0.35,
+        0.55,
+    ]  # shipped: data/factorial/factorial.json
+    assert all(v["effects"]["weight_decay"]["verdict"] == "lowers it" for v in f["effects_by_victim"].values())
+    assert f["error_effects"]["state_l2"]["weight_decay"]["ratio"] < 0.5
+    trend = {t["error"]: t for t in f["trends"]}["state_l2"]
+    assert trend["slope_ci95"][0] > 0 and trend["intercept"] < 0
+    assert "falls by 0.45 of the clean return\n  (95% CI 0.35 to 0.55" in text
+    assert f"{f['config']['wall_s']:,.0f} s with 2 workers" in text
+
+
 def test_readme_notation_table_is_the_courses():
     from rts_tutorial.course.notation import notation_table
 

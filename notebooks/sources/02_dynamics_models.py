@@ -28,7 +28,7 @@
 #
 # **Prerequisites.** Notebooks 00-01; supervised regression with an MLP; PyTorch autograd.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # (`RTS_FULL=1` trains on 50K transitions for 20 epochs, as the shipped defenders were; longer.)
 #
@@ -313,6 +313,37 @@ print(f"paper recipe's single-model action error on late / the action box's diag
 assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal / 3   # shipped: data/results/summary.json
 
 # %% [markdown]
+# **Which of the four factors makes the paper recipe's model inaccurate?** The two recipes differ in
+# four factors at once (section 3). `python -m rts_tutorial ablate --studies factorial` trains all
+# 16 combinations of the four, both objectives, 3 model seeds each, on two victims (`late` and
+# `poisoned_s2`, each on its own clean data as the shipped defenders, 50,000 transitions and 20
+# epochs). **Measurement:** how much each factor's modern level multiplies the single model's
+# held-out errors, a geometric mean over the 8 combinations of the other three factors
+# (`data/factorial/factorial.json`; the CI resamples model seeds):
+
+# %%
+from rts_tutorial.experiments.factorial import load_factorial
+from rts_tutorial.experiments.factorial_design import error_effects_table
+
+factorial = load_factorial()
+display(Markdown(error_effects_table(factorial)))
+ratio = {e: {f: round(v["ratio"], 2) for f, v in d.items()} for e, d in factorial["error_effects"].items()}
+assert ratio["state_l2"] == {"normalize": 0.82, "predict_delta": 0.86, "lr": 0.85, "weight_decay": 0.46}   # shipped: data/factorial/factorial.json
+assert ratio["action_l2"]["weight_decay"] == 0.40 and ratio["action_l2"]["predict_delta"] == 0.51   # shipped: data/factorial/factorial.json
+assert all(v["ci95"][1] < 1 for d in factorial["error_effects"].values() for v in d.values())   # shipped: data/factorial/factorial.json
+
+# %% [markdown]
+# Every modern level makes the model more accurate, but one factor does most of it: **dropping the
+# weight decay** (0.01 to 0) more than halves both errors (state x0.46, action x0.40); predicting the
+# state change halves the action error (x0.51) and does little for the state error (x0.86);
+# standardising the inputs and the larger learning rate each take off about 15-18%. Weight decay in
+# `torch.optim.Adam` is an L2 penalty on every weight, added to the gradient; at 0.01 it keeps the
+# weights of this network small enough to cost accuracy (a reading of the numbers: the factorial
+# measures *that* it costs, not why). **Prediction, with section 5's rule** (the dual term pays where the model is
+# inaccurate): the factor that should decide whether the dual term pays under the two-step attack is
+# the weight decay. Notebook 05 (section 8) checks it on the same models.
+
+# %% [markdown]
 # ## 6. Error distributions and the threshold
 #
 # Per-transition squared state error $\lVert T(s,a) - s'\rVert^2$ on held-out data (what the
@@ -381,6 +412,8 @@ print(save_student_model(models["modern", "dual"]))
 #   where they are large: the paper recipe's single model is about 4 times less accurate in state and 7
 #   times in action than the modern one's (notebook 05 measures what that does under the two-step
 #   attack).
+# - Of the four factors the recipes differ in, the paper's weight decay of 0.01 costs the most
+#   accuracy (without it both errors more than halve; the recipe factorial, section 5).
 # - The paper's "L2" numbers are per-dimension MSEs; ours are named and defined. Thresholds are
 #   calibrated on separate clean transitions, never on attacked episodes.
 #

@@ -592,6 +592,83 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 # - **The re-lock attacker** (notebook 06) breaks every defender here (2% to 13%): it knows the
 #   threshold and the box, and none of these defences has a signal it cannot stay under.
 #
+# ## 8. Which recipe factor makes the dual term pay? The recipe factorial
+#
+# **Question.** Section 3 found that the dual term matters with the paper's recipe and hardly with
+# the modern one, and explained it by how accurate the single model is. But the two recipes differ in
+# four factors at once (standardised inputs, predicting the state change, learning rate 2e-4 vs 1e-3,
+# weight decay 0.01 vs 0): which of them makes the difference, and does the model's accuracy explain
+# it? Notebook 02 (its section 5) predicted the weight decay, the factor that most changes the
+# model's error. **Measurement:** `python -m rts_tutorial ablate --studies factorial` trains all 16
+# combinations of the four factors, both objectives, 3 model seeds each, on two victims (`late` and
+# `poisoned_s2`), calibrates each at the default operating point on the same clean calibration data,
+# and runs the two-step attack on the same 10 episodes for both objectives. One point per
+# (combination, model seed, victim): the paired dual - single retention difference, against the
+# single model's held-out error (`data/factorial/factorial.json`; its design and rule were committed
+# before it ran). The CIs resample model seeds within each combination and the episodes.
+
+# %%
+from rts_tutorial.experiments.factorial import load_factorial
+from rts_tutorial.experiments.factorial_design import FACTOR_LABELS, effects_table
+from rts_tutorial.experiments.figures import plot_factorial
+
+factorial = load_factorial()
+plot_factorial(factorial)
+plt.show()
+display(Markdown(effects_table(factorial)))
+print("factors whose effect's CI excludes 0:", [FACTOR_LABELS[f] for f in factorial["effects"]["explaining"]],
+      f"({len(factorial['points'])} points)")
+
+# %%
+fx = lambda e: [round(e["mean"], 2), *(round(v, 2) for v in e["ci95"])]  # noqa: E731 - as the prose rounds
+pooled, by_victim = factorial["effects"]["effects"], factorial["effects_by_victim"]
+trend = {t["error"]: t for t in factorial["trends"]}["state_l2"]
+assert len(factorial["points"]) == 96 and factorial["episodes"] == 10 and factorial["model_seeds"] == [0, 1, 2]  # shipped: data/factorial/factorial.json
+assert factorial["effects"]["explaining"] == ["normalize", "weight_decay"]  # shipped: data/factorial/factorial.json
+assert fx(pooled["weight_decay"]) == [-0.45, -0.55, -0.35] and fx(pooled["normalize"]) == [-0.15, -0.26, -0.04]  # shipped: data/factorial/factorial.json
+assert [by_victim[v]["effects"]["weight_decay"]["verdict"] for v in ("late", "poisoned_s2")] == ["lowers it"] * 2  # shipped: data/factorial/factorial.json
+assert [by_victim[v]["effects"]["normalize"]["verdict"] for v in ("late", "poisoned_s2")] == ["no effect shown", "lowers it"]  # shipped: data/factorial/factorial.json
+assert [round(by_victim[v]["effects"]["predict_delta"]["mean"], 2) for v in ("late", "poisoned_s2")] == [0.38, -0.29]  # shipped: data/factorial/factorial.json
+assert [round(v, 2) for v in (trend["slope"], *trend["slope_ci95"])] == [1.11, 0.88, 1.35]  # shipped: data/factorial/factorial.json
+assert round(-trend["intercept"] / trend["slope"], 2) == 0.45  # shipped: data/factorial/factorial.json
+below = sum(p["dual_minus_single"] < 0 for p in factorial["points"])
+print(f"points where dual keeps less than single: {below} of {len(factorial['points'])}; "
+      f"the line crosses 0 at a single-model state L2 of {-trend['intercept'] / trend['slope']:.2f}")
+assert below == 36  # shipped: data/factorial/factorial.json
+late_combo = {}
+for p in factorial["points"]:
+    if p["victim"] == "late":
+        late_combo.setdefault((p["normalize"], p["predict_delta"], p["lr"], p["weight_decay"]), []).append(p["dual_minus_single"])
+worst = min(late_combo, key=lambda k: np.mean(late_combo[k]))
+print(f"late, the combination where the dual term costs most (normalize, predict_delta, lr, weight_decay) = {worst}: "
+      f"{np.mean(late_combo[worst]):+.2f}")
+assert worst[0] and not worst[1] and worst[3] == 0 and round(np.mean(late_combo[worst]), 1) == -0.8  # shipped: data/factorial/factorial.json
+assert round(factorial["error_effects"]["state_l2"]["weight_decay"]["ratio"], 2) == 0.46  # shipped: data/factorial/factorial.json
+
+# %% [markdown]
+# What the factorial says:
+#
+# - **The model's accuracy explains much of it.** The dual - single difference rises with the single
+#   model's held-out state error: the fitted line's slope is 1.11 retention per unit of state L2 (CI
+#   0.88 to 1.35), and it crosses 0 near a state L2 of 0.45. Where the single model is accurate the
+#   dual term buys nothing, and in 36 of the 96 points it costs: the most accurate absolute-state
+#   models (standardised inputs, no weight decay, predicting $s'$ itself) lose up to about 0.8 of the
+#   return on `late` with the dual term. The points scatter widely around the line (10 episodes a
+#   point, and more than error at work): the error explains the trend, not every point.
+# - **The weight decay is the factor.** Dropping it (0.01 to 0) lowers the dual term's gain by 0.45
+#   (CI 0.35 to 0.55), on both victims, as notebook 02 predicted from the errors alone: it is the
+#   factor that most changes the model's accuracy (state error x0.46).
+# - **Standardising the inputs** lowers it by 0.15 (CI 0.04 to 0.26), on `poisoned_s2` only; one of
+#   four unadjusted CIs, close to 0: read it as marginal. **The learning rate** shows no effect.
+#   **Predicting the state change** pulls in opposite directions on the two victims (+0.38 on `late`,
+#   -0.29 on `poisoned_s2`): pooled it shows no effect, but it interacts with the victim, so no
+#   single sentence about it holds for both.
+#
+# So "the dual term rescues an inaccurate model, and an accurate one does not need it" survives its
+# test, with a sharper form: the paper's weight decay of 0.01 is what makes its recipe's model
+# inaccurate enough for the dual term to matter. Two victims and 3 model seeds: a design effect this
+# large (0.45) is clear; smaller ones, and the interactions, would need more victims.
+#
 # ## Summary
 #
 # - Consecutive recoveries compound: the second step's state and action errors exceed the first's,
@@ -607,6 +684,9 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 # - What the learned model adds is the recovery: flagging by the box alone and holding the last
 #   observation keeps 0.44 under the two-step attack over the pool's victims, where dual RTS keeps
 #   1.09 (section 7); a ridge model, which also predicts, keeps 1.02.
+# - Which recipe factor makes the dual term pay (section 8): the weight decay (its gain falls by 0.45
+#   without it, on both victims); over all 16 combinations the gain rises with the single model's
+#   state error (slope 1.11), and for accurate models the dual term buys nothing or costs.
 #
 # ## Exercises
 #

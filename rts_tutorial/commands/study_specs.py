@@ -170,7 +170,7 @@ class AblateCommand:
 
 ABLATE = Spec(
     "ablate",
-    "threshold and lambda sweeps (about 15 minutes on 2 cores), the recipe factorial (about 45)",
+    "threshold and lambda sweeps (about 15 minutes on 2 cores), the recipe factorial (about 25)",
     AblateCommand,
     (
         Group(AblateCommand, ("out",), args={"out": PATH}),
