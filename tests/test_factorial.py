@@ -129,3 +129,15 @@ def test_the_factorial_figure_draws_from_a_result(tmp_path):
     fig = plot_factorial(result)
     fig.savefig(tmp_path / "f.png")
     assert len(fig.axes) == 2 and (tmp_path / "f.png").stat().st_size > 10_000
+
+
+def test_one_at_a_time_switches_exactly_one_factor():
+    from rts_tutorial.experiments.factorial_design import one_at_a_time
+
+    out = one_at_a_time(_rows({"weight_decay": 0.5}, noise=0.0), RECIPES["paper"])
+    for victim in ("late", "poisoned_s2"):
+        assert out[victim]["base"]["gain"] == pytest.approx(0.0, abs=1e-9)  # exact: synthetic, no noise
+        assert out[victim]["weight_decay"]["gain"] == pytest.approx(0.5)  # exact: synthetic
+        assert all(
+            out[victim][f]["gain"] == pytest.approx(0.0, abs=1e-9) for f in ("normalize", "lr", "predict_delta")
+        )  # exact: synthetic

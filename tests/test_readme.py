@@ -68,11 +68,15 @@ def test_readme_in_range_backdoor_statement_holds_on_the_shipped_summary():
 
 
 def test_readme_factorial_statement_holds_on_the_shipped_factorial():
-    """The "What it means" sentence on the recipe factorial, checked on data/factorial/factorial.json."""
+    """The "What it means" bullet on the recipe factorial, checked on data/factorial/factorial.json."""
+    from rts_tutorial.config import RECIPES
     from rts_tutorial.experiments.factorial import load_factorial
+    from rts_tutorial.experiments.factorial_design import one_at_a_time, within_levels
 
     f = load_factorial()
-    text = (ROOT / "README.md").read_text()
+    text = " ".join((ROOT / "README.md").read_text().split())
+    assert "lowers the dual term's two-step gain by 0.63 of the clean return on `late` and 0.27 on" in text
+    assert "(pooled 0.45, 95% CI 0.35 to 0.55;" in text
     wd = f["effects"]["effects"]["weight_decay"]
     assert (
         f["effects"]["explaining"][-1] == "weight_decay" and len(f["points"]) == 96
@@ -82,11 +86,18 @@ def test_readme_factorial_statement_holds_on_the_shipped_factorial():
         0.35,
         0.55,
     ]  # shipped: data/factorial/factorial.json
-    assert all(v["effects"]["weight_decay"]["verdict"] == "lowers it" for v in f["effects_by_victim"].values())
+    per_victim = [
+        round(-f["effects_by_victim"][v]["effects"]["weight_decay"]["mean"], 2) for v in ("late", "poisoned_s2")
+    ]
+    assert per_victim == [0.63, 0.27]  # shipped: data/factorial/factorial.json
     assert f["error_effects"]["state_l2"]["weight_decay"]["ratio"] < 0.5
-    trend = {t["error"]: t for t in f["trends"]}["state_l2"]
-    assert trend["slope_ci95"][0] > 0 and trend["intercept"] < 0
-    assert "falls by 0.45 of the clean return\n  (95% CI 0.35 to 0.55" in text
+    inside = {(w["victim"], w["level"]): w for w in within_levels(f["points"])}
+    assert inside["poisoned_s2", 0.01]["r_ci95"][0] > 0 and all(
+        inside["late", lvl]["r_ci95"][0] < 0 for lvl in (0.0, 0.01)
+    )
+    switched = one_at_a_time(f["points"], RECIPES["paper"])
+    assert switched["late"]["weight_decay"]["gain"] < 0 < switched["late"]["base"]["gain"]
+    assert switched["poisoned_s2"]["weight_decay"]["gain"] >= switched["poisoned_s2"]["base"]["gain"] > 0.3
     assert f"{f['config']['wall_s']:,.0f} s with 2 workers" in text
 
 

@@ -317,9 +317,12 @@ assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal 
 # four factors at once (section 3). `python -m rts_tutorial ablate --studies factorial` trains all
 # 16 combinations of the four, both objectives, 3 model seeds each, on two victims (`late` and
 # `poisoned_s2`, each on its own clean data as the shipped defenders, 50,000 transitions and 20
-# epochs). **Measurement:** how much each factor's modern level multiplies the single model's
-# held-out errors, a geometric mean over the 8 combinations of the other three factors
-# (`data/factorial/factorial.json`; the CI resamples model seeds):
+# epochs; `poisoned_s2` is the second of the pool's independently poisoned training runs, notebook 05
+# section 7). **Measurement:** how much each factor's modern level multiplies the single model's
+# held-out errors: the geometric mean of the error at the modern level over the geometric mean at the
+# paper level, over the 8 combinations of the other three factors, both victims and the 3 model seeds
+# (`data/factorial/factorial.json`; the CI resamples the model seeds, so it says how well these
+# victims' ratios are pinned down, not what another victim would show):
 
 # %%
 from rts_tutorial.experiments.factorial import load_factorial
@@ -329,19 +332,20 @@ factorial = load_factorial()
 display(Markdown(error_effects_table(factorial)))
 ratio = {e: {f: round(v["ratio"], 2) for f, v in d.items()} for e, d in factorial["error_effects"].items()}
 assert ratio["state_l2"] == {"normalize": 0.82, "predict_delta": 0.86, "lr": 0.85, "weight_decay": 0.46}   # shipped: data/factorial/factorial.json
-assert ratio["action_l2"]["weight_decay"] == 0.40 and ratio["action_l2"]["predict_delta"] == 0.51   # shipped: data/factorial/factorial.json
+assert ratio["action_l2"] == {"normalize": 0.83, "predict_delta": 0.51, "lr": 0.86, "weight_decay": 0.40}   # shipped: data/factorial/factorial.json
 assert all(v["ci95"][1] < 1 for d in factorial["error_effects"].values() for v in d.values())   # shipped: data/factorial/factorial.json
 
 # %% [markdown]
 # Every modern level makes the model more accurate, but one factor does most of it: **dropping the
 # weight decay** (0.01 to 0) more than halves both errors (state x0.46, action x0.40); predicting the
-# state change halves the action error (x0.51) and does little for the state error (x0.86);
-# standardising the inputs and the larger learning rate each take off about 15-18%. Weight decay in
+# state change halves the action error (x0.51) and takes 14% off the state error (x0.86);
+# standardising the inputs and the larger learning rate each take 14-18% off both. Weight decay in
 # `torch.optim.Adam` is an L2 penalty on every weight, added to the gradient; at 0.01 it keeps the
 # weights of this network small enough to cost accuracy (a reading of the numbers: the factorial
-# measures *that* it costs, not why). **Prediction, with section 5's rule** (the dual term pays where the model is
-# inaccurate): the factor that should decide whether the dual term pays under the two-step attack is
-# the weight decay. Notebook 05 (section 8) checks it on the same models.
+# measures *that* it costs, not why). **Prediction, with section 4's rule** (the dual term can only
+# remove action error the state term left behind): the factor that should decide whether the dual
+# term pays under the two-step attack is the weight decay. Notebook 05 (section 8) checks it on the
+# same models.
 
 # %% [markdown]
 # ## 6. Error distributions and the threshold

@@ -277,7 +277,8 @@ assert all(me[r]["dual"]["state_l2"]["mean"] > me[r]["single"]["state_l2"]["mean
 # larger state error, and under the two-step attack the action is what counts. With the modern
 # recipe both action errors are about 0.18-0.19: the single model is already accurate enough that
 # the agent acts almost as on the real state, and the dual term has nothing left to fix. The dual
-# objective is a correction for an inaccurate model, not a property of RTS.
+# objective is a correction for an inaccurate model, not a property of RTS
+# (section 8 puts this reading to a test over the recipe's four factors).
 #
 # The per-episode returns of `late` at the paper's threshold, from the full run (50 episodes):
 
@@ -598,18 +599,28 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 # the modern one, and explained it by how accurate the single model is. But the two recipes differ in
 # four factors at once (standardised inputs, predicting the state change, learning rate 2e-4 vs 1e-3,
 # weight decay 0.01 vs 0): which of them makes the difference, and does the model's accuracy explain
-# it? Notebook 02 (its section 5) predicted the weight decay, the factor that most changes the
+# it? Notebook 02 (its section 5) found that the weight decay is the factor that most changes the
 # model's error. **Measurement:** `python -m rts_tutorial ablate --studies factorial` trains all 16
-# combinations of the four factors, both objectives, 3 model seeds each, on two victims (`late` and
-# `poisoned_s2`), calibrates each at the default operating point on the same clean calibration data,
-# and runs the two-step attack on the same 10 episodes for both objectives. One point per
-# (combination, model seed, victim): the paired dual - single retention difference, against the
-# single model's held-out error (`data/factorial/factorial.json`; its design and rule were committed
-# before it ran). The CIs resample model seeds within each combination and the episodes.
+# combinations of the four factors, both objectives, 3 model seeds each, on two victims: `late`, and
+# `poisoned_s2`, the second of the pool's independently poisoned training runs (section 7; `early`
+# is a checkpoint of `late`'s own run, so it would not be a second victim). Each model is calibrated
+# at the **default operating point** on the same clean calibration data, and both objectives play
+# the two-step attack on the same 10 episodes. One *point* per (combination, model seed, victim):
+# the paired dual - single retention difference (the dual term's *gain*), against the single model's
+# held-out error (`data/factorial/factorial.json`; the design and its rule were committed before it
+# ran).
+#
+# **How to read the table.** A factor's *effect* is the mean gain at its modern level minus the mean
+# gain at its paper level, over the 8 combinations of the other three factors, the model seeds and
+# (pooled) both victims: a negative effect means the modern level shrinks the gain. The CIs resample
+# the model seeds within each combination and the episodes; the two victims are fixed, so the CIs
+# say nothing about other victims. The committed rule: a factor *explains* the gain when its CI
+# excludes 0.
 
 # %%
+from rts_tutorial.config import RECIPES
 from rts_tutorial.experiments.factorial import load_factorial
-from rts_tutorial.experiments.factorial_design import FACTOR_LABELS, effects_table
+from rts_tutorial.experiments.factorial_design import FACTOR_LABELS, effects_table, within_levels
 from rts_tutorial.experiments.figures import plot_factorial
 
 factorial = load_factorial()
@@ -622,52 +633,80 @@ print("factors whose effect's CI excludes 0:", [FACTOR_LABELS[f] for f in factor
 # %%
 fx = lambda e: [round(e["mean"], 2), *(round(v, 2) for v in e["ci95"])]  # noqa: E731 - as the prose rounds
 pooled, by_victim = factorial["effects"]["effects"], factorial["effects_by_victim"]
-trend = {t["error"]: t for t in factorial["trends"]}["state_l2"]
+trend = {t["error"]: t for t in factorial["trends"]}
 assert len(factorial["points"]) == 96 and factorial["episodes"] == 10 and factorial["model_seeds"] == [0, 1, 2]  # shipped: data/factorial/factorial.json
 assert factorial["effects"]["explaining"] == ["normalize", "weight_decay"]  # shipped: data/factorial/factorial.json
 assert fx(pooled["weight_decay"]) == [-0.45, -0.55, -0.35] and fx(pooled["normalize"]) == [-0.15, -0.26, -0.04]  # shipped: data/factorial/factorial.json
-assert [by_victim[v]["effects"]["weight_decay"]["verdict"] for v in ("late", "poisoned_s2")] == ["lowers it"] * 2  # shipped: data/factorial/factorial.json
-assert [by_victim[v]["effects"]["normalize"]["verdict"] for v in ("late", "poisoned_s2")] == ["no effect shown", "lowers it"]  # shipped: data/factorial/factorial.json
+assert [fx(by_victim[v]["effects"]["weight_decay"]) for v in ("late", "poisoned_s2")] == [[-0.63, -0.75, -0.51], [-0.27, -0.42, -0.12]]  # shipped: data/factorial/factorial.json
+assert [fx(by_victim[v]["effects"]["normalize"]) for v in ("late", "poisoned_s2")] == [[-0.11, -0.23, 0.02], [-0.19, -0.37, -0.01]]  # shipped: data/factorial/factorial.json
 assert [round(by_victim[v]["effects"]["predict_delta"]["mean"], 2) for v in ("late", "poisoned_s2")] == [0.38, -0.29]  # shipped: data/factorial/factorial.json
-assert [round(v, 2) for v in (trend["slope"], *trend["slope_ci95"])] == [1.11, 0.88, 1.35]  # shipped: data/factorial/factorial.json
-assert round(-trend["intercept"] / trend["slope"], 2) == 0.45  # shipped: data/factorial/factorial.json
-below = sum(p["dual_minus_single"] < 0 for p in factorial["points"])
-print(f"points where dual keeps less than single: {below} of {len(factorial['points'])}; "
-      f"the line crosses 0 at a single-model state L2 of {-trend['intercept'] / trend['slope']:.2f}")
-assert below == 36  # shipped: data/factorial/factorial.json
-late_combo = {}
-for p in factorial["points"]:
-    if p["victim"] == "late":
-        late_combo.setdefault((p["normalize"], p["predict_delta"], p["lr"], p["weight_decay"]), []).append(p["dual_minus_single"])
-worst = min(late_combo, key=lambda k: np.mean(late_combo[k]))
-print(f"late, the combination where the dual term costs most (normalize, predict_delta, lr, weight_decay) = {worst}: "
-      f"{np.mean(late_combo[worst]):+.2f}")
-assert worst[0] and not worst[1] and worst[3] == 0 and round(np.mean(late_combo[worst]), 1) == -0.8  # shipped: data/factorial/factorial.json
-assert round(factorial["error_effects"]["state_l2"]["weight_decay"]["ratio"], 2) == 0.46  # shipped: data/factorial/factorial.json
+assert all(by_victim[v]["effects"]["predict_delta"]["verdict"] != "no effect shown" for v in by_victim)  # shipped: data/factorial/factorial.json
+assert pooled["lr"]["verdict"] == "no effect shown" and round(factorial["error_effects"]["action_l2"]["predict_delta"]["ratio"], 2) == 0.51  # shipped: data/factorial/factorial.json
+assert [round(v, 2) for v in (trend["state_l2"]["slope"], *trend["state_l2"]["slope_ci95"])] == [1.11, 0.88, 1.35]  # shipped: data/factorial/factorial.json
+assert [round(v, 2) for v in (trend["action_l2"]["slope"], *trend["action_l2"]["slope_ci95"])] == [0.44, 0.34, 0.54]  # shipped: data/factorial/factorial.json
+corner = {}
+for recipe in ("paper", "modern"):
+    for v in factorial["victims"]:
+        mine = [p for p in factorial["points"] if p["victim"] == v and all(p[k] == RECIPES[recipe][k] for k in RECIPES[recipe])]
+        corner[recipe, v] = [round(float(np.mean([np.mean(p[o]["returns"]) / p["clean_mean"] for p in mine])), 2) for o in ("single", "dual")]
+print("the two recipes' own corners, retention [single, dual]:", corner)
+assert corner == {("paper", "late"): [0.23, 0.42], ("paper", "poisoned_s2"): [0.02, 0.58], ("modern", "late"): [1.06, 1.06], ("modern", "poisoned_s2"): [0.8, 0.94]}  # shipped: data/factorial/factorial.json
 
 # %% [markdown]
-# What the factorial says:
+# **Does the model's accuracy explain the gain, or the weight decay?** Over all 96 points the gain
+# rises with the single model's held-out state error (left panel: slope 1.11 retention per unit of
+# state L2, CI 0.88 to 1.35; right panel, action error: 0.44, CI 0.34 to 0.54). But the weight decay
+# splits the points into two groups of state error (filled: with it, hollow: without), so the
+# pooled line is mostly that contrast again. **Inside each group**, per victim:
+
+# %%
+inside = within_levels(factorial["points"], "weight_decay", "state_l2")
+for w in inside:
+    print(f"{w['victim']:11s} weight decay {w['level']:g}: {w['points']} points, state L2 {w['error_range'][0]:.2f}-{w['error_range'][1]:.2f}, "
+          f"r = {w['r']:+.2f} [{w['r_ci95'][0]:+.2f}, {w['r_ci95'][1]:+.2f}]")
+r_of = {(w["victim"], w["level"]): w for w in inside}
+assert max(w["error_range"][1] for w in inside if w["level"] == 0) < min(w["error_range"][0] for w in inside if w["level"] > 0)  # shipped: data/factorial/factorial.json
+span = {lvl: [round(min(w["error_range"][0] for w in inside if w["level"] == lvl), 2), round(max(w["error_range"][1] for w in inside if w["level"] == lvl), 2)] for lvl in (0.01, 0.0)}
+assert span == {0.01: [0.63, 0.88], 0.0: [0.19, 0.53]}  # shipped: data/factorial/factorial.json
+assert all(w["r_ci95"][0] < 0 < w["r_ci95"][1] for k, w in r_of.items() if k[0] == "late")  # shipped: data/factorial/factorial.json
+assert round(r_of["poisoned_s2", 0.01]["r"], 2) == 0.79 and r_of["poisoned_s2", 0.01]["r_ci95"][0] > 0  # shipped: data/factorial/factorial.json
+below = sum(p["dual_minus_single"] < 0 for p in factorial["points"])
+print(f"points where the gain is below 0: {below} of {len(factorial['points'])}")
+assert below == 36  # shipped: data/factorial/factorial.json
+
+# %% [markdown]
+# What the factorial says, and what it cannot:
 #
-# - **The model's accuracy explains much of it.** The dual - single difference rises with the single
-#   model's held-out state error: the fitted line's slope is 1.11 retention per unit of state L2 (CI
-#   0.88 to 1.35), and it crosses 0 near a state L2 of 0.45. Where the single model is accurate the
-#   dual term buys nothing, and in 36 of the 96 points it costs: the most accurate absolute-state
-#   models (standardised inputs, no weight decay, predicting $s'$ itself) lose up to about 0.8 of the
-#   return on `late` with the dual term. The points scatter widely around the line (10 episodes a
-#   point, and more than error at work): the error explains the trend, not every point.
-# - **The weight decay is the factor.** Dropping it (0.01 to 0) lowers the dual term's gain by 0.45
-#   (CI 0.35 to 0.55), on both victims, as notebook 02 predicted from the errors alone: it is the
-#   factor that most changes the model's accuracy (state error x0.46).
-# - **Standardising the inputs** lowers it by 0.15 (CI 0.04 to 0.26), on `poisoned_s2` only; one of
-#   four unadjusted CIs, close to 0: read it as marginal. **The learning rate** shows no effect.
-#   **Predicting the state change** pulls in opposite directions on the two victims (+0.38 on `late`,
-#   -0.29 on `poisoned_s2`): pooled it shows no effect, but it interacts with the victim, so no
-#   single sentence about it holds for both.
+# - **The weight decay explains the gain, by the committed rule, on both victims, but by different
+#   amounts**: dropping it (0.01 to 0) lowers the gain by 0.63 on `late` (CI 0.51 to 0.75) and by
+#   0.27 on `poisoned_s2` (CI 0.12 to 0.42); pooled by 0.45 (CI 0.35 to 0.55). This is an average over
+#   the other factors: at the paper recipe itself, dropping only the weight decay changes the gain a
+#   lot on `late` and hardly at all on `poisoned_s2` (exercise 4 asks you to check).
+# - **Whether it is the accuracy that matters, this design cannot tell.** With weight decay every
+#   single model's state L2 is 0.63-0.88, without it 0.19-0.53: the factor and the error move
+#   together. Inside one group, the gain does not follow the error on `late` (both CIs of r include
+#   0); on `poisoned_s2` with weight decay it does (r = 0.79). And predicting the state change, which
+#   halves the action error (notebook 02), *raises* the gain on `late` (+0.38) and lowers it on
+#   `poisoned_s2` (-0.29): the accuracy story predicts the second, not the first. That difference
+#   between the victims (0.67) is larger than the pooled weight-decay effect; pooled, the factor
+#   shows no effect.
+# - **Standardising the inputs** meets the rule pooled (-0.15, CI -0.26 to -0.04), as one of four
+#   unadjusted CIs and 0.04 from 0; its CI excludes 0 on `poisoned_s2` only (`late`: the same sign, a
+#   CI that includes 0). **The learning rate** shows no effect.
+# - **The gain can be negative**: in 36 of the 96 points dual - single is below 0 (10 episodes a
+#   point, so some of that is noise); for the combination of standardised inputs, the absolute next
+#   state and no weight decay on `late`, it is about -0.8.
+# - **The operating point.** Everything here is at the default operating point, as the shipped
+#   defenders are calibrated. Section 3's +68 points was at the paper's threshold of 110; at the
+#   default, the paper recipe's own corner of the design keeps [single, dual] = [0.23, 0.42] on
+#   `late` and [0.02, 0.58] on `poisoned_s2`, the modern recipe's [1.06, 1.06] and [0.80, 0.94]
+#   (printed above).
 #
-# So "the dual term rescues an inaccurate model, and an accurate one does not need it" survives its
-# test, with a sharper form: the paper's weight decay of 0.01 is what makes its recipe's model
-# inaccurate enough for the dual term to matter. Two victims and 3 model seeds: a design effect this
-# large (0.45) is clear; smaller ones, and the interactions, would need more victims.
+# So the recipe finding of section 3 holds on a second victim and has a name: the paper's weight
+# decay is the factor whose removal most shrinks the dual term's gain. "An inaccurate model needs
+# the dual term" is consistent with it, but not shown by it: accuracy and weight decay cannot be
+# separated in this design, and within one weight-decay level the evidence is mixed. Two victims and
+# 3 model seeds; the interactions would need more victims.
 #
 # ## Summary
 #
@@ -684,9 +723,10 @@ assert round(factorial["error_effects"]["state_l2"]["weight_decay"]["ratio"], 2)
 # - What the learned model adds is the recovery: flagging by the box alone and holding the last
 #   observation keeps 0.44 under the two-step attack over the pool's victims, where dual RTS keeps
 #   1.09 (section 7); a ridge model, which also predicts, keeps 1.02.
-# - Which recipe factor makes the dual term pay (section 8): the weight decay (its gain falls by 0.45
-#   without it, on both victims); over all 16 combinations the gain rises with the single model's
-#   state error (slope 1.11), and for accurate models the dual term buys nothing or costs.
+# - Which recipe factor makes the dual term pay (section 8): the weight decay (without it the gain
+#   falls by 0.63 on `late` and 0.27 on `poisoned_s2`, an average over the other factors). The gain
+#   rises with the single model's error over all points, but the weight decay moves both, so the
+#   design cannot say that accuracy is the cause.
 #
 # ## Exercises
 #
@@ -707,6 +747,13 @@ assert round(factorial["error_effects"]["state_l2"]["weight_decay"]["ratio"], 2)
 #    where its first flag falls. (c) At the paper's threshold, measure the squared distance on the
 #    first clean step after each burst (`after_burst_distances`): what share of bursts would the
 #    default threshold flag there, and 110? What does that make of an episode's 49 bursts?
+# 4. **One factor at a time.** Section 8's effects average over the other three factors. *Predict*
+#    first: starting from the paper's recipe, which single switch to the modern level removes the
+#    dual term's gain on `late`, and is it the same one on `poisoned_s2`? Then compute it from the
+#    shipped points (`one_at_a_time(factorial["points"], RECIPES["paper"])` in
+#    `rts_tutorial.experiments.factorial_design`: the mean gain over the 3 model seeds, and the single
+#    model's state L2, at the paper recipe and with each factor switched alone). Where does this view
+#    agree with the main effects, and where not? What does it say about "the accuracy decides"?
 #
 # ## Check your understanding
 #

@@ -26,10 +26,10 @@
 #
 # **Prerequisites.** Notebooks 02 (your model), 04 (your wrapper, Exercise 1), 05 (the two-step
 # attack) and 06 (the lock-out). Run 02 first if you can: its last cell saves your model for this
-# notebook; without it this notebook trains the same model the same way (about 30 s more).
+# notebook; without it this notebook trains the same model the same way (about 10 s more).
 #
-# **Run time:** about 50 s on a 2-core CPU (measured). Without notebook 02's saved model it trains one
-# here: about 70 s.
+# **Run time:** about 40 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
+# saved model (this notebook then trains one, about 10 s of it); with the saved model, about 30 s.
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).

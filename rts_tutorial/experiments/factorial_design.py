@@ -27,7 +27,7 @@ import numpy as np
 from rts_tutorial.config import RECIPES
 
 __all__ = ["FACTORS", "combinations", "factorial_jobs", "factor_effects", "effects_by_victim", "error_trend"]
-__all__ += ["error_effects", "FACTOR_LABELS", "effects_table", "error_effects_table"]
+__all__ += ["error_effects", "within_levels", "one_at_a_time", "FACTOR_LABELS", "effects_table", "error_effects_table"]
 
 #: factor -> (the paper recipe's level, the modern recipe's level), read from the recipes themselves.
 FACTORS: dict[str, tuple[Any, Any]] = {k: (RECIPES["paper"][k], RECIPES["modern"][k]) for k in RECIPES["modern"]}
@@ -174,6 +174,64 @@ def error_effects(rows: Sequence[dict[str, Any]], n_boot: int = 2000, seed: int 
             boot = [_error_ratio(rep, factor, error) for rep in reps]
             ci = [float(x) for x in np.percentile(boot, [2.5, 97.5])]
             out[error][factor] = {"ratio": _error_ratio(rows, factor, error), "ci95": ci}
+    return out
+
+
+def within_levels(rows: Sequence[dict[str, Any]], factor: str = "weight_decay", error: str = "state_l2") -> list[dict]:
+    """Does dual - single follow the single model's ``error`` *within* each level of ``factor``, per victim?
+
+    The pooled trend (:func:`error_trend`) mixes two things where a factor moves the error a lot: the
+    factor's contrast and the error's own relation. Pearson's r inside each (victim, level) separates
+    them; its 95% CI is scipy's (Fisher z), which treats the points as independent (they are 8
+    combinations x the model seeds: read it as a rough guide).
+
+    :param rows: :func:`~rts_tutorial.experiments.factorial.factorial_point` rows.
+    :param factor: a key of :data:`FACTORS`.
+    :param error: ``state_l2`` or ``action_l2``.
+    :return: one ``{victim, level, points, r, r_ci95, error_range}`` per victim and level.
+    """
+    from scipy.stats import pearsonr
+
+    out = []
+    for victim in sorted({r["victim"] for r in rows}):
+        for level in FACTORS[factor]:
+            mine = [r for r in rows if r["victim"] == victim and r[factor] == level]
+            x, y = [r["single"][error] for r in mine], [r["dual_minus_single"] for r in mine]
+            fit = pearsonr(x, y)
+            ci = fit.confidence_interval()
+            out.append(
+                {
+                    "victim": victim,
+                    "level": level,
+                    "points": len(mine),
+                    "r": float(fit.statistic),
+                    "r_ci95": [float(ci.low), float(ci.high)],
+                    "error_range": [float(min(x)), float(max(x))],
+                }
+            )
+    return out
+
+
+def one_at_a_time(rows: Sequence[dict[str, Any]], base: dict[str, Any]) -> dict[str, dict[str, dict[str, float]]]:
+    """The gain (dual - single) at the combination ``base`` and with exactly one factor switched, per victim.
+
+    Main effects (:func:`factor_effects`) average over the other factors; this is the other view of the
+    same points: what switching one factor does *at* a given recipe (mean over its model seeds).
+
+    :param rows: :func:`~rts_tutorial.experiments.factorial.factorial_point` rows.
+    :param base: a combination (e.g. ``RECIPES["paper"]``).
+    :return: ``{victim: {"base" or factor: {"gain", "state_l2"}}}``.
+    """
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for victim in sorted({r["victim"] for r in rows}):
+        out[victim] = {}
+        for name in ("base", *FACTORS):
+            combo = dict(base) if name == "base" else {**base, name: next(v for v in FACTORS[name] if v != base[name])}
+            mine = [r for r in rows if r["victim"] == victim and all(r[k] == combo[k] for k in FACTORS)]
+            out[victim][name] = {
+                "gain": float(np.mean([r["dual_minus_single"] for r in mine])),
+                "state_l2": float(np.mean([r["single"]["state_l2"] for r in mine])),
+            }
     return out
 
 

@@ -132,35 +132,40 @@ def plot_backdoor_frontier(rows: list[dict[str, Any]]) -> Any:
 
 def plot_factorial(result: dict[str, Any]) -> Any:
     """Dual - single two-step retention against the single model's held-out state and action error, one
-    point per (combination, seed, victim), coloured by victim, with the fitted line and its 95% band.
+    point per (combination, seed, victim), coloured by victim, filled where the model was trained with the
+    paper's weight decay and hollow without it, with the fitted line and its 95% band in each panel.
 
-    :param result: :func:`factorial_study`'s result.
+    :param result: :func:`~rts_tutorial.experiments.factorial.factorial_study`'s result.
     :return: the matplotlib figure.
     """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    from rts_tutorial.experiments.factorial_design import FACTORS
+
+    paper_decay = FACTORS["weight_decay"][0]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     rows = result["points"]
     for ax, trend in zip(axes, result["trends"]):
         error = trend["error"]
         for k, v in enumerate(result["victims"]):
-            mine = [r for r in rows if r["victim"] == v]
-            xs = [r["single"][error] for r in mine]
-            ax.scatter(xs, [r["dual_minus_single"] for r in mine], s=14, color=f"C{k}", label=v)
+            for decayed in (True, False):
+                mine = [r for r in rows if r["victim"] == v and (r["weight_decay"] == paper_decay) == decayed]
+                xs = [r["single"][error] for r in mine]
+                face = f"C{k}" if decayed else "none"
+                label = f"{v}, weight decay {paper_decay:g}" if decayed else f"{v}, no weight decay"
+                ax.scatter(
+                    xs, [r["dual_minus_single"] for r in mine], s=16, facecolors=face, edgecolors=f"C{k}", label=label
+                )
         band = trend["band"]
         xs = np.asarray(band["x"])
         lo, hi = trend["slope_ci95"]
         ax.fill_between(xs, band["low"], band["high"], color="k", alpha=0.12, lw=0, label="95% band of the line")
-        ax.plot(
-            xs,
-            trend["intercept"] + trend["slope"] * xs,
-            color="k",
-            label=f"slope {trend['slope']:.2f} [{lo:.2f}, {hi:.2f}]",
-        )
+        line = f"line: slope {trend['slope']:.2f} [{lo:.2f}, {hi:.2f}]"
+        ax.plot(xs, trend["intercept"] + trend["slope"] * xs, color="k", label=line)
         ax.axhline(0.0, color="grey", lw=0.6)
-        ax.set_xlabel(f"single-objective model's held-out {error.replace('_', ' ')}")
+        ax.set_xlabel(f"single-objective model's held-out {error.replace('_l2', ' L2')}")
+        ax.legend(fontsize=7, loc="lower right")
     axes[0].set_ylabel("two-step retention: dual - single")
-    axes[1].legend(fontsize=7)
     fig.suptitle("the recipe factorial: does an inaccurate model make the dual term pay?", fontsize=10)
     fig.tight_layout()
     return fig

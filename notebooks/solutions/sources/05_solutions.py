@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 05.
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -202,6 +202,37 @@ assert false110 == 2 and np.sum(r110 < 0.3) == 6 and r110[r110 >= 0.3].min() > 0
 # (start-up, just after a burst), and a single false alarm is not a single cost when it can lock
 # the defender in.
 #
+# ## Exercise 4: one factor at a time
+#
+# **Prediction.** If the single model's accuracy decided, the switch that most lowers the state error
+# (dropping the weight decay, notebook 02) should remove the gain on both victims.
+
+# %%
+from rts_tutorial.config import RECIPES
+from rts_tutorial.experiments.factorial import load_factorial
+from rts_tutorial.experiments.factorial_design import one_at_a_time
+
+switched = one_at_a_time(load_factorial()["points"], RECIPES["paper"])
+for victim, row in switched.items():
+    print(victim, {k: f"gain {v['gain']:+.2f} (state L2 {v['state_l2']:.2f})" for k, v in row.items()})
+g = {v: {k: round(x["gain"], 2) for k, x in row.items()} for v, row in switched.items()}
+assert g["late"]["base"] == 0.19 and g["late"]["weight_decay"] == -0.27  # shipped: data/factorial/factorial.json
+assert g["poisoned_s2"]["base"] == 0.56 and g["poisoned_s2"]["weight_decay"] == 0.59 and g["poisoned_s2"]["predict_delta"] == 0.14  # shipped: data/factorial/factorial.json
+assert min(v for k, v in g["late"].items() if k not in ("base", "weight_decay")) > g["late"]["base"]  # shipped: data/factorial/factorial.json
+assert [round(switched["poisoned_s2"][k]["state_l2"], 2) for k in ("base", "weight_decay")] == [0.84, 0.51]  # shipped: data/factorial/factorial.json
+assert all(round(row["weight_decay"]["state_l2"], 2) < 0.55 < round(row["base"]["state_l2"], 2) for row in switched.values())  # shipped: data/factorial/factorial.json
+
+# %% [markdown]
+# **Answer.** On `late` the prediction holds: from the paper recipe's +0.19, dropping the weight
+# decay alone takes the gain to -0.27 (the dual term now costs), and no other single switch lowers
+# it. On `poisoned_s2` it does not: dropping the weight decay lowers the state error just as much
+# (0.84 to 0.51) and leaves the gain where it was (+0.56 to +0.59); the switch that removes most of
+# it there is predicting the state change (+0.14). The main effects (section 8) average these
+# together, which is why the weight decay's pooled effect is clear and the state change's shows
+# none. As evidence about "the accuracy decides": the same drop in state error shrinks the gain on
+# one victim and not on the other, so the single model's state error alone does not decide it
+# (three model seeds a cell: suggestive, not a verdict).
+#
 # ## Check your understanding: answers
 #
 # 1. Its starting state is the defender's own prediction $x_t$, not a real state, and its action
@@ -211,7 +242,10 @@ assert false110 == 2 and np.sum(r110 < 0.3) == 6 and r110[r110 >= 0.3].min() > 0
 #    paper recipe's single model has a large action error (1.26 in held-out L2, against 0.83 for
 #    its dual model), so there is much to fix; the modern recipe's single model already has an
 #    action error of about 0.18, and the dual one is no better. The dual term fixes an inaccurate
-#    model's actions; an accurate model does not need it.
+#    model's actions; an accurate model does not need it. Section 8 sharpens it: of the four factors
+#    the recipes differ in, the weight decay is the one whose removal most shrinks the dual term's
+#    gain, but it moves the model's error at the same time, so the factorial cannot say that
+#    accuracy alone decides (exercise 4 finds a victim where it does not).
 # 3. The trigger is flagged at both, so the threshold only decides the false alarms. The lower
 #    threshold flags clean steps that the inaccurate model predicts badly (after a burst, and
 #    around step 14), and each such flag hands the agent a prediction that seeds the next: the
