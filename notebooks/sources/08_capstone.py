@@ -67,7 +67,8 @@ print("your model:", origin)
 # ## 2. Your threshold
 #
 # A threshold is chosen on clean data, never on attacked episodes: 10,000 transitions from fresh clean
-# *calibration* episodes (seeds no evaluation uses), and $h$ the squared error your model exceeds on a
+# *calibration* episodes (seeds no evaluation uses), collected as the shipped defenders' were (the
+# victim's own actions, with Gaussian action noise on 1% of the steps), and $h$ the squared error your model exceeds on a
 # share `rate` of them. Two rates: the default operating point's $10^{-4}$, and the stress tests'
 # tighter operating point, $10^{-2}$ (where notebook 06 showed the lock-out). (The shipped defenders
 # used 100,000 transitions: at a rate of $10^{-4}$ on 10,000, exactly one error may exceed $h$, so $h$

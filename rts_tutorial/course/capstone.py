@@ -152,8 +152,9 @@ def _load(path: Path) -> DynamicsModel:
 def student_thresholds(
     model: DynamicsModel, policy: Policy, rates: Sequence[float], n: int = 10_000, seed: int = 0
 ) -> dict[float, float]:
-    """Calibrate ``h`` for your model as the shipped defenders were, on fewer transitions and without their
-    1% action noise: on fresh clean calibration episodes, one threshold per false-positive rate
+    """Calibrate ``h`` for your model as the shipped defenders were, on fewer transitions: on fresh clean
+    calibration episodes collected with the same action noise (:class:`~rts_tutorial.config.DefenderConfig`'s
+    ``noise_prob`` and ``noise_std``), one threshold per false-positive rate
     (:func:`~rts_tutorial.defence.calibration.calibrate_threshold`).
 
     :param model: your model.
@@ -162,7 +163,7 @@ def student_thresholds(
     :param n: how many calibration transitions (collected once).
     :param seed: their seed (the ``calibration`` episode range: never an evaluation episode).
     """
-    data = collect_transitions(policy, n, noise_prob=0.0, seed=seed, purpose="calibration")
+    data = collect_transitions(policy, n, seed=seed, purpose="calibration")  # the defaults: DefenderConfig's noise
     errors = one_step_sq_errors(model, data)
     return {rate: calibrate_threshold(errors, fpr=rate) for rate in rates}
 
