@@ -485,21 +485,15 @@ display(Markdown("\n".join(lines)))
 
 # %%
 from rts_tutorial.experiments.figures import plot_backdoor_frontier
-from rts_tutorial.experiments.pool_report import backdoor_effects_md
+from rts_tutorial.experiments.pool_report import backdoor_defenders_md, backdoor_effects_md
 from rts_tutorial.experiments.results import load_results
 
 bd = load_results()["summary"]["backdoors"]
 ir = bd["victims"]["in_range"]
 print("in-range victims:", ir, f"({bd['episodes_per_condition']} episodes a condition and victim, model seeds {bd['model_seeds']})")
 display(Markdown(backdoor_effects_md({"effects": {a: bd["effects"][a] for a in ir}})))
+display(Markdown(backdoor_defenders_md(bd, "in_range", "single")))
 rows = [r for r in bd["table"] if r["backdoor"] == "in_range" and r["attack"] == "single"]
-lines = ["| defender | operating point | triggered steps flagged | untriggered steps flagged | retention [95% CI] |"]
-lines.append("|---|---|---|---|---|")
-for r in rows:
-    if r["recovery"] == "paper":
-        lo, hi = r["retention"]["ci95"]
-        lines.append(f"| {r['defender']} | {r['operating_point']} | {r['detection']:.1%} | {r['false_alarms']:.2%} | {r['retention']['mean']:.2f} [{lo:.2f}, {hi:.2f}] |")
-display(Markdown("\n".join(lines)))
 plot_backdoor_frontier([r for r in bd["frontier"] if r["backdoor"] == "in_range"])
 plt.show()
 eff = bd["effects"]["in_range_s1"]

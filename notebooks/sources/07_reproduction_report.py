@@ -534,10 +534,12 @@ assert round(late_paper["single"]["single_objective"] / late_paper["clean"], 2) 
 # selected as the others:
 
 # %%
-from rts_tutorial.experiments.pool_report import backdoor_claims_md, backdoor_effects_md
+from rts_tutorial.experiments.pool_report import backdoor_claims_md, backdoor_defenders_md, backdoor_effects_md
 
 bd = s["backdoors"]
 display(Markdown(backdoor_effects_md(bd) + "\n\n" + backdoor_claims_md(bd)))
+display(Markdown("**The in-range backdoor, single-step attack, over both in-range victims:**\n\n"
+                 + backdoor_defenders_md(bd, "in_range", "single")))
 bc = {r["id"]: r for r in bd["claims"]}
 assert bd["victims"]["untargeted"] == ["untargeted_s1", "untargeted_s2"]  # shipped: data/results/summary.json
 assert bc["untargeted_backdoor_works_two_step"]["verdict"] == "holds" and bc["untargeted_backdoor_works_single"]["verdict"] == "holds"  # shipped: data/results/summary.json

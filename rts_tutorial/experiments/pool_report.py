@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = ["pool_claims_table", "pool_victims_table", "baselines_table_md", "pool_section", "backdoors_section"]
-__all__ += ["backdoor_effects_md", "backdoor_claims_md"]
+__all__ += ["backdoor_effects_md", "backdoor_claims_md", "backdoor_defenders_md"]
 
 
 def _ci(m: dict[str, Any]) -> str:
@@ -152,6 +152,33 @@ def backdoor_effects_md(b: dict[str, Any]) -> str:
             for att in ("single", "two-step")
         ]
         lines.append(f"| {a} | {e['backdoor']} | {e['clean_return']:.0f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def backdoor_defenders_md(b: dict[str, Any], backdoor: str, attack: str = "single", recovery: str = "paper") -> str:
+    """Markdown: each defender and operating point against one backdoor and attack, pooled over its victims.
+
+    :param b: the summary's ``backdoors`` part.
+    :param backdoor: ``untargeted`` or ``in_range``.
+    :param attack: ``single`` or ``two-step``.
+    :param recovery: the recovery rule of RTS's rows (``paper`` or ``resync``).
+
+    >>> row = {"backdoor": "in_range", "attack": "single", "recovery": "paper", "defender": "dual",
+    ...        "operating_point": "default", "detection": 0.0, "false_alarms": 0.001,
+    ...        "retention": {"mean": 0.8, "ci95": [0.6, 1.0]}}
+    >>> backdoor_defenders_md({"table": [row]}, "in_range").splitlines()[-1]
+    '| dual | default | 0.0% | 0.1% | 0.80 [0.60, 1.00] |'
+    """
+    lines = [
+        "| defender | operating point | triggered steps flagged | untriggered steps flagged | retention (95% CI) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in b["table"]:
+        if (r["backdoor"], r["attack"], r["recovery"]) == (backdoor, attack, recovery):
+            lines.append(
+                f"| {r['defender']} | {r['operating_point']} | {_rate(r['detection'])} | "
+                f"{_rate(r['false_alarms'])} | {_ci(r['retention'])} |"
+            )
     return "\n".join(lines)
 
 
