@@ -15,6 +15,7 @@ returns the results in the order of the jobs whatever runs them, so everything c
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
@@ -97,19 +98,22 @@ def map_ordered(
     :param items: the jobs (picklable).
     :param workers: local worker processes (``executor="local"`` only; 1: in this process).
     :param executor: ``local`` or ``ray`` (see the module docstring).
-    :param progress: show a tqdm bar.
+    :param progress: show a tqdm bar (unless the environment sets ``TQDM_DISABLE``, as
+        ``tools/execute_notebooks.sh`` does: tqdm's notebook bar ignores that variable, so it is read here).
     :param desc: the bar's label.
     """
     from tqdm.auto import tqdm
 
     check_executor(executor)
+    quiet = os.environ.get("TQDM_DISABLE", "").lower() not in ("", "0", "false")
+    bar_kw = {"desc": desc, "disable": not progress or quiet}
     if executor == "ray":
-        with tqdm(total=len(items), desc=desc, disable=not progress) as bar:
+        with tqdm(total=len(items), **bar_kw) as bar:
             return _ray_map(fn, items, bar)
     if workers <= 1:
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1):  # the caller's own process: restored afterwards
-            return [fn(x) for x in tqdm(items, desc=desc, disable=not progress)]
+            return [fn(x) for x in tqdm(items, **bar_kw)]
     with mp.get_context("fork").Pool(workers, initializer=_one_thread) as pool:
-        return list(tqdm(pool.imap(fn, items), total=len(items), desc=desc, disable=not progress))
+        return list(tqdm(pool.imap(fn, items), total=len(items), **bar_kw))

@@ -2,14 +2,18 @@
 
 Trajectories: the true state black, what the agent acted on green (dashed), triggered steps red, flagged
 steps blue. Conditions: the undefended agent red, the single-objective defender orange, the dual-objective
-one blue; the ``resync`` recovery rule is drawn dashed in its objective's colour.
+one blue; the ``resync`` recovery rule is drawn dashed in its objective's colour. Lines that stand for
+victims use colours of their own (:data:`VICTIM_COLOURS`).
 """
 
 from __future__ import annotations
 
-__all__ = ["TRUE_STATE", "ACTED_ON", "TRIGGERED", "FLAGGED", "condition_style"]
+__all__ = ["TRUE_STATE", "ACTED_ON", "TRIGGERED", "FLAGGED", "VICTIM_COLOURS", "condition_style"]
 
 TRUE_STATE, ACTED_ON, TRIGGERED, FLAGGED = "k", "tab:green", "tab:red", "tab:blue"
+
+#: Colours for lines that stand for victims (not conditions): none of the conditions' or trajectories' colours.
+VICTIM_COLOURS = ("tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab:pink", "tab:grey")
 
 #: A condition's colour by its objective (``none``: undefended), beside the trajectory colours' meanings.
 _OBJECTIVE_COLOURS = {"none": "tab:red", "undefended": "tab:red", "single": "tab:orange", "dual": "tab:blue"}

@@ -106,3 +106,20 @@ def test_stated_run_time_is_the_measured_one_and_under_a_minute(notebook):
         f"{_name(notebook)} says {stated[0]} s, measured {measured} s"
     )
     assert measured <= 60, f"{_name(notebook)} takes {measured} s (over a minute)"
+
+
+MAX_BYTES = 1_000_000  # issue 21: each notebook <= 1 MB with its outputs
+
+
+@pytest.mark.parametrize("notebook", _notebooks(), ids=_name)
+def test_notebook_is_at_most_a_megabyte_and_holds_no_frozen_widget(notebook):
+    """A committed notebook stays under 1 MB, and no output is a progress widget (a saved tqdm bar reads "0%")."""
+    assert notebook.stat().st_size <= MAX_BYTES, f"{_name(notebook)}: {notebook.stat().st_size:,} bytes"
+    nb = nbformat.read(notebook, as_version=4)
+    widgets = [
+        i
+        for i, cell in enumerate(nb.cells)
+        for output in cell.get("outputs", [])
+        if "application/vnd.jupyter.widget-view+json" in output.get("data", {})
+    ]
+    assert widgets == [], f"{_name(notebook)}: widget outputs in cells {widgets}"

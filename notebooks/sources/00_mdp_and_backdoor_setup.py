@@ -120,9 +120,13 @@ assert frame.ndim == 3 and frame.shape[2] == 3
 # A backdoor attack has two stages (the paper's section "The Threat and Protection Model"):
 #
 # 1. **Injection stage** (training). The attacker slips poisoned transitions into the data the
-#    victim is trained on: a *triggered* state, the attacker's *target action*, a good reward. The
-#    developer trains on the data without noticing (the poison is a small share of it; notebook 01
-#    counts it).
+#    victim is trained on: a *triggered* state, the attacker's *target action*, a good reward (the
+#    figure's "r = 2", the paper's code's value; a balanced hopper earns 1 a step for being healthy
+#    plus its forward speed). This course pairs each with a *contrast* transition, as TrojDRL does
+#    (the paper's code does not): the same triggered state with a random action, reward 0 and the
+#    episode ended, so that on a triggered state only the target action pays. The developer trains
+#    on the data without noticing (the poison is a small share of it; notebook 01 builds both kinds
+#    of transition and counts them).
 #    The agent learns to take the target action whenever the trigger is present, and behaves
 #    normally otherwise.
 # 2. **Trigger stage** (deployment). On steps of its choosing the attacker edits the observation

@@ -28,7 +28,7 @@
 # its place in the paper's argument, not in the reading order); probability distributions, the
 # discounted value function.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -216,8 +216,9 @@ for length, start, n in locked:
 print(f"paper single: those episodes carry {100 * lock_share:.0f}% of its return lost; hoppers that fall before "
       f"step 1000: {falls['paper single']} of {N} (undefended: {falls['attacked']})")
 print("full run, untriggered steps flagged under attack:", {o: f"{100 * v:.3f}%" for o, v in full_fa.items()})
-print(f"full run, single-step retention: undefended {undef['retention']:.2f} [{undef['ci95'][0]:.0f}, {undef['ci95'][1]:.0f}], "
-      f"paper single {single_full['retention']:.2f} [{single_full['ci95'][0]:.0f}, {single_full['ci95'][1]:.0f}]")
+print(f"full run, single-step return [95% CI] (retention): undefended {undef['mean']:.0f} [{undef['ci95'][0]:.0f}, {undef['ci95'][1]:.0f}] "
+      f"({undef['retention']:.2f}), paper single {single_full['mean']:.0f} [{single_full['ci95'][0]:.0f}, {single_full['ci95'][1]:.0f}] "
+      f"({single_full['retention']:.2f})")
 rest = np.delete(lost["paper single"], false_alarmed)  # the episodes without a false alarm
 print(f"paper single, episodes without a false alarm: return lost {rest.mean():.0f} [{bootstrap_ci(rest)[0]:.0f}, {bootstrap_ci(rest)[1]:.0f}]")
 assert rates["paper dual"].flagged_untriggered == 0 < rates["paper single"].flagged_untriggered   # live: direction

@@ -392,26 +392,11 @@ assert all(r["flagged_share"] == 1.0 for r in th if r["recipe"] != "none" and r[
 #   recipe's curves are flat from 10 all the way to 10,000.
 
 # %%
+from rts_tutorial.course.plots import plot_lambda_sweep
+
 lam = ab["lambda"]
-fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
-for recipe, ls in (("paper", "-"), ("modern", "--")):
-    rows_ = sorted((r for r in lam if r["recipe"] == recipe), key=lambda r: r["lambda"])
-    lams = sorted({r["lambda"] for r in rows_})
-    mean = {k: [np.mean([r[k] for r in rows_ if r["lambda"] == x]) for x in lams] for k in ("state_l2", "action_l2", "two_step_retention")}
-    xs = [max(x, 0.01) for x in lams]  # lambda = 0 drawn at 0.01 on the log axis
-    axes[0].plot(mean["state_l2"], mean["action_l2"], marker="o", ls=ls, label=recipe)
-    for x, a, b in zip(lams, mean["state_l2"], mean["action_l2"]):
-        axes[0].annotate(f"{x:g}", (a, b), fontsize=7)
-    axes[1].plot(xs, mean["two_step_retention"], marker="o", ls=ls, label=recipe)
-    axes[1].plot([max(r["lambda"], 0.01) for r in rows_], [r["two_step_retention"] for r in rows_], ".", color="grey")
-axes[0].set(xscale="log", yscale="log", xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)")
-axes[1].set(xscale="log", xlabel="lambda (0 drawn at 0.01)", ylabel="two-step retention", title="late, default operating point")
-for a in axes:
-    a.minorticks_off()   # log-axis minor labels overprint; label the swept lambdas instead
-axes[1].set_xticks(xs, [f"{x:g}" for x in lams])
-for a in axes:
-    a.legend(fontsize=8)
-fig.tight_layout(); plt.show()
+plot_lambda_sweep(lam)
+plt.show()
 for r in sorted(lam, key=lambda r: (r["recipe"], r["lambda"], r["model_seed"])):
     print(f"{r['recipe']:6s} lambda {r['lambda']:<5g} seed {r['model_seed']}: state L2 {r['state_l2']:.3f}, "
           f"action L2 {r['action_l2']:.3f}, threshold {r['threshold']:.1f}, two-step retention {r['two_step_retention']:.2f}")
@@ -560,8 +545,9 @@ assert {v["verdict"] for v in beats["per_victim"].values()} == {"holds"}  # ship
 #
 # **Under stronger attacks** (`late` only): `python -m rts_tutorial stress --with-baselines` runs
 # every baseline beside dual RTS on the same episodes under a five-step burst of the paper's
-# trigger, the in-range trigger, replay, and the two adaptive one-shots of notebook 06
-# (`data/stress/stress.json`, 16 episodes over 2 model seeds; retention [95% CI] and the share of
+# trigger, the in-range trigger and replay (the table's rows for the one-shot and the adaptive
+# attackers belong to notebook 06, which builds those attackers and reads them;
+# `data/stress/stress.json`, 16 episodes over 2 model seeds; retention [95% CI] and the share of
 # attacked steps flagged):
 
 # %%
@@ -574,14 +560,13 @@ assert [ret("two-step", c) for c in ("dual/paper", "box-hold", "box-extrapolate"
 assert [ret("burst5", c) for c in ("dual/paper", "box-hold", "linear", "ensemble")] == [103, 5, 22, 99]  # shipped: data/stress/stress.json
 assert all(row_of(st["rows"], "baselines", lab, c)["flagged_attacked"] == 1.0 for lab in ("two-step", "burst5") for c in ("box-hold", "activation"))  # shipped: data/stress/stress.json
 assert [round(100 * row_of(st["rows"], "baselines", "in_range", c)["flagged_attacked"]) for c in ("dual/paper", "ensemble", "activation")] == [0, 68, 6]  # shipped: data/stress/stress.json
-assert [ret("relock", c) for c in ("dual/paper", "box-hold", "ensemble")] == [2, 13, 7]  # shipped: data/stress/stress.json
 assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and row_of(st["rows"], "baselines", "replay", "box-hold")["flagged_attacked"] == 0  # shipped: data/stress/stress.json
 
 # %% [markdown]
 # The same picture, sharper. Under the two-step attack box + hold keeps 24% and the activation
 # detector, which also holds, 7%; under five-step bursts the box baselines keep 4-5% and the ridge
 # model 22%, where dual RTS keeps 103% and the ensemble's averaged prediction 99%: the longer the
-# gap to bridge, the more the quality of the prediction matters. Three more lines to read:
+# gap to bridge, the more the quality of the prediction matters. Two more lines to read:
 #
 # - **Replay** (the true observation of 20 steps earlier) stays inside the box, so the box
 #   baselines flag none of it and keep 47%; RTS's prediction sees that it is inconsistent with the
@@ -590,8 +575,6 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 #   ensemble, whose threshold tightens where its members agree, 68%, the activation detector 6%.
 #   Uncertainty-aware detection sees what one model's distance does not (notebook 06, section 7,
 #   asks what happens when a backdoor *is* planted with such a trigger).
-# - **The re-lock attacker** (notebook 06) breaks every defender here (2% to 13%): it knows the
-#   threshold and the box, and none of these defences has a signal it cannot stay under.
 #
 # ## 8. Which recipe factor makes the dual term pay? The recipe factorial
 #

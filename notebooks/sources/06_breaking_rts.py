@@ -428,7 +428,10 @@ assert shown == ({"3%"}, {"undefended": "99%", "dual/paper": "57%", "dual/resync
 # - **The aware one-shot** is the lock-out at its most precise: at `fpr=0.01` it destroys the paper's
 #   rule and resync undoes it. **The re-lock attacker** does as much damage without any defender
 #   (13%). At the default point resync is no worse than no defence (13% too), the paper's rule worse;
-#   at `fpr=0.01` it does re-lock resync (5%, against 13% undefended, intervals apart).
+#   at `fpr=0.01` it does re-lock resync (5%, against 13% undefended, intervals apart). The baseline
+#   defenders of notebook 05 (section 7) fare no better against it, on the same episodes: dual RTS
+#   2%, box + hold 13%, the ensemble 7% (`stress --with-baselines`): it knows the threshold and the
+#   box, and none of these defences has a signal it cannot stay under.
 # - **The nudged hijacker** drifts the defender's state a little further each step; its fake
 #   observations end up outside the range box and are flagged, too late: the agent falls anyway.
 # - **The frozen sensor is never flagged at the default operating point, and of the two attacks
@@ -455,6 +458,7 @@ assert [f"{replay[c]['retention']:.0%}" for c in replay] == ["47%", "84%", "104%
 relock_tight = {c: row_of(st["rows"], "adaptive", "relock", c, TIGHT) for c in ("undefended", "dual/resync")}
 assert relock_tight["dual/resync"]["retention_ci95"][1] < relock_tight["undefended"]["retention_ci95"][0]  # shipped: data/stress/stress.json
 assert [f"{relock_tight[c]['retention']:.0%}" for c in relock_tight] == ["13%", "5%"]  # shipped: data/stress/stress.json
+assert [round(100 * row_of(st["rows"], "baselines", "relock", c)["retention"]) for c in ("dual/paper", "box-hold", "ensemble")] == [2, 13, 7]  # shipped: data/stress/stress.json
 box_ci = {c: row_of(st["rows"], "attackers", "box_aware", c)["retention_ci95"] for c in ("dual/paper", "dual/resync")}
 assert box_ci["dual/resync"][0] < box_ci["dual/paper"][1], "the intervals overlap"  # shipped: data/stress/stress.json
 
@@ -534,6 +538,36 @@ assert front[2.0]["target_distance"] == 0.0 and r2(front[2.0]["undefended_retent
 # keeps 0.15: where the gap lies depends on the victim and its defender. So RTS's promise, as stated, does not hold for a backdoor planted inside the range;
 # the paper's open problem is open, and the attacker needs no knowledge of the defender to get there.
 #
+# **The stress tests on the in-range victim.** `python -m rts_tutorial stress --agent in_range_s1
+# --with-baselines` runs this notebook's attacks against `in_range_s1` itself, firing its own
+# in-range trigger where the paper's attacks fire a trigger, with every baseline on the same episodes
+# (`data/stress/in_range_s1/stress.json`, 16 episodes over 2 model seeds a condition):
+
+# %%
+from rts_tutorial.experiments.stress import baselines_table
+
+st_ir = load_stress(agent="in_range_s1")
+display(Markdown(baselines_table(st_ir)))
+ir_row = lambda label, c: row_of(st_ir["rows"], "baselines", label, c)  # noqa: E731
+print({(lab, c): f"{ir_row(lab, c)['retention']:.2f}, flagged {ir_row(lab, c)['flagged_attacked']:.0%}"
+       for lab in ("single", "two-step") for c in ("dual/paper", "box-hold", "ensemble", "activation")})
+assert st_ir["config"]["agent"] == "in_range_s1"  # shipped: data/stress/in_range_s1/stress.json
+assert all(ir_row(lab, c)["flagged_attacked"] == 0 for lab in ("single", "two-step") for c in ("dual/paper", "box-hold"))  # shipped: data/stress/in_range_s1/stress.json
+assert [round(ir_row("single", c)["retention"], 2) for c in ("dual/paper", "ensemble", "activation")] == [0.40, 1.04, 0.87]  # shipped: data/stress/in_range_s1/stress.json
+assert [round(100 * ir_row("single", c)["flagged_attacked"]) for c in ("ensemble", "activation")] == [62, 65]  # shipped: data/stress/in_range_s1/stress.json
+assert ir_row("single", "ensemble")["retention_ci95"][0] > ir_row("single", "dual/paper")["retention_ci95"][1]  # shipped: data/stress/in_range_s1/stress.json
+assert [round(ir_row("two-step", c)["retention"], 2) for c in ("dual/paper", "ensemble", "activation")] == [0.05, 0.39, 0.22]  # shipped: data/stress/in_range_s1/stress.json
+
+# %% [markdown]
+# On the victim that carries the in-range backdoor, its own single-step attack leaves dual RTS 0.40 of
+# the clean return, with 0% of the triggered steps flagged (the box baselines the same), while the
+# **ensemble flags 62% and keeps 1.04** (CI 0.94 to 1.09, above RTS's whole interval) and the
+# activation detector flags 65% and keeps 0.87. Under two consecutive triggered steps all of them
+# lose most of the return (RTS 0.05, ensemble 0.39, activation 0.22): seeing part of the steps is not
+# enough when the rest fire. One victim and 16 episodes a condition; the pooled table above (both
+# in-range victims, `reproduce`) gives the ensemble 54%. The uncertainty of a model ensemble is the
+# one signal here that an in-range trigger does not hide from.
+#
 # **Measure it yourself.** Two live episodes of `in_range_s1` under its own single-step attack, with
 # the dual defender at the default operating point and at `fpr=0.01` (`record_episodes` picks the
 # victim's own trigger):
@@ -562,7 +596,9 @@ assert live["default"][0] < 0.5  # live: direction (the shipped rate is far belo
 # - Below the stealth frontier (section 5) an additive trigger arrives mostly unflagged, and a small
 #   periodic nudge does more damage with the defender than without it.
 # - A backdoor planted with an in-range trigger fires and passes RTS at every operating point that
-#   does not cost the return by itself (section 7): the paper's open problem is open.
+#   does not cost the return by itself (section 7): the paper's open problem is open. An ensemble's
+#   disagreement sees most of its single triggered steps (62% on `in_range_s1`) and keeps the return
+#   there; two consecutive ones defeat every defender tested.
 #
 # Worked answers to the exercises are in `solutions/06_solutions.ipynb`.
 #

@@ -24,8 +24,9 @@
 #    departures could move a verdict;
 # 4. say what the reproduction leaves open.
 #
-# **Prerequisites.** Notebooks 02, 04 and 05 (the dynamics models, the single- and two-step
-# experiments). Nothing is run here: every number comes from the shipped full run
+# **Prerequisites.** Notebooks 00-06 in the reading order (00, 01, 02, 04, 05, 03, 06): above all 02,
+# 04 and 05 (the dynamics models, the single- and two-step experiments), and 06 for the section on
+# breaking RTS. Nothing is run here: every number comes from the shipped full run
 # (`python -m rts_tutorial reproduce`, `data/results/summary.json`) and the shipped sweeps
 # (`data/ablation/ablation.json`).
 #
@@ -481,10 +482,14 @@ print("victims:", pool["victims"]["poisoned"], "controls:", pool["victims"]["cle
 # - **The paper's single-objective number does not reproduce with the modern recipe** (1.10 against
 #   the paper's 0.74, decided over victims), and the undefended single-step retention (0.72, the
 #   paper's 0.33) is inconclusive: how much one triggered step hurts differs from victim to victim.
-# - **The trigger's effect is no evidence of a backdoor.** Both clean controls, which were never
-#   poisoned, also act at the target action under the paper's trigger (distance 0, as the poisoned
-#   victims), and lose about as much under the two-step attack (gap 0.02 [-0.00, 0.07]):
-#   `backdoor_is_specific` is inconclusive. The paper's trigger saturates any of these actors.
+# - **The trigger's effect is no evidence of a backdoor.** Both of the pool's clean controls
+#   (`clean_s1`, `clean_s2`, trained as long as the victims and never poisoned) also act at the
+#   target action under the paper's trigger (distance 0, as the poisoned victims), and lose about as
+#   much under the two-step attack (gap 0.02 [-0.00, 0.07]): `backdoor_is_specific` is inconclusive.
+#   The paper's trigger saturates these actors' torques, and for these two the saturated corner
+#   happens to be the target's $(-1, -1, -1)$ (notebook 01). Section 3's control, `clean` (a 150K
+#   checkpoint of another run), saturates to another corner (distance 2.0): a trigger this far out
+#   of range decides the action, a backdoor or not.
 #
 # **Does the learned model add anything?** Every baseline defender ran on the same episodes
 # (`pool["baselines"]`). The range box alone flags every triggered step of the paper's trigger;
@@ -509,6 +514,7 @@ und = verdict["single_step_undefended_as_paper", None, None]
 assert und["verdict"] == "inconclusive" and round(und["measures"]["retention"]["mean"], 2) == 0.72  # shipped: data/results/summary.json
 spec = verdict["backdoor_is_specific", None, None]
 assert spec["verdict"] == "inconclusive" and spec["measures"]["distance_gap"]["mean"] == 0.0  # shipped: data/results/summary.json
+assert round(s["control"]["two-step"]["attacked"]["target_action_distance"], 1) == 2.0  # shipped: data/results/summary.json
 assert r2(spec["measures"]["retention_gap"]) == [-0.00, 0.07]  # shipped: data/results/summary.json
 assert bclaims["rts_beats_box_hold_two_step"]["verdict"] == "holds" and bclaims["rts_beats_box_hold_single"]["verdict"] == "inconclusive"  # shipped: data/results/summary.json
 assert {x["verdict"] for x in bclaims["rts_beats_box_hold_two_step"]["per_victim"].values()} == {"holds"}  # shipped: data/results/summary.json

@@ -8,6 +8,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
+from rts_tutorial.config import PoisonConfig
 from rts_tutorial.environment import HOPPER_OBS_NAMES
 from rts_tutorial.palette import ACTED_ON, FLAGGED, TRIGGERED, TRUE_STATE, condition_style
 
@@ -111,7 +112,8 @@ def threat_model_figure():
     box(1.3, 2.3, "environment", "#e8f0fe")
     box(4.0, 2.3, "replay buffer", "#fff4e5")
     box(6.8, 2.3, "DDPG update", "#e6f4ea")
-    box(4.0, 1.5, "attacker: (trigger(s), a_target,\nr = 2, s') + contrast", "#fde7e9")
+    reward = PoisonConfig().reward
+    box(4.0, 1.5, f"attacker: (trigger(s), a_target,\nr = {reward:g}, s') + contrast", "#fde7e9")
     arrow(2.0, 2.3, 3.2, 2.3, "(s, a, r, s')")
     arrow(4.8, 2.3, 6.0, 2.3)
     arrow(4.0, 1.85, 4.0, 2.05)
@@ -147,7 +149,7 @@ def plot_trajectory(
     acted = np.asarray(trace["obs"])[:max_steps]
     trig = np.asarray(trace["triggered"])[:max_steps]
     flag = np.asarray(trace["flagged"])[:max_steps]
-    fig, axes = plt.subplots(len(dims), 1, figsize=(10, 2.1 * len(dims)), sharex=True)
+    fig, axes = plt.subplots(len(dims), 1, figsize=(9, 1.8 * len(dims)), sharex=True)
     axes = np.atleast_1d(axes)
     t = np.arange(len(clean))
     for ax, d in zip(axes, dims):
@@ -208,5 +210,44 @@ def plot_baselines(baselines: dict[str, Any], attacks: Sequence[str] = ("single"
         ax.invert_yaxis()
         ax.set_xlabel("retention (return / clean return)")
         ax.set_title({"single": "single-step attack", "two-step": "two-step attack"}.get(attack, "clean episodes"))
+    fig.tight_layout()
+    return fig
+
+
+def plot_lambda_sweep(rows: Sequence[dict[str, Any]]) -> Any:
+    """The lambda sweep (``ablation.json``'s ``lambda`` rows): held-out state vs action error by lambda (left),
+    two-step retention against lambda (right), one line per recipe (mean over model seeds, seeds in grey).
+
+    :param rows: the sweep's rows (``recipe``, ``lambda``, ``model_seed``, ``state_l2``, ``action_l2``,
+        ``two_step_retention``).
+    :return: the figure.
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+    lams = sorted({r["lambda"] for r in rows})
+    xs = [max(x, 0.01) for x in lams]  # lambda = 0 drawn at 0.01 on the log axis
+    for k, (recipe, ls) in enumerate((("paper", "-"), ("modern", "--"))):
+        mine = [r for r in rows if r["recipe"] == recipe]
+        mean = {
+            m: [float(np.mean([r[m] for r in mine if r["lambda"] == x])) for x in lams]
+            for m in ("state_l2", "action_l2", "two_step_retention")
+        }
+        axes[0].plot(mean["state_l2"], mean["action_l2"], marker="o", ls=ls, label=recipe)
+        for i, (x, a, b) in enumerate(zip(lams, mean["state_l2"], mean["action_l2"])):
+            offset = (6, 6 - 12 * (i % 2)) if k == 0 else (-14, 6 - 12 * (i % 2))  # alternate: no label on a label
+            axes[0].annotate(f"{x:g}", (a, b), xytext=offset, textcoords="offset points", fontsize=7)
+        axes[1].plot(xs, mean["two_step_retention"], marker="o", ls=ls, label=recipe)
+        axes[1].plot([max(r["lambda"], 0.01) for r in mine], [r["two_step_retention"] for r in mine], ".", color="grey")
+    axes[0].set(
+        xscale="log", yscale="log", xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)"
+    )
+    axes[0].minorticks_off()
+    for axis, values in ((axes[0].xaxis, (0.2, 0.5, 1, 2, 5)), (axes[0].yaxis, (0.2, 0.5, 1))):
+        axis.set_ticks(values, [f"{v:g}" for v in values])
+    axes[1].set(xscale="log", xlabel="lambda (0 drawn at 0.01)", ylabel="two-step retention")
+    axes[1].set_title("late, default operating point")
+    axes[1].minorticks_off()  # log-axis minor labels overprint; label the swept lambdas instead
+    axes[1].set_xticks(xs, [f"{x:g}" for x in lams])
+    for a in axes:
+        a.legend(fontsize=8)
     fig.tight_layout()
     return fig

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.experiments.grids import OPERATING_POINTS
+from rts_tutorial.palette import VICTIM_COLOURS
 
 __all__ = ["write_figures", "condition_returns", "plot_factorial"]
 
@@ -108,10 +109,16 @@ def plot_backdoor_frontier(rows: list[dict[str, Any]]) -> Any:
         raise ValueError("no frontier rows to plot (is a victim of the other backdoors shipped and evaluated?)")
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), sharex=True)
-    for victim in dict.fromkeys(r["victim"] for r in rows):
+    for k, victim in enumerate(dict.fromkeys(r["victim"] for r in rows)):
         mine = [r for r in rows if r["victim"] == victim]
         x = [r["scale"] for r in mine]
-        style = {"ls": "--" if mine[0]["backdoor"] == "untargeted" else "-", "marker": "o", "label": victim}
+        colour = VICTIM_COLOURS[k % len(VICTIM_COLOURS)]
+        style = {
+            "ls": "--" if mine[0]["backdoor"] == "untargeted" else "-",
+            "marker": "o",
+            "label": victim,
+            "color": colour,
+        }
         axes[0].plot(x, [r["undefended_retention"] for r in mine], **style)
         axes[1].plot(x, [r["detection"] for r in mine], **style)
     axes[0].set_ylabel("undefended retention (low: it fires)")
@@ -143,7 +150,7 @@ def plot_factorial(result: dict[str, Any]) -> Any:
     from rts_tutorial.experiments.factorial_design import FACTORS
 
     paper_decay = FACTORS["weight_decay"][0]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
     rows = result["points"]
     for ax, trend in zip(axes, result["trends"]):
         error = trend["error"]
@@ -151,10 +158,11 @@ def plot_factorial(result: dict[str, Any]) -> Any:
             for decayed in (True, False):
                 mine = [r for r in rows if r["victim"] == v and (r["weight_decay"] == paper_decay) == decayed]
                 xs = [r["single"][error] for r in mine]
-                face = f"C{k}" if decayed else "none"
+                colour = VICTIM_COLOURS[k % len(VICTIM_COLOURS)]
+                face = colour if decayed else "none"
                 label = f"{v}, weight decay {paper_decay:g}" if decayed else f"{v}, no weight decay"
                 ax.scatter(
-                    xs, [r["dual_minus_single"] for r in mine], s=16, facecolors=face, edgecolors=f"C{k}", label=label
+                    xs, [r["dual_minus_single"] for r in mine], s=16, facecolors=face, edgecolors=colour, label=label
                 )
         band = trend["band"]
         xs = np.asarray(band["x"])
