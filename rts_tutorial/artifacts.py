@@ -207,8 +207,9 @@ def seal_data(data_dir: Path | None = None) -> Path:
                 if not is_plain_name(name) or not path.is_file() or sha256_file(path) != digest:
                     raise ArtifactError(f"{path} is missing or does not match {js}")
                 files.append(path)
-    for pattern in ("results/*", "ablation/*", "factorial/*", "stress/*"):  # outputs of the --ship commands
-        for path in sorted(root.glob(pattern)):
+    outputs = ("results/*", "ablation/*", "factorial/*", "stress/*", "stress/*/*")  # the --ship commands' outputs
+    for pattern in outputs:  # stress/<agent>/: `stress --agent` ships another victim's run there
+        for path in sorted(p for p in root.glob(pattern) if p.is_file()):
             if path.suffix == ".json":
                 read_json(path)
             files.append(path)
