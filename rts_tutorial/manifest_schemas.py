@@ -20,27 +20,20 @@ _POS = {"type": "number", "exclusiveMinimum": 0}
 _WIDTHS = {"type": "array", "items": _INT_POS, "minItems": 1}
 
 
-def _score_defender(kind: str, required: list[str], properties: dict[str, Any]) -> dict[str, Any]:
-    """The schema of a baseline thresholded on a score (the ensemble's, the activation detector's)."""
+def _defender(kind: str, required: list[str], properties: dict[str, Any], **thresholds: Any) -> dict[str, Any]:
+    """The schema of a defender of ``kind``: the fields every defender has (its weights' file and hash, its
+    threshold at the default operating point and per operating point, the range box, the initial state),
+    plus ``required`` / ``properties`` of its own; ``thresholds`` adds keywords to the thresholds' object."""
     return {
         "type": "object",
-        "required": [
-            "file",
-            "sha256",
-            "kind",
-            "threshold",
-            "thresholds",
-            "box_low",
-            "box_high",
-            "initial_state",
-            *required,
-        ],
+        "required": ["file", "sha256", "kind", "threshold", "thresholds", "box_low", "box_high", "initial_state"]
+        + required,
         "properties": {
             "file": {"type": "string"},
             "sha256": _HEX64,
             "kind": {"const": kind},
             "threshold": _POS,
-            "thresholds": {"type": "object", "additionalProperties": _POS},
+            "thresholds": {"type": "object", **thresholds, "additionalProperties": _POS},
             **dict.fromkeys(("box_low", "box_high", "initial_state"), _NUMS),
             **properties,
         },
@@ -68,32 +61,12 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             },
         },
     },
-    "rts_defender": {
-        "type": "object",
-        "required": [
-            "file",
-            "sha256",
-            "kind",
-            "architecture",
-            "threshold",
-            "target_fpr",
-            "thresholds",
-            "recipe",
-            "box_low",
-            "box_high",
-            "initial_state",
-        ],
-        "properties": {
-            "file": {"type": "string"},
-            "sha256": _HEX64,
-            "kind": {"const": "rts_defender"},
-            "threshold": _POS,
+    "rts_defender": _defender(
+        "rts_defender",
+        ["architecture", "target_fpr", "recipe"],
+        {
             "target_fpr": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
-            "thresholds": {"type": "object", "minProperties": 1, "additionalProperties": _POS},
             "recipe": {"enum": list(STORED_RECIPES)},
-            "box_low": _NUMS,
-            "box_high": _NUMS,
-            "initial_state": _NUMS,
             "architecture": {
                 "type": "object",
                 "required": ["obs_dim", "act_dim", "hidden", "normalize", "predict_delta"],
@@ -106,8 +79,9 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                 },
             },
         },
-    },
-    "ensemble_defender": _score_defender(
+        minProperties=1,
+    ),
+    "ensemble_defender": _defender(
         "ensemble_defender",
         ["members", "floor", "ceiling"],
         {
@@ -115,7 +89,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             **dict.fromkeys(("floor", "ceiling"), _POS),
         },
     ),
-    "activation_defender": _score_defender("activation_defender", ["victim_sha256"], {"victim_sha256": _HEX64}),
+    "activation_defender": _defender("activation_defender", ["victim_sha256"], {"victim_sha256": _HEX64}),
     "curves": {
         "type": "object",
         "required": ["files"],
