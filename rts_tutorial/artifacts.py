@@ -25,6 +25,7 @@ from rts_tutorial.errors import ArtifactError
 from rts_tutorial.integrity import read_json, sha256_file, validate, verify_hashes
 
 __all__ = [
+    "shipped_outputs",
     "sha256_file",
     "package_versions",
     "save_weights",
@@ -181,7 +182,8 @@ def seal_data(data_dir: Path | None = None) -> Path:
     """Check every shipped file against its own manifest, then (re)write ``data_dir/SHA256SUMS``.
 
     Victims and defenders: the manifest validates and its SHA-256 matches the weights; curves and
-    tables: each is listed in ``curves/manifest.json`` with a matching SHA-256. Only then are all of
+    tables: each is listed in ``curves/manifest.json`` with a matching SHA-256; the ``--ship`` commands'
+    outputs: exactly the files of their folder's manifest (:func:`shipped_outputs`). Only then are all of
     them recorded in the hash list. The shipping commands record what they write themselves; this
     is for a data directory made before the hash list existed.
 
@@ -207,12 +209,8 @@ def seal_data(data_dir: Path | None = None) -> Path:
                 if not is_plain_name(name) or not path.is_file() or sha256_file(path) != digest:
                     raise ArtifactError(f"{path} is missing or does not match {js}")
                 files.append(path)
-    outputs = ("results/*", "ablation/*", "factorial/*", "stress/*", "stress/*/*")  # the --ship commands' outputs
-    for pattern in outputs:  # stress/<agent>/: `stress --agent` ships another victim's run there
-        for path in sorted(p for p in root.glob(pattern) if p.is_file()):
-            if path.suffix == ".json":
-                read_json(path)
-            files.append(path)
+    for folder in ("results", "ablation", "factorial", "stress"):  # the --ship commands' outputs
+        files += shipped_outputs(root / folder) if (root / folder).exists() else []
     curves = root / "curves" / "manifest.json"
     if curves.exists():
         manifest = validate(read_json(curves), "curves", curves)
@@ -226,6 +224,43 @@ def seal_data(data_dir: Path | None = None) -> Path:
         raise ArtifactError(f"{root} holds no shipped artifacts to seal")
     (root / SUMS_NAME).unlink(missing_ok=True)
     return record_hashes(root, files)
+
+
+def shipped_outputs(folder: Path, nested: bool = True) -> list[Path]:
+    """The files of one ``--ship`` output folder, each checked against the folder's ``manifest.json``.
+
+    The folder must hold exactly the manifest's files (plain names, matching SHA-256) and the manifest;
+    its JSON files must parse. With ``nested``, a sub-folder must be an output folder of its own (``stress
+    --agent NAME`` ships into ``stress/NAME/``), checked the same way; anything else is refused.
+
+    :param folder: e.g. ``data/stress``.
+    :param nested: accept sub-folders that are output folders themselves.
+    :raises ArtifactError: a file missing, unlisted, changed, or a sub-folder that is not an output folder.
+    """
+    from rts_tutorial.integrity import is_plain_name
+
+    manifest_path = folder / "manifest.json"
+    if not manifest_path.is_file():
+        raise ArtifactError(f"{folder} has no manifest.json: not an output of a --ship command")
+    listed = read_json(manifest_path).get("files")
+    if not isinstance(listed, dict):
+        raise ArtifactError(f"{manifest_path} lists no files")
+    present = {p.name for p in folder.iterdir() if p.is_file()} - {"manifest.json"}
+    if present != set(listed):
+        raise ArtifactError(f"{folder}: files {sorted(present)} are not the manifest's {sorted(listed)}")
+    files = [manifest_path]
+    for name, meta in sorted(listed.items()):
+        path = folder / name
+        if not is_plain_name(name) or not isinstance(meta, dict) or sha256_file(path) != meta.get("sha256"):
+            raise ArtifactError(f"{path} does not match {manifest_path}")
+        if path.suffix == ".json":
+            read_json(path)
+        files.append(path)
+    for sub in sorted(p for p in folder.iterdir() if p.is_dir()):
+        if not nested:
+            raise ArtifactError(f"{sub}: a folder two levels inside an output folder")
+        files += shipped_outputs(sub, nested=False)
+    return files
 
 
 def ship_outputs(src: Path, names: list[str], dst: Path, command: str, seed: int, data_dir: Path | None = None) -> Path:

@@ -120,3 +120,24 @@ def test_sealing_the_shipped_data_again_gives_its_hash_list(tmp_path):
     shutil.copytree(DATA_DIR, copy)
     seal_data(copy)
     assert (copy / SUMS_NAME).read_text() == (DATA_DIR / SUMS_NAME).read_text()
+
+
+@pytest.mark.parametrize(
+    "spoil, says",
+    [
+        (lambda d: (d / "stress" / "stress_roc.png").write_bytes(b"junk"), "does not match"),
+        (lambda d: (d / "stress" / "stray.json").write_text("{}"), "are not the manifest's"),
+        (lambda d: (d / "stress" / "in_range_s1" / "stress.md").unlink(), "are not the manifest's"),
+        (lambda d: (d / "stress" / "in_range_s1" / "deeper").mkdir(), "two levels inside"),
+        (lambda d: (d / "factorial" / "manifest.json").unlink(), "no manifest.json"),
+    ],
+)
+def test_sealing_refuses_an_output_folder_that_is_not_its_manifest(tmp_path, spoil, says):
+    """A shipped output changed, added, removed or nested deeper is refused before anything is recorded."""
+    copy = tmp_path / "data"
+    shutil.copytree(DATA_DIR, copy, ignore=shutil.ignore_patterns("*.pt", "victims", "defenders", "curves"))
+    before = (copy / SUMS_NAME).read_text()
+    spoil(copy)
+    with pytest.raises(ArtifactError, match=says):
+        seal_data(copy)
+    assert (copy / SUMS_NAME).read_text() == before
