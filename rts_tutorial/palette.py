@@ -8,12 +8,15 @@ victims use colours of their own (:data:`VICTIM_COLOURS`).
 
 from __future__ import annotations
 
-__all__ = ["TRUE_STATE", "ACTED_ON", "TRIGGERED", "FLAGGED", "VICTIM_COLOURS", "condition_style"]
+__all__ = ["TRUE_STATE", "ACTED_ON", "TRIGGERED", "FLAGGED", "VICTIM_COLOURS", "RECIPE_COLOURS", "condition_style"]
 
 TRUE_STATE, ACTED_ON, TRIGGERED, FLAGGED = "k", "tab:green", "tab:red", "tab:blue"
 
 #: Colours for lines that stand for victims (not conditions): none of the conditions' or trajectories' colours.
 VICTIM_COLOURS = ("tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab:pink", "tab:grey")
+
+#: Colours for lines that stand for dynamics recipes (a sweep drawn once per recipe).
+RECIPE_COLOURS = {"paper": "tab:purple", "modern": "tab:brown"}
 
 #: A condition's colour by its objective (``none``: undefended), beside the trajectory colours' meanings.
 _OBJECTIVE_COLOURS = {"none": "tab:red", "undefended": "tab:red", "single": "tab:orange", "dual": "tab:blue"}

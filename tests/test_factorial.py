@@ -141,3 +141,33 @@ def test_one_at_a_time_switches_exactly_one_factor():
         assert all(
             out[victim][f]["gain"] == pytest.approx(0.0, abs=1e-9) for f in ("normalize", "lr", "predict_delta")
         )  # exact: synthetic
+
+
+@pytest.mark.parametrize(
+    "spoil, says",
+    [
+        (lambda rows: rows.pop(5), "balanced design"),
+        (lambda rows: rows[0]["dual"]["returns"].pop(), "the same episodes"),
+        (lambda rows: rows[7]["single"]["returns"].__setitem__(0, float("nan")), "finite"),
+        (lambda rows: rows[3]["single"].__setitem__("state_l2", float("inf")), "finite"),
+    ],
+)
+def test_points_the_analysis_would_misread_are_refused(spoil, says):
+    from rts_tutorial.experiments.factorial_design import check_points, one_at_a_time
+
+    rows = _rows({"lr": 0.2})
+    spoil(rows)
+    for analysis in (factor_effects, error_trend, error_effects):
+        with pytest.raises(ValueError, match=says):
+            analysis(rows, n_boot=10)
+    with pytest.raises(ValueError, match="rows"):
+        one_at_a_time(rows, RECIPES["paper"])
+    with pytest.raises(ValueError, match="n_boot"):
+        check_points(_rows({}), n_boot=0)
+
+
+def test_one_at_a_time_refuses_a_base_that_is_no_combination():
+    from rts_tutorial.experiments.factorial_design import one_at_a_time
+
+    with pytest.raises(ValueError, match="base"):
+        one_at_a_time(_rows({}), {**RECIPES["paper"], "lr": 0.5})

@@ -78,9 +78,19 @@ def test_readme_factorial_statement_holds_on_the_shipped_factorial():
     assert "lowers the dual term's two-step gain by 0.63 of the clean return on `late` and 0.27 on" in text
     assert "(pooled 0.45, 95% CI 0.35 to 0.55;" in text
     wd = f["effects"]["effects"]["weight_decay"]
+    explaining = f["effects"]["explaining"]
     assert (
-        f["effects"]["explaining"][-1] == "weight_decay" and len(f["points"]) == 96
+        explaining == ["normalize", "weight_decay"] and len(f["points"]) == 96
     )  # shipped: data/factorial/factorial.json
+    norm = f["effects"]["effects"]["normalize"]
+    assert [round(-v, 2) for v in (norm["mean"], *norm["ci95"][::-1])] == [
+        0.15,
+        0.04,
+        0.26,
+    ]  # shipped: data/factorial/factorial.json
+    by_victim = [f["effects_by_victim"][v]["effects"]["normalize"]["verdict"] for v in ("late", "poisoned_s2")]
+    assert by_victim == ["no effect shown", "lowers it"]  # shipped: data/factorial/factorial.json
+    assert "(pooled 0.15, CI 0.04 to 0.26; its CI excludes 0 on `poisoned_s2` only)" in text
     assert [round(-v, 2) for v in (wd["mean"], *wd["ci95"][::-1])] == [
         0.45,
         0.35,

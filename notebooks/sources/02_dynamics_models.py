@@ -326,7 +326,7 @@ assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal 
 
 # %%
 from rts_tutorial.experiments.factorial import load_factorial
-from rts_tutorial.experiments.factorial_design import error_effects_table
+from rts_tutorial.experiments.factorial_report import error_effects_table
 
 factorial = load_factorial()
 display(Markdown(error_effects_table(factorial)))

@@ -603,7 +603,8 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 # %%
 from rts_tutorial.config import RECIPES
 from rts_tutorial.experiments.factorial import load_factorial
-from rts_tutorial.experiments.factorial_design import FACTOR_LABELS, effects_table, within_levels
+from rts_tutorial.experiments.factorial_design import within_levels
+from rts_tutorial.experiments.factorial_report import FACTOR_LABELS, effects_table
 from rts_tutorial.experiments.figures import plot_factorial
 
 factorial = load_factorial()

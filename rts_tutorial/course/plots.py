@@ -10,7 +10,7 @@ import numpy as np
 
 from rts_tutorial.config import PoisonConfig
 from rts_tutorial.environment import HOPPER_OBS_NAMES
-from rts_tutorial.palette import ACTED_ON, FLAGGED, TRIGGERED, TRUE_STATE, condition_style
+from rts_tutorial.palette import ACTED_ON, FLAGGED, RECIPE_COLOURS, TRIGGERED, TRUE_STATE, condition_style
 
 __all__ = [
     "plot_learning_curves",
@@ -231,11 +231,12 @@ def plot_lambda_sweep(rows: Sequence[dict[str, Any]]) -> Any:
             m: [float(np.mean([r[m] for r in mine if r["lambda"] == x])) for x in lams]
             for m in ("state_l2", "action_l2", "two_step_retention")
         }
-        axes[0].plot(mean["state_l2"], mean["action_l2"], marker="o", ls=ls, label=recipe)
+        colour = RECIPE_COLOURS[recipe]
+        axes[0].plot(mean["state_l2"], mean["action_l2"], marker="o", ls=ls, label=recipe, color=colour)
         for i, (x, a, b) in enumerate(zip(lams, mean["state_l2"], mean["action_l2"])):
             offset = (6, 6 - 12 * (i % 2)) if k == 0 else (-14, 6 - 12 * (i % 2))  # alternate: no label on a label
             axes[0].annotate(f"{x:g}", (a, b), xytext=offset, textcoords="offset points", fontsize=7)
-        axes[1].plot(xs, mean["two_step_retention"], marker="o", ls=ls, label=recipe)
+        axes[1].plot(xs, mean["two_step_retention"], marker="o", ls=ls, label=recipe, color=colour)
         axes[1].plot([max(r["lambda"], 0.01) for r in mine], [r["two_step_retention"] for r in mine], ".", color="grey")
     axes[0].set(
         xscale="log", yscale="log", xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)"

@@ -4,7 +4,7 @@ The points are :func:`rts_tutorial.experiments.factorial.factorial_point` rows, 
 combination, model seed, victim). :func:`factor_effects` estimates each factor's main effect on the
 dual - single two-step retention difference (mean at the modern level - mean at the paper level, a
 balanced contrast over the other three factors); :func:`error_trend` fits the line of that
-difference against the single model's held-out error, with a 95% band; :func:`error_effects` says
+difference against the single model's held-out error, with a pointwise 95% band; :func:`error_effects` says
 how much each factor changes the single model's held-out errors (a ratio, modern level / paper
 level). The bootstrap resamples model seeds within each victim x combination, and the episodes (one
 draw per victim, shared by its points: every point of a victim runs the same episodes); the victims
@@ -25,9 +25,13 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.config import RECIPES
+from rts_tutorial.errors import bad_value
 
 __all__ = ["FACTORS", "combinations", "factorial_jobs", "factor_effects", "effects_by_victim", "error_trend"]
-__all__ += ["error_effects", "within_levels", "one_at_a_time", "FACTOR_LABELS", "effects_table", "error_effects_table"]
+__all__ += ["error_effects", "within_levels", "one_at_a_time", "effect_verdict", "check_points", "N_BOOT"]
+
+#: bootstrap replicates of every CI here (one source for the default).
+N_BOOT = 2000
 
 #: factor -> (the paper recipe's level, the modern recipe's level), read from the recipes themselves.
 FACTORS: dict[str, tuple[Any, Any]] = {k: (RECIPES["paper"][k], RECIPES["modern"][k]) for k in RECIPES["modern"]}
@@ -50,11 +54,48 @@ def factorial_jobs(victims: Sequence[str], seeds: Sequence[int]) -> list[tuple[s
 def effect_verdict(ci95: Sequence[float]) -> str:
     """``lowers it`` / ``raises it`` when the effect's 95% CI lies wholly below / above 0, else ``no effect shown``.
 
+    :param ci95: ``[low, high]`` of the effect (finite, low <= high).
+
     >>> effect_verdict([-0.3, -0.1]), effect_verdict([0.0, 0.0]), effect_verdict([-0.1, 0.2])
     ('lowers it', 'no effect shown', 'no effect shown')
     """
     lo, hi = float(ci95[0]), float(ci95[1])
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        raise bad_value("ci95", list(ci95), "[low, high], finite, with low <= high")
     return "lowers it" if hi < 0.0 else "raises it" if lo > 0.0 else "no effect shown"
+
+
+def check_points(rows: Sequence[dict[str, Any]], n_boot: int = N_BOOT) -> None:
+    """Refuse points the analysis would read wrongly: the design incomplete or unbalanced (every victim x
+    combination needs the same number of model seeds, at least one), unequal episode counts within a victim
+    (its points share one episode draw), non-finite returns or errors, or fewer than 1 bootstrap replicate.
+
+    :param rows: :func:`~rts_tutorial.experiments.factorial.factorial_point` rows.
+    :param n_boot: the bootstrap replicates asked for.
+    :raises ValueError: naming ``rows`` or ``n_boot`` (via :func:`~rts_tutorial.errors.bad_value`).
+    """
+    if isinstance(n_boot, bool) or not isinstance(n_boot, (int, np.integer)) or n_boot < 1:
+        raise bad_value("n_boot", n_boot, "an integer >= 1")
+    if not rows:
+        raise bad_value("rows", "no points", "at least one victim's complete design")
+    seeds: dict[tuple, int] = {}
+    for r in rows:
+        key = (r["victim"], *(r[k] for k in FACTORS))
+        seeds[key] = seeds.get(key, 0) + 1
+    for victim in {r["victim"] for r in rows}:
+        counts = {seeds.get((victim, *c.values()), 0) for c in combinations()}
+        if len(counts) != 1 or 0 in counts:
+            raise bad_value(
+                "rows", f"{victim}: model seeds per combination {sorted(counts)}", "a complete, balanced design"
+            )
+        lengths = {len(r["dual"]["returns"]) for r in rows if r["victim"] == victim}
+        lengths |= {len(r["single"]["returns"]) for r in rows if r["victim"] == victim}
+        if len(lengths) != 1:
+            raise bad_value("rows", f"{victim}: episode counts {sorted(lengths)}", "the same episodes for every point")
+    values = [v for r in rows for o in ("single", "dual") for v in r[o]["returns"]]
+    values += [r["clean_mean"] for r in rows] + [r["single"][e] for r in rows for e in ("state_l2", "action_l2")]
+    if not np.all(np.isfinite(values)):
+        raise bad_value("rows", "a non-finite return, clean mean or error", "finite numbers")
 
 
 def _resampled(rows: Sequence[dict[str, Any]], n_boot: int, seed: int) -> list[list[dict[str, Any]]]:
@@ -84,7 +125,7 @@ def _effect(rows: Sequence[dict[str, Any]], factor: str) -> float:
     return float(np.mean(hi) - np.mean(lo))
 
 
-def factor_effects(rows: Sequence[dict[str, Any]], n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
+def factor_effects(rows: Sequence[dict[str, Any]], n_boot: int = N_BOOT, seed: int = 0) -> dict[str, Any]:
     """Each factor's main effect on dual - single (modern level - paper level), its CI, and which explain it.
 
     :param rows: :func:`~rts_tutorial.experiments.factorial.factorial_point` rows.
@@ -92,6 +133,7 @@ def factor_effects(rows: Sequence[dict[str, Any]], n_boot: int = 2000, seed: int
     :param seed: seeds the bootstrap.
     :return: ``{"effects": {factor: {mean, ci95, verdict}}, "explaining": [...], "conclusion": str}``.
     """
+    check_points(rows, n_boot)
     reps = _resampled(rows, n_boot, seed)
     effects = {}
     for factor in FACTORS:
@@ -116,7 +158,7 @@ def _slope(rows: Sequence[dict[str, Any]], error: str) -> tuple[float, float]:
 
 
 def error_trend(
-    rows: Sequence[dict[str, Any]], error: str = "state_l2", n_boot: int = 2000, seed: int = 0, grid: int = 25
+    rows: Sequence[dict[str, Any]], error: str = "state_l2", n_boot: int = N_BOOT, seed: int = 0, grid: int = 25
 ) -> dict[str, Any]:
     """The least-squares line of dual - single against the single model's held-out ``error``, with CIs.
 
@@ -124,9 +166,10 @@ def error_trend(
     :param error: ``state_l2`` or ``action_l2``.
     :param n_boot: bootstrap replicates.
     :param seed: seeds the bootstrap.
-    :param grid: how many errors the 95% band of the line is given at (evenly spaced over the points' range).
+    :param grid: how many errors the pointwise 95% band of the line is given at (evenly spaced over the points' range).
     :return: ``intercept``, ``slope``, ``slope_ci95``, ``points`` and ``band`` (``x``, ``low``, ``high``).
     """
+    check_points(rows, n_boot)
     a, b = _slope(rows, error)
     lines = np.array([_slope(rep, error) for rep in _resampled(rows, n_boot, seed)])
     ci = [float(x) for x in np.percentile(lines[:, 1], [2.5, 97.5])]
@@ -137,7 +180,7 @@ def error_trend(
     return {"error": error, "intercept": a, "slope": b, "slope_ci95": ci, "points": len(rows), "band": band}
 
 
-def effects_by_victim(rows: Sequence[dict[str, Any]], n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
+def effects_by_victim(rows: Sequence[dict[str, Any]], n_boot: int = N_BOOT, seed: int = 0) -> dict[str, Any]:
     """:func:`factor_effects` on each victim's points alone (does one victim carry the pooled effect?).
 
     :param rows: the points of one or more victims.
@@ -155,7 +198,7 @@ def _error_ratio(rows: Sequence[dict[str, Any]], factor: str, error: str) -> flo
     return float(np.exp(np.mean(logs[True]) - np.mean(logs[False])))
 
 
-def error_effects(rows: Sequence[dict[str, Any]], n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
+def error_effects(rows: Sequence[dict[str, Any]], n_boot: int = N_BOOT, seed: int = 0) -> dict[str, Any]:
     """How much each factor changes the single model's held-out errors: modern level / paper level.
 
     A ratio below 1 means the factor's modern level makes the model more accurate (a geometric-mean
@@ -166,6 +209,7 @@ def error_effects(rows: Sequence[dict[str, Any]], n_boot: int = 2000, seed: int 
     :param seed: seeds the bootstrap.
     :return: ``{error: {factor: {"ratio", "ci95"}}}`` for ``state_l2`` and ``action_l2``.
     """
+    check_points(rows, n_boot)
     reps = _resampled(rows, n_boot, seed)
     out: dict[str, Any] = {}
     for error in ("state_l2", "action_l2"):
@@ -222,6 +266,9 @@ def one_at_a_time(rows: Sequence[dict[str, Any]], base: dict[str, Any]) -> dict[
     :param base: a combination (e.g. ``RECIPES["paper"]``).
     :return: ``{victim: {"base" or factor: {"gain", "state_l2"}}}``.
     """
+    check_points(rows)
+    if set(base) != set(FACTORS) or any(base[f] not in FACTORS[f] for f in FACTORS):
+        raise bad_value("base", base, f"one level of each factor: {FACTORS}")
     out: dict[str, dict[str, dict[str, float]]] = {}
     for victim in sorted({r["victim"] for r in rows}):
         out[victim] = {}
@@ -233,52 +280,3 @@ def one_at_a_time(rows: Sequence[dict[str, Any]], base: dict[str, Any]) -> dict[
                 "state_l2": float(np.mean([r["single"]["state_l2"] for r in mine])),
             }
     return out
-
-
-#: how the course names each factor (the recipes' keys are :data:`FACTORS`').
-FACTOR_LABELS = {
-    "normalize": "standardised inputs",
-    "predict_delta": "predicts the state change",
-    "lr": "learning rate",
-    "weight_decay": "weight decay",
-}
-
-
-def _levels(factor: str) -> str:
-    """``paper level -> modern level`` of a factor, as the table prints it."""
-    word = {True: "yes", False: "no"}
-    return " -> ".join(word[v] if isinstance(v, bool) else f"{v:g}" for v in FACTORS[factor])
-
-
-def effects_table(result: dict[str, Any]) -> str:
-    """Markdown: each factor's main effect on dual - single two-step retention, pooled and per victim.
-
-    :param result: the factorial (:func:`~rts_tutorial.experiments.factorial.load_factorial`).
-
-    >>> ci = {"mean": -0.4, "ci95": [-0.5, -0.3], "verdict": "lowers it"}
-    >>> r = {"victims": ["v"], "effects": {"effects": {f: ci for f in FACTORS}}}
-    >>> r["effects_by_victim"] = {"v": r["effects"]}
-    >>> effects_table(r).splitlines()[-1]
-    '| weight decay | 0.01 -> 0 | -0.40 [-0.50, -0.30] lowers it | -0.40 [-0.50, -0.30] lowers it |'
-    """
-    fmt = lambda e: f"{e['mean']:+.2f} [{e['ci95'][0]:+.2f}, {e['ci95'][1]:+.2f}] {e['verdict']}"  # noqa: E731
-    head = ["factor", "paper -> modern", "effect on dual - single, pooled", *result["victims"]]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for f in FACTORS:
-        cells = [fmt(result["effects"]["effects"][f])]
-        cells += [fmt(result["effects_by_victim"][v]["effects"][f]) for v in result["victims"]]
-        lines.append("| " + " | ".join([FACTOR_LABELS[f], _levels(f), *cells]) + " |")
-    return "\n".join(lines)
-
-
-def error_effects_table(result: dict[str, Any]) -> str:
-    """Markdown: how much each factor's modern level changes the single model's held-out errors (ratio [CI]).
-
-    :param result: the factorial (:func:`~rts_tutorial.experiments.factorial.load_factorial`).
-    """
-    fmt = lambda e: f"x{e['ratio']:.2f} [{e['ci95'][0]:.2f}, {e['ci95'][1]:.2f}]"  # noqa: E731
-    lines = ["| factor | paper -> modern | state L2 | action L2 |", "|---|---|---|---|"]
-    for f in FACTORS:
-        ee = result["error_effects"]
-        lines.append(f"| {FACTOR_LABELS[f]} | {_levels(f)} | {fmt(ee['state_l2'][f])} | {fmt(ee['action_l2'][f])} |")
-    return "\n".join(lines)

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from rts_tutorial.errors import bad_value
+
 __all__ = ["pool_claims_table", "pool_victims_table", "baselines_table_md", "pool_section", "backdoors_section"]
 __all__ += ["backdoor_effects_md", "backdoor_claims_md", "backdoor_defenders_md"]
 
@@ -169,6 +171,9 @@ def backdoor_defenders_md(b: dict[str, Any], backdoor: str, attack: str = "singl
     >>> backdoor_defenders_md({"table": [row]}, "in_range").splitlines()[-1]
     '| dual | default | 0.0% | 0.1% | 0.80 [0.60, 1.00] |'
     """
+    kinds = {(r["backdoor"], r["attack"], r["recovery"]) for r in b["table"]}
+    if (backdoor, attack, recovery) not in kinds:
+        raise bad_value("backdoor, attack, recovery", (backdoor, attack, recovery), f"one of {sorted(kinds)}")
     lines = [
         "| defender | operating point | triggered steps flagged | untriggered steps flagged | retention (95% CI) |",
         "|---|---|---|---|---|",
