@@ -167,7 +167,9 @@ def plot_factorial(result: dict[str, Any]) -> Any:
         band = trend["band"]
         xs = np.asarray(band["x"])
         lo, hi = trend["slope_ci95"]
-        ax.fill_between(xs, band["low"], band["high"], color="k", alpha=0.12, lw=0, label="95% band of the line")
+        ax.fill_between(
+            xs, band["low"], band["high"], color="k", alpha=0.12, lw=0, label="pointwise 95% band of the line"
+        )
         line = f"line: slope {trend['slope']:.2f} [{lo:.2f}, {hi:.2f}]"
         ax.plot(xs, trend["intercept"] + trend["slope"] * xs, color="k", label=line)
         ax.axhline(0.0, color="grey", lw=0.6)
