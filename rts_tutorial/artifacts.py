@@ -182,8 +182,8 @@ def seal_data(data_dir: Path | None = None) -> Path:
     """Check every shipped file against its own manifest, then (re)write ``data_dir/SHA256SUMS``.
 
     Victims and defenders: the manifest validates and its SHA-256 matches the weights; curves and
-    tables: each is listed in ``curves/manifest.json`` with a matching SHA-256; the ``--ship`` commands'
-    outputs: exactly the files of their folder's manifest (:func:`shipped_outputs`). Only then are all of
+    tables (``curves/``) and the ``--ship`` commands' outputs: exactly the files of their folder's manifest,
+    each with a matching SHA-256 (:func:`shipped_outputs`). Only then are all of
     them recorded in the hash list. The shipping commands record what they write themselves; this
     is for a data directory made before the hash list existed.
 
@@ -212,14 +212,9 @@ def seal_data(data_dir: Path | None = None) -> Path:
     for folder in ("results", "ablation", "factorial", "stress"):  # the --ship commands' outputs
         files += shipped_outputs(root / folder) if (root / folder).exists() else []
     curves = root / "curves" / "manifest.json"
-    if curves.exists():
-        manifest = validate(read_json(curves), "curves", curves)
-        for name, meta in manifest["files"].items():
-            path = curves.parent / name
-            if not is_plain_name(name) or not path.is_file() or sha256_file(path) != meta["sha256"]:
-                raise ArtifactError(f"{path} is missing or does not match {curves}")
-            files.append(path)
-        files.append(curves)
+    if curves.exists():  # the victims' learning curves: a schema of their own, then the same folder check
+        validate(read_json(curves), "curves", curves)
+        files += shipped_outputs(curves.parent, nested=False)
     if not files:
         raise ArtifactError(f"{root} holds no shipped artifacts to seal")
     (root / SUMS_NAME).unlink(missing_ok=True)

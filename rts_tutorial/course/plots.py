@@ -242,7 +242,9 @@ def plot_lambda_sweep(rows: Sequence[dict[str, Any]]) -> Any:
         xscale="log", yscale="log", xlabel="state L2", ylabel="action L2", title="held-out error by lambda (labels)"
     )
     axes[0].minorticks_off()
-    for axis, values in ((axes[0].xaxis, (0.2, 0.5, 1, 2, 5)), (axes[0].yaxis, (0.2, 0.5, 1))):
+    for axis, key in ((axes[0].xaxis, "state_l2"), (axes[0].yaxis, "action_l2")):
+        lo, hi = min(r[key] for r in rows) / 1.2, max(r[key] for r in rows) * 1.2  # the axis margins, about
+        values = [v * 10.0**e for e in range(-3, 4) for v in (1, 2, 5) if lo <= v * 10.0**e <= hi]  # 1-2-5 ticks
         axis.set_ticks(values, [f"{v:g}" for v in values])
     axes[1].set(xscale="log", xlabel="lambda (0 drawn at 0.01)", ylabel="two-step retention")
     axes[1].set_title("late, default operating point")

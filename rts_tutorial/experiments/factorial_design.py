@@ -236,6 +236,7 @@ def within_levels(rows: Sequence[dict[str, Any]], factor: str = "weight_decay", 
     """
     from scipy.stats import pearsonr
 
+    check_points(rows)
     out = []
     for victim in sorted({r["victim"] for r in rows}):
         for level in FACTORS[factor]:
