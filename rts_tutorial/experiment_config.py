@@ -57,12 +57,14 @@ class ReproduceConfig:
     seed: int = option(0, "episode seeds (and, when not 0, retrained defenders) follow this seed")
     episodes: int = option(50, "episodes per return cell (rounded up to a multiple of the model seeds)")
     quick_episodes: int = option(
-        10, "episodes per condition with --quick (and 10K transitions, 5 epochs if it retrains)"
+        2,
+        "episodes per condition of the paper's grid with --quick, all on the first model seed (and 10K "
+        "transitions, 5 epochs if it retrains)",
     )
     pool_episodes: int = option(
         6,
         "episodes per condition and victim of the victim pool, rounded up to a multiple of its model seeds "
-        "(--quick: one per model seed)",
+        "(--quick: one, on the first model seed)",
     )
     workers: int = option(2, "worker processes (results do not depend on it)")
     executor: str = option("local", _EXECUTOR_HELP)

@@ -16,6 +16,7 @@ hash list as well; that needs a signature or a hash published somewhere the atta
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import re
@@ -81,6 +82,16 @@ def _get(obj: dict[str, Any], dotted: str) -> Any:
     return obj
 
 
+@functools.cache
+def _validator(kind: str) -> Any:
+    """The validator of ``kind``'s schema, the schema itself checked once (``jsonschema.validate`` checks it
+    on every call, most of a manifest's load time)."""
+    schema = SCHEMAS[kind]
+    cls = jsonschema.validators.validator_for(schema)
+    cls.check_schema(schema)
+    return cls(schema)
+
+
 def validate(manifest: Any, kind: str, where: Path) -> dict[str, Any]:
     """Check a manifest against the schema of ``kind``; return it, or raise a clear :class:`ArtifactError`.
 
@@ -88,9 +99,8 @@ def validate(manifest: Any, kind: str, where: Path) -> dict[str, Any]:
     :param kind: ``victim``, ``rts_defender`` or ``curves``.
     :param where: the manifest's path, for the message.
     """
-    try:
-        jsonschema.validate(manifest, SCHEMAS[kind])
-    except jsonschema.ValidationError as e:
+    e = jsonschema.exceptions.best_match(_validator(kind).iter_errors(manifest))  # jsonschema.validate's choice
+    if e is not None:
         field = ".".join(str(p) for p in e.absolute_path) or "(top level)"
         raise ArtifactError(f"manifest {where} is malformed at {field}: {e.message}") from None
     arch = manifest.get("architecture", {})

@@ -1,5 +1,5 @@
 """Many episodes stepped in lockstep: one batched actor call and one batched dynamics-model call per
-step for all of them, the MuJoCo simulations stepped one by one.
+step for all of them, the MuJoCo simulations stepped one by one (:mod:`rts_tutorial.simulation`).
 
 This is how ``reproduce``, ``evaluate``, ``ablate`` and the notebooks' tables run their episodes: the
 per-step cost of the actor and of the RTS defender is shared by ``WIDTH`` episodes, so a defended
@@ -8,9 +8,11 @@ Gymnasium wrapper uses (:func:`rts_tutorial.defence.rts.rts_step`), and the atta
 :class:`~rts_tutorial.attack.Trigger` on the same :class:`~rts_tutorial.attack.AttackSchedule`.
 
 Reproducibility: episode ``i`` always runs in slot ``i % WIDTH`` of a batch of exactly ``WIDTH``
-rows (unused rows are padding), and a float32 matrix product's row depends only on that row for a
-fixed batch height, so an episode's result depends on its seed and index only, never on how many
-episodes were asked for or how they were split among workers. (A one-row call takes another BLAS
+rows (unused rows are padding). A float32 matrix product's row depends on that row, its slot and the
+batch height (measured with numpy's OpenBLAS: the same row gives other last bits in slot 6 than in
+slot 0), and all three are fixed, so an episode's result depends on its seed and index only, never on
+how many episodes were asked for or how they were split among workers (nor on which other episodes
+share its batch). (A one-row call takes another BLAS
 path and can differ in the last bit, so the one-episode-at-a-time wrapper path is not bit-identical
 to this one; tests check that the two agree exactly where the arithmetic is exact.)
 
@@ -37,6 +39,7 @@ from rts_tutorial.episodes import EpisodeResult
 from rts_tutorial.errors import bad_value
 from rts_tutorial.policy import Policy
 from rts_tutorial.seeds import episode_seed
+from rts_tutorial.simulation import stepper
 
 __all__ = ["WIDTH", "Defence", "run_lockstep"]
 
@@ -49,6 +52,8 @@ class _Batch:
 
     def __init__(self, envs: list, indices: list[int], seed: int, purpose: str, record: bool) -> None:
         self.envs, self.slots = envs, [i % WIDTH for i in indices]
+        self.steps = [stepper(env) for env in envs]
+        self.max_steps = envs[0].spec.max_episode_steps
         obs_dim = envs[0].observation_space.shape[0]
         self.true_obs = np.zeros((WIDTH, obs_dim))
         self.alive = np.zeros(WIDTH, dtype=bool)
@@ -61,12 +66,11 @@ class _Batch:
     def step(self, actions: np.ndarray) -> None:
         for slot in np.flatnonzero(self.alive):
             # the bare MuJoCo env: Gymnasium's wrappers only check order and count steps, done here
-            env = self.envs[slot]
-            obs, reward, terminated, _, _ = env.unwrapped.step(actions[slot])
+            obs, reward, terminated = self.steps[slot](actions[slot])
             res = self.results[slot]
-            res.ret += float(reward)
+            res.ret += reward
             res.length += 1
-            truncated = res.length >= env.spec.max_episode_steps
+            truncated = res.length >= self.max_steps
             if self.traces is not None:
                 self.traces[slot]["reward"].append(float(reward))
             self.true_obs[slot] = obs

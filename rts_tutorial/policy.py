@@ -8,6 +8,7 @@ through it (notebook 02).
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -19,6 +20,24 @@ from rts_tutorial.errors import bad_value
 __all__ = ["Policy", "numpy_forward", "policy_from_sb3"]
 
 
+#: Per ``Linear`` layer: its weight and bias tensors, their storage addresses, and numpy views of them.
+_NUMPY_VIEWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _numpy_linear(layer: nn.Linear) -> tuple[np.ndarray, np.ndarray]:
+    """``layer``'s weight (transposed) and bias as numpy views of its tensors, made once per tensor.
+
+    The views share the tensors' memory, so training in place shows through; a replaced tensor (a new
+    object or new storage, e.g. ``load_state_dict(assign=True)`` or a deep copy) makes new views.
+    """
+    w, b = layer.weight, layer.bias
+    hit = _NUMPY_VIEWS.get(layer)
+    if hit is None or hit[0] is not w or hit[1] is not b or hit[2] != (w.data_ptr(), b.data_ptr()):
+        hit = (w, b, (w.data_ptr(), b.data_ptr()), w.detach().numpy().T, b.detach().numpy())
+        _NUMPY_VIEWS[layer] = hit
+    return hit[3], hit[4]
+
+
 def numpy_forward(layers: nn.Sequential, x: np.ndarray) -> np.ndarray:
     """Run a ``Linear`` / ``ReLU`` / ``Tanh`` stack on a float32 numpy array, without torch.
 
@@ -27,7 +46,8 @@ def numpy_forward(layers: nn.Sequential, x: np.ndarray) -> np.ndarray:
     """
     for layer in layers:
         if isinstance(layer, nn.Linear):
-            x = x @ layer.weight.detach().numpy().T + layer.bias.detach().numpy()
+            weight_t, bias = _numpy_linear(layer)
+            x = x @ weight_t + bias
         elif isinstance(layer, nn.ReLU):
             x = np.maximum(x, 0.0, dtype=np.float32)
         elif isinstance(layer, nn.Tanh):

@@ -41,3 +41,34 @@ def test_act_names_a_misshapen_observation(tiny_policy):
     for bad in (np.zeros(12), np.zeros((2, 3, 11)), np.zeros(0)):
         with pytest.raises(RTSInputError, match="obs"):
             tiny_policy.act(bad)
+
+
+def test_numpy_forward_follows_the_weights_however_they_change():
+    """The cached numpy views of a layer see in-place training, a load, a replaced tensor and a deep copy."""
+    import copy
+
+    import numpy as np
+    import torch
+
+    from rts_tutorial.policy import Policy
+
+    pol = Policy(11, 3, (8,), -np.ones(3), np.ones(3))
+    x = np.random.default_rng(0).standard_normal((16, 11)).astype(np.float32)
+
+    def agrees(p: Policy = pol) -> bool:
+        with torch.no_grad():
+            return np.allclose(p.act(x), p(torch.as_tensor(x)).numpy(), atol=1e-6)
+
+    assert agrees()
+    first = pol.act(x)
+    with torch.no_grad():
+        pol.mu[0].weight.mul_(2.0)  # in place, as an optimiser step
+    assert agrees() and not np.array_equal(pol.act(x), first)
+    pol.mu[0].weight = torch.nn.Parameter(torch.zeros_like(pol.mu[0].weight))  # a new tensor
+    assert agrees()
+    pol.mu[0].weight.data = torch.ones_like(pol.mu[0].weight)  # new storage, same Parameter
+    assert agrees()
+    twin = copy.deepcopy(pol)
+    with torch.no_grad():
+        twin.mu[0].weight.zero_()
+    assert agrees() and agrees(twin) and not np.array_equal(twin.act(x), pol.act(x))

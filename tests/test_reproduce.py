@@ -9,8 +9,10 @@ import torch
 from threadpoolctl import threadpool_limits
 
 from rts_tutorial.cli import main
+from rts_tutorial.experiment_config import ReproduceConfig
 from rts_tutorial.experiments.claims import failed
 from rts_tutorial.experiments.pool_claims import POOL_CLAIMS
+from rts_tutorial.fields import default_of
 from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim import load_victim
 
@@ -48,7 +50,8 @@ def test_reproduce_quick_writes_the_documented_schema(runs):
                 assert 0 <= r[op]["detection_dual_objective"]["tpr"] <= 1
         for cell in cells:
             assert {"mean", "ci95", "n", "retention", "returns"} <= set(cell)
-            assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1] and cell["n"] == len(cell["returns"]) >= 9
+            assert cell["ci95"][0] <= cell["mean"] <= cell["ci95"][1]
+            assert cell["n"] == len(cell["returns"]) == default_of(ReproduceConfig, "quick_episodes")
             assert cell["retention"] == pytest.approx(cell["mean"] / a["clean"]["mean"])  # exact: its definition
     assert {c["id"] for c in s["claims"]} == {
         "single_step_dual_keeps_return",
@@ -58,7 +61,8 @@ def test_reproduce_quick_writes_the_documented_schema(runs):
     }
     assert s["operating_point"]["rule"] == "fpr=0.0001" and s["config"]["quick"]
     pool = s["pool"]
-    assert pool["victims"]["poisoned"][0] == "late" and pool["episodes_per_condition"] == 3
+    assert pool["victims"]["poisoned"][0] == "late" and pool["episodes_per_condition"] == 1  # --quick: one episode
+    assert pool["model_seeds"] == [0] and s["config"]["model_seeds"] == [0]  # --quick: the first model seed
     assert {r["id"] for r in pool["claims"]} == set(POOL_CLAIMS)
     for r in pool["claims"]:
         assert r["verdict"] in ("reproduces", "partly", "does not", "inconclusive")

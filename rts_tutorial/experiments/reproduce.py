@@ -74,12 +74,18 @@ def check_out_dir(out: Path, overwrite: bool, name: str = "out") -> Path:
     return out
 
 
+def _seeds(cfg: ReproduceConfig, base: tuple[int, ...], quick: bool) -> tuple[int, ...]:
+    """This run's dynamics-model seeds of ``base`` (:meth:`ReproduceConfig.model_seeds`); ``quick``: the first."""
+    seeds = cfg.model_seeds(base)
+    return seeds[:1] if quick else seeds
+
+
 def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> tuple[str, tuple[int, ...]]:
     """Train this run's defenders into ``out`` (every random choice follows ``cfg.seed``): ``early`` and
     ``late`` on every model seed, the pool's other poisoned victims (and the other backdoors') on the pool's
     (fewer) seeds."""
     base = DefenderConfig()
-    model_seeds = cfg.model_seeds(base.model_seeds)
+    model_seeds = _seeds(cfg, base.model_seeds, quick)
     dcfg = replace(
         base,
         model_seeds=model_seeds,
@@ -94,8 +100,8 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
     victims += [a for agents in backdoor_victims().values() for a in agents[: 1 if quick else None]]
     others = [a for a in victims if a not in POISONED_AGENTS]
     if others:
-        train_defenders(tuple(others), replace(dcfg, model_seeds=cfg.model_seeds(POOL.model_seeds)), **fan)
-    train_baselines(tuple(victims), BaselineConfig(members=cfg.model_seeds(POOL.model_seeds)), dcfg, **fan)
+        train_defenders(tuple(others), replace(dcfg, model_seeds=_seeds(cfg, POOL.model_seeds, quick)), **fan)
+    train_baselines(tuple(victims), BaselineConfig(members=_seeds(cfg, POOL.model_seeds, quick)), dcfg, **fan)
     return str(out), model_seeds
 
 
@@ -104,7 +110,7 @@ def _pool_cells(
 ) -> tuple[list[Cell], dict[str, Any]]:
     """The victim study's cells and what its summary records about them (``quick``: two poisoned victims
     and one clean control, a smoke run of every path)."""
-    seeds, recipes = cfg.model_seeds(POOL.model_seeds), DefenderConfig().recipes
+    seeds, recipes = _seeds(cfg, POOL.model_seeds, quick), DefenderConfig().recipes
     shipped, clean = pool_victims()
     poisoned, waiting = with_defenders(shipped, recipes, seeds, defender_dir)
     if quick:
@@ -128,7 +134,7 @@ def _backdoor_cells(
 ) -> tuple[list[Cell], dict[str, Any]]:
     """The study of the other backdoors' victims (:mod:`.backdoors_study`) and what its summary records
     about them (``quick``: the first victim of each backdoor)."""
-    seeds, groups = cfg.model_seeds(POOL.model_seeds), backdoor_victims()
+    seeds, groups = _seeds(cfg, POOL.model_seeds, quick), backdoor_victims()
     shipped = [a for agents in groups.values() for a in agents[: 1 if quick else None]]
     ready, waiting = with_defenders(shipped, (BACKDOOR_RECIPE,), seeds, defender_dir)
     compared, _ = with_baselines(ready, defender_dir)
@@ -195,7 +201,8 @@ def reproduce(
 
     :param out: the output directory (created).
     :param config: seed, episodes per cell and workers (default: :class:`ReproduceConfig`).
-    :param quick: ``config.quick_episodes`` episodes a cell; if it retrains, 10K transitions and 5 epochs.
+    :param quick: a smoke run of every path in about a minute: the first model seed only, ``config.quick_episodes``
+        episodes a condition (one in the victim and backdoor studies); if it retrains, 10K transitions and 5 epochs.
     :param retrain: retrain the defenders into ``out`` instead of loading ``data/`` (always when seed != 0).
     :param overwrite: replace a previous ``summary.json`` in ``out``.
     :param progress: show a tqdm bar.
@@ -206,14 +213,14 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     episodes = min(cfg.episodes, cfg.quick_episodes) if quick else cfg.episodes
-    defender_dir, model_seeds = None, DefenderConfig().model_seeds
+    defender_dir, model_seeds = None, _seeds(cfg, DefenderConfig().model_seeds, quick)
     if retrain or cfg.seed != 0:
         defender_dir, model_seeds = _retrain(out, cfg, quick, overwrite)
     recipes = DefenderConfig().recipes
     cells = paper_grid(episodes, cfg.seed, model_seeds, defender_dir, recipes=recipes) + beyond_grid(
         split_episodes(episodes, model_seeds)[1], cfg.seed, model_seeds, defender_dir
     )
-    pool_episodes = len(POOL.model_seeds) if quick else cfg.pool_episodes  # --quick: one episode a model seed
+    pool_episodes = 1 if quick else cfg.pool_episodes  # --quick: one episode (on one model seed)
     pool_cells, pool_info = _pool_cells(cfg, pool_episodes, defender_dir, quick)
     backdoor_cells, backdoor_info = _backdoor_cells(cfg, pool_episodes, defender_dir, quick)
     every = cells + pool_cells + backdoor_cells
