@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rts_tutorial.commands import defender_specs, evaluate, pipeline, specs, studies, study_specs
+from rts_tutorial.commands import defender_specs, specs, study_specs
 from rts_tutorial.commands.generate import Spec, add_command, config_of, flags_of
 from rts_tutorial.errors import ArtifactError, RTSInputError
 
@@ -34,23 +34,9 @@ class Command:
     run: Callable[[Any], int]
 
 
-_RUNS: tuple[tuple[Spec, Callable[[Any], int]], ...] = (
-    (specs.TRAIN_VICTIM, pipeline.run_train_victim),
-    (study_specs.EVALUATE, evaluate.run_evaluate),
-    (specs.SELECT, pipeline.run_select_checkpoints),
-    (specs.SHIP_VICTIMS, pipeline.run_ship_victims),
-    (specs.TRAIN_POOL, pipeline.run_train_pool),
-    (specs.SHIP_POOL, pipeline.run_ship_pool),
-    (specs.SEAL, pipeline.run_seal_data),
-    (study_specs.ABLATE, studies.run_ablate),
-    (study_specs.STRESS, studies.run_stress),
-    (study_specs.BENCH, studies.run_bench),
-    (defender_specs.TRAIN_DEFENDERS, pipeline.run_train_defenders),
-    (defender_specs.TRAIN_BASELINES, pipeline.run_train_baselines),
-    (study_specs.REPRODUCE, studies.run_reproduce),
-)
-#: Every command, by name, in the order ``--help`` lists them.
-COMMANDS: dict[str, Command] = {spec.name: Command(spec, run) for spec, run in _RUNS}
+_SPECS = {**specs.SPECS, **defender_specs.SPECS, **study_specs.SPECS}
+#: Every command, by name, in the order ``--help`` lists them: the pipeline's, the defenders', the studies'.
+COMMANDS: dict[str, Command] = {name: Command(spec, spec.runner()) for name, spec in _SPECS.items()}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -9,24 +9,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rts_tutorial.commands.generate import Arg, Group, Spec
+from rts_tutorial.commands.arguments import Arg
+from rts_tutorial.commands.generate import Group, Spec
 from rts_tutorial.commands.options import int_at_least, int_list, number_in, subset_of
-from rts_tutorial.commands.specs import PATH, lazy
-from rts_tutorial.config import FITTED_BASELINES, RECIPES, DefenderConfig
+from rts_tutorial.config import FITTED_BASELINES, DefenderConfig
 from rts_tutorial.experiment_config import BaselineConfig
 from rts_tutorial.fields import option
 
-__all__ = ["agents_arg", "TrainDefendersCommand", "TrainBaselinesCommand", "TRAIN_DEFENDERS", "TRAIN_BASELINES"]
-
-
-def agents_arg(text: str) -> tuple[str, ...]:
-    """An argparse type: a comma-separated subset of the poisoned victims (``early``, ``late``, pool runs).
-
-    :param text: what the user typed.
-    """
-    from rts_tutorial.victim.pool import poisoned_victims
-
-    return subset_of(poisoned_victims())(text)
+__all__ = ["TrainDefendersCommand", "TrainBaselinesCommand", "TRAIN_DEFENDERS", "TRAIN_BASELINES", "SPECS"]
 
 
 @dataclass
@@ -41,24 +31,17 @@ class TrainDefendersCommand:
     executor: str = option("local", "local processes, or ray: one task per defender on the cluster Ray finds")
 
 
-#: The shipping options of the defender commands: where to, and how the work fans out.
-_SHIP_ARGS = {
-    "out": PATH,
-    "workers": Arg(type=int_at_least(1, maximum=64)),
-    "executor": Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS")),
-}
 TRAIN_DEFENDERS = Spec(
     "train-defenders",
     "collect clean data and train single/dual defenders",
     TrainDefendersCommand,
     (
-        Group(TrainDefendersCommand, ("agents",), args={"agents": Arg(type=agents_arg)}),
+        Group(TrainDefendersCommand, ("agents",)),
         Group(
             DefenderConfig,
             ("recipes", "model_seeds", "n_transitions", "calibration_transitions", "noise_prob", "data_seed", "epochs"),
             into="defender",
             args={
-                "recipes": Arg(type=subset_of(tuple(RECIPES))),
                 "model_seeds": Arg(flag="--seeds", type=int_list(0, distinct=True)),
                 "n_transitions": Arg(flag="--transitions", type=int_at_least(100)),
                 "calibration_transitions": Arg(type=int_at_least(100)),
@@ -66,8 +49,9 @@ TRAIN_DEFENDERS = Spec(
                 "epochs": Arg(type=int_at_least(1)),
             },
         ),
-        Group(TrainDefendersCommand, ("out", "overwrite", "workers", "executor"), args=_SHIP_ARGS),
+        Group(TrainDefendersCommand, ("out", "overwrite", "workers", "executor")),
     ),
+    run="pipeline.run_train_defenders",
 )
 
 
@@ -89,7 +73,7 @@ TRAIN_BASELINES = Spec(
     "fit the linear (ridge), ensemble and activation baseline defenders on each victim's clean data",
     TrainBaselinesCommand,
     (
-        Group(TrainBaselinesCommand, ("agents",), args={"agents": Arg(type=agents_arg)}),
+        Group(TrainBaselinesCommand, ("agents",)),
         Group(
             BaselineConfig,
             ("members", "recipes", "floor_quantile", "ceiling_quantile", "fit", "activation_shrinkage"),
@@ -98,11 +82,15 @@ TRAIN_BASELINES = Spec(
                 "fit": Arg(type=subset_of(FITTED_BASELINES)),
                 "activation_shrinkage": Arg(type=number_in(0, 1, open_low=True)),
                 "members": Arg(type=int_list(0, distinct=True)),
-                "recipes": Arg(type=subset_of(tuple(RECIPES))),
                 "floor_quantile": Arg(type=number_in(0, 1, open_high=True)),
                 "ceiling_quantile": Arg(type=number_in(0, 1, open_low=True)),
             },
         ),
-        Group(TrainBaselinesCommand, ("out", "overwrite", "workers", "executor"), args=_SHIP_ARGS),
+        Group(TrainBaselinesCommand, ("out", "overwrite", "workers", "executor")),
     ),
+    run="pipeline.run_train_baselines",
 )
+
+
+#: The specs of the defender commands, by name.
+SPECS = {s.name: s for s in (TRAIN_DEFENDERS, TRAIN_BASELINES)}

@@ -13,31 +13,15 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import MISSING, dataclass, field
 from typing import Any
 
+from rts_tutorial.commands.arguments import SHARED_ARGS, Arg
 from rts_tutorial.commands.options import TYPES, int_list
 
-__all__ = ["Arg", "Group", "Spec", "add_command", "config_of", "flags_of", "command_line"]
-
-
-@dataclass(frozen=True)
-class Arg:
-    """How one field appears on the command line, beyond its name, default and help.
-
-    :param flag: the flag, when not ``--<prefix><field-name>``.
-    :param aliases: further spellings of the flag.
-    :param type: the argument type (default: by the default's type, :data:`~rts_tutorial.commands.options.TYPES`).
-    :param choices: the values accepted, as a function (the package's constants import heavier modules).
-    :param nargs: argparse's ``nargs``.
-    """
-
-    flag: str | None = None
-    aliases: tuple[str, ...] = ()
-    type: Callable[[str], Any] | None = None
-    choices: Callable[[], Sequence[str]] | None = None
-    nargs: str | None = None
+__all__ = ["Group", "Spec", "add_command", "config_of", "flags_of", "command_line"]
 
 
 @dataclass(frozen=True)
@@ -49,7 +33,7 @@ class Group:
     :param into: the field of the command's config this group's dataclass fills (``None``: the
         command's config itself).
     :param prefix: prefix of the flags and destinations (keeps two dataclasses' fields apart).
-    :param args: per field, what :class:`Arg` adds.
+    :param args: per field, what :class:`~rts_tutorial.commands.arguments.Arg` adds (beyond the shared ones).
     """
 
     cls: type
@@ -63,12 +47,20 @@ class Group:
         by_name = {f.name: f for f in dataclasses.fields(self.cls)}
         return [by_name[n] for n in self.names] if self.names is not None else list(by_name.values())
 
+    def arg(self, name: str) -> Arg:
+        """What the command line adds to field ``name``: this group's :class:`Arg` for it, else the shared one
+        (:data:`~rts_tutorial.commands.arguments.SHARED_ARGS`), else nothing.
+
+        :param name: a field of :attr:`cls`.
+        """
+        return self.args.get(name) or SHARED_ARGS.get(name) or Arg()
+
     def flag(self, name: str) -> str:
         """The flag of field ``name``.
 
         :param name: a field of :attr:`cls`.
         """
-        return self.args.get(name, Arg()).flag or "--" + (self.prefix + name).replace("_", "-")
+        return self.arg(name).flag or "--" + (self.prefix + name).replace("_", "-")
 
 
 @dataclass(frozen=True)
@@ -81,6 +73,8 @@ class Spec:
     :param groups: its options, in the order ``--help`` lists them.
     :param aliases: parameter names library code uses that stand for one of the fields (e.g. ``run_dir``
         for ``out``), for :func:`flags_of`.
+    :param run: what runs it, ``module.function`` in :mod:`rts_tutorial.commands` (imported when the CLI
+        is built; the function takes the config and returns the exit code).
     """
 
     name: str
@@ -88,6 +82,12 @@ class Spec:
     config: type
     groups: tuple[Group, ...]
     aliases: Mapping[str, str] = field(default_factory=dict)
+    run: str = ""
+
+    def runner(self) -> Callable[[Any], int]:
+        """The function that runs the command (:attr:`run`: ``module.function`` in :mod:`rts_tutorial.commands`)."""
+        module, _, name = self.run.rpartition(".")
+        return getattr(importlib.import_module(f"rts_tutorial.commands.{module}"), name)
 
 
 def _default(f: dataclasses.Field[Any]) -> Any:
@@ -101,7 +101,7 @@ def _shown(value: Any) -> str:
 
 
 def _add_field(p: argparse.ArgumentParser, group: Group, f: dataclasses.Field[Any]) -> None:
-    arg, default, flag = group.args.get(f.name, Arg()), _default(f), group.flag(f.name)
+    arg, default, flag = group.arg(f.name), _default(f), group.flag(f.name)
     names, dest, text = [flag, *arg.aliases], group.prefix + f.name, f.metadata.get("help", "")
     if isinstance(default, bool):
         what = "turns it off" if default else "turns it on"
@@ -186,7 +186,7 @@ def command_line(spec: Spec, config: Any, skip: Sequence[str] = ()) -> str:
             value = getattr(source, f.name)
             if isinstance(value, bool):
                 words += [group.flag(f.name)] if value != _default(f) else []
-            elif group.args.get(f.name, Arg()).nargs in ("+", "*"):
+            elif group.arg(f.name).nargs in ("+", "*"):
                 words += [group.flag(f.name), *map(str, value)]
             elif value is not None:
                 words += [group.flag(f.name), _shown(value)]

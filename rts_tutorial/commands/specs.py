@@ -3,45 +3,24 @@
 A command's config holds its own options (where the output goes, ``--ship``, ``--json``) and the
 stage configs it runs (:mod:`rts_tutorial.config`, :mod:`rts_tutorial.experiment_config`); the
 parser is generated from them, so each default and its help text are written once, on the field.
-This module is declarations only; the commands' ``run`` functions are in :mod:`rts_tutorial.commands`'
-other modules, and the one registry pairing the two is :data:`rts_tutorial.cli.COMMANDS`.
+This module is declarations only; each spec names its ``run`` function (in :mod:`rts_tutorial.commands`'
+other modules), and :data:`rts_tutorial.cli.COMMANDS` is made from the specs' ``SPECS`` tables.
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rts_tutorial.commands.generate import Arg, Group, Spec
+from rts_tutorial.commands.arguments import EPISODES_2, Arg, lazy
+from rts_tutorial.commands.generate import Group, Spec
 from rts_tutorial.commands.options import POSITIVE, int_at_least, int_list, path_arg, subset_of
 from rts_tutorial.config import PoisonConfig, VictimConfig
 from rts_tutorial.fields import option
 from rts_tutorial.victim_pool import SelectionRule
 
 __all__ = ["TrainVictimCommand", "SelectCommand", "ShipVictimsCommand", "TrainPoolCommand", "ShipPoolCommand"]
-__all__ += ["SealCommand", "SPECS", "PATH", "EPISODES_2", "lazy"]
-
-#: How a path option is typed.
-PATH = Arg(type=path_arg)
-#: At least two episodes (a 95% interval needs several).
-EPISODES_2 = Arg(type=int_at_least(2))
-
-
-def lazy(module: str, name: str) -> Callable[[], list[str]]:
-    """Choices read from a package constant when the parser is built (its module imports heavier ones).
-
-    :param module: e.g. ``rts_tutorial.victim.store``.
-    :param name: e.g. ``AGENTS`` (a dict gives its sorted keys; a function, what it returns).
-    """
-
-    def choices() -> list[str]:
-        value = getattr(importlib.import_module(module), name)
-        value = value() if callable(value) else value
-        return sorted(value) if isinstance(value, dict) else list(value)
-
-    return choices
+__all__ += ["SealCommand", "SPECS"]
 
 
 @dataclass
@@ -65,7 +44,7 @@ TRAIN_VICTIM = Spec(
     "train a (poisoned or clean) DDPG victim, resumably",
     TrainVictimCommand,
     (
-        Group(TrainVictimCommand, ("out",), args={"out": PATH}),
+        Group(TrainVictimCommand, ("out",)),
         Group(
             VictimConfig,
             _VICTIM_FIELDS,
@@ -76,7 +55,6 @@ TRAIN_VICTIM = Spec(
                 "poisoned": Arg(flag="--clean"),
                 "net_arch": Arg(type=int_list(1, maximum=4096)),
                 "batch_size": Arg(type=int_at_least(1, maximum=65536)),
-                "trigger": Arg(choices=lazy("rts_tutorial.attack", "TRIGGER_PRESETS")),
                 "resume_every": Arg(type=int_at_least(1)),
             },
         ),
@@ -94,6 +72,7 @@ TRAIN_VICTIM = Spec(
         Group(TrainVictimCommand, ("wall_limit_min",), args={"wall_limit_min": Arg(type=POSITIVE)}),
     ),
     aliases={"run_dir": "out"},
+    run="pipeline.run_train_victim",
 )
 
 
@@ -109,7 +88,8 @@ SELECT = Spec(
     "select-checkpoints",
     "evaluate a run's checkpoints on the selection seeds",
     SelectCommand,
-    (Group(SelectCommand, args={"run": PATH, "episodes": EPISODES_2}),),
+    (Group(SelectCommand, args={"episodes": EPISODES_2}),),
+    run="pipeline.run_select_checkpoints",
 )
 
 
@@ -137,12 +117,12 @@ SHIP_VICTIMS = Spec(
             ShipVictimsCommand,
             args={
                 "poisoned_runs": Arg(aliases=("--poisoned-run",), type=path_arg, nargs="+"),
-                "clean_run": PATH,
                 "other_runs": Arg(type=path_arg, nargs="*"),
                 "episodes": EPISODES_2,
             },
         ),
     ),
+    run="pipeline.run_ship_victims",
 )
 
 
@@ -157,7 +137,8 @@ SEAL = Spec(
     "seal-data",
     "check every shipped file against its manifest, then write data/SHA256SUMS",
     SealCommand,
-    (Group(SealCommand, args={"data_dir": PATH}),),
+    (Group(SealCommand),),
+    run="pipeline.run_seal_data",
 )
 
 
@@ -194,24 +175,16 @@ TRAIN_POOL = Spec(
     "train-pool",
     "train the victim pool's runs (experiment_config.VictimPool), resumably, locally or on Ray",
     TrainPoolCommand,
-    (
-        Group(
-            TrainPoolCommand,
-            args={
-                "runs": Arg(type=_pool_runs_arg),
-                "runs_dir": PATH,
-                "workers": Arg(type=int_at_least(1, maximum=64)),
-                "executor": Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS")),
-            },
-        ),
-    ),
+    (Group(TrainPoolCommand, args={"runs": Arg(type=_pool_runs_arg)}),),
+    run="pipeline.run_train_pool",
 )
 SHIP_POOL = Spec(
     "ship-pool",
     "select a finished pool run's checkpoint by the pool's rule and ship it to data/victims/pool",
     ShipPoolCommand,
-    (Group(ShipPoolCommand, args={"run": PATH}),),
+    (Group(ShipPoolCommand),),
     aliases={"run_dir": "run"},
+    run="pipeline.run_ship_pool",
 )
 
 #: The specs of the victim and defender pipeline, by name.

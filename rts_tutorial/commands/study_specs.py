@@ -10,10 +10,9 @@ from pathlib import Path
 
 from rts_tutorial import paper
 from rts_tutorial.attack.schedule import AttackSchedule
-from rts_tutorial.commands.defender_specs import agents_arg
-from rts_tutorial.commands.generate import Arg, Group, Spec
+from rts_tutorial.commands.arguments import EPISODES_2, Arg, agents_arg, lazy
+from rts_tutorial.commands.generate import Group, Spec
 from rts_tutorial.commands.options import int_at_least, int_list, number_in, operating_point_arg, subset_of
-from rts_tutorial.commands.specs import EPISODES_2, PATH, lazy
 from rts_tutorial.config import RECIPES, RECOVERY_RULES
 from rts_tutorial.experiment_config import (
     ABLATE_STUDIES,
@@ -29,8 +28,6 @@ __all__ = ["AttackOptions", "EvaluateCommand", "ReproduceCommand", "AblateComman
 __all__ += ["BenchCommand", "SPECS"]
 
 _SEED = int_at_least(0, maximum=2**28)  # seed*10 + s must stay a valid torch seed
-_WORKERS = Arg(type=int_at_least(1, maximum=64))
-_EXECUTOR = Arg(choices=lazy("rts_tutorial.executors", "EXECUTORS"))
 
 
 @dataclass
@@ -81,7 +78,6 @@ EVALUATE = Spec(
                 "attack": Arg(choices=lambda: _ATTACKS),
                 "burst": Arg(type=int_at_least(1)),
                 "period": Arg(type=int_at_least(1)),
-                "trigger": Arg(choices=lazy("rts_tutorial.attack", "TRIGGER_PRESETS")),
                 "trigger_dims": Arg(type=int_list(0, distinct=True)),
                 "trigger_value": Arg(type=number_in(-1e6, 1e6)),
                 "trigger_mode": Arg(choices=lazy("rts_tutorial.attack", "TRIGGER_MODES")),
@@ -96,7 +92,6 @@ EVALUATE = Spec(
             into="evaluation",
             args={
                 "episodes": Arg(type=int_at_least(1)),
-                "data_dir": PATH,
                 "defender": Arg(choices=lambda: DEFENDERS),
                 "recipe": Arg(choices=lambda: sorted(RECIPES)),
                 "operating_point": Arg(type=operating_point_arg),
@@ -111,6 +106,7 @@ EVALUATE = Spec(
         Group(EvaluateCommand, ("json",)),
     ),
     aliases={"objective": "defender", "mode": "trigger_mode", "dims": "trigger_dims"},
+    run="evaluate.run_evaluate",
 )
 
 
@@ -122,8 +118,9 @@ class ReproduceCommand:
     reproduce: ReproduceConfig = field(default_factory=ReproduceConfig)
     quick: bool = option(
         False,
-        f"{ReproduceConfig.quick_episodes} episodes per condition, one per model seed in the pool study "
-        "(a smoke test of a few minutes on 2 cores); the report says so",
+        "a smoke run of every path in about a minute on 2 cores: the first model seed only, "
+        f"{ReproduceConfig.quick_episodes} episodes per condition (one in the victim and backdoor studies); "
+        "the report says so",
     )
     retrain: bool = option(False, "retrain the defenders instead of loading data/")
     overwrite: bool = option(False, "replace a previous summary.json in --out")
@@ -138,7 +135,7 @@ REPRODUCE = Spec(
     "the paper's experiments with honest statistics",
     ReproduceCommand,
     (
-        Group(ReproduceCommand, ("out",), args={"out": PATH}),
+        Group(ReproduceCommand, ("out",)),
         Group(
             ReproduceConfig,
             ("seed", "episodes", "pool_episodes", "workers", "executor"),
@@ -147,12 +144,11 @@ REPRODUCE = Spec(
                 "seed": Arg(type=_SEED),
                 "episodes": Arg(type=int_at_least(1, 100_000)),
                 "pool_episodes": Arg(type=int_at_least(1, 100_000)),
-                "workers": _WORKERS,
-                "executor": _EXECUTOR,
             },
         ),
         Group(ReproduceCommand, ("quick", "retrain", "overwrite", "strict", "ship")),
     ),
+    run="studies.run_reproduce",
 )
 
 
@@ -173,14 +169,13 @@ ABLATE = Spec(
     "threshold and lambda sweeps (about 15 minutes on 2 cores), the recipe factorial (about 25)",
     AblateCommand,
     (
-        Group(AblateCommand, ("out",), args={"out": PATH}),
+        Group(AblateCommand, ("out",)),
         Group(
             AblateConfig,
             into="ablate",
             args={
                 "episodes": EPISODES_2,
                 "seed": Arg(type=int_at_least(0)),
-                "workers": _WORKERS,
                 "studies": Arg(type=subset_of(ABLATE_STUDIES)),
                 "factorial_victims": Arg(type=agents_arg),
                 "factorial_seeds": Arg(type=int_list(0, distinct=True)),
@@ -189,6 +184,7 @@ ABLATE = Spec(
         ),
         Group(AblateCommand, ("quick", "ship")),
     ),
+    run="studies.run_ablate",
 )
 
 
@@ -207,16 +203,16 @@ STRESS = Spec(
     "Breaking RTS: the lock-out, bursts, the stealth frontier, adaptive attackers (4 to 10 minutes on 2 cores)",
     StressCommand,
     (
-        Group(StressCommand, ("out",), args={"out": PATH}),
+        Group(StressCommand, ("out",)),
         Group(
             StressConfig,
             ("seed", "agent", "with_baselines", "episodes", "headline_episodes", "workers", "executor"),
             into="stress",
-            args={"seed": Arg(type=_SEED), "workers": _WORKERS, "executor": _EXECUTOR}
-            | {"episodes": EPISODES_2, "headline_episodes": EPISODES_2},
+            args={"seed": Arg(type=_SEED), "episodes": EPISODES_2, "headline_episodes": EPISODES_2},
         ),
         Group(StressCommand, ("overwrite", "ship")),
     ),
+    run="studies.run_stress",
 )
 
 
@@ -232,6 +228,7 @@ BENCH = Spec(
     "steps per second of the env, the victim, the defender, and reproduce cells",
     BenchCommand,
     (Group(BenchCommand),),
+    run="studies.run_bench",
 )
 
 
