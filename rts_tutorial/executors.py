@@ -17,11 +17,12 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["EXECUTORS", "map_ordered", "check_executor", "ray_runtime_env"]
+__all__ = ["EXECUTORS", "FanOut", "ONE_PROCESS", "map_ordered", "check_executor", "ray_runtime_env"]
 
 #: The executors :func:`map_ordered` knows.
 EXECUTORS: tuple[str, ...] = ("local", "ray")
@@ -117,3 +118,30 @@ def map_ordered(
             return [fn(x) for x in tqdm(items, **bar_kw)]
     with mp.get_context("fork").Pool(workers, initializer=_one_thread) as pool:
         return list(tqdm(pool.imap(fn, items), total=len(items), **bar_kw))
+
+
+@dataclass(frozen=True)
+class FanOut:
+    """How a command's independent jobs fan out (what its ``--workers`` and ``--executor`` say).
+
+    :param workers: local worker processes (1: in this process).
+    :param executor: ``local`` or ``ray``.
+    :param progress: show a tqdm bar.
+    """
+
+    workers: int = 1
+    executor: str = "local"
+    progress: bool = True
+
+    def map(self, fn: Callable[[T], R], items: Sequence[T], desc: str = "jobs") -> list[R]:
+        """:func:`map_ordered` with these settings.
+
+        :param fn: a module-level function.
+        :param items: the jobs.
+        :param desc: the bar's label.
+        """
+        return map_ordered(fn, items, self.workers, self.executor, self.progress, desc)
+
+
+#: Every job in this process, with progress bars (a library function's default fan-out).
+ONE_PROCESS = FanOut()

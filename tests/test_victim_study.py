@@ -10,6 +10,7 @@ import pytest
 from rts_tutorial.cluster_bootstrap import difference_ci
 from rts_tutorial.config import DefenderConfig
 from rts_tutorial.defence.operating_point import OperatingPoint
+from rts_tutorial.executors import FanOut
 from rts_tutorial.experiments.cells import CellResult
 from rts_tutorial.experiments.pool_claims import (
     backdoor_verdict,
@@ -154,8 +155,8 @@ def test_defenders_train_to_the_same_bytes_on_one_or_two_workers(tmp_path):
     cfg = DefenderConfig(
         model_seeds=(0, 1), recipes=("modern",), n_transitions=3000, calibration_transitions=2000, epochs=1
     )
-    train_defenders(("late",), cfg, out_dir=tmp_path / "one", progress=False, workers=1)
-    train_defenders(("late",), cfg, out_dir=tmp_path / "two", progress=False, workers=2)
+    train_defenders(("late",), cfg, out_dir=tmp_path / "one", fan=FanOut(1, progress=False))
+    train_defenders(("late",), cfg, out_dir=tmp_path / "two", fan=FanOut(2, progress=False))
     one, two = _digests(tmp_path / "one"), _digests(tmp_path / "two")
     assert len(one) == 4 and one == two
 

@@ -133,6 +133,7 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
     from rts_tutorial.config import OBJECTIVES
     from rts_tutorial.defence.store import defender_stem
     from rts_tutorial.defence.training import train_defenders
+    from rts_tutorial.executors import FanOut
 
     cfg, agents = c.defender, shipped_victims(c.agents)
     if c.out is not None:
@@ -148,7 +149,7 @@ def run_train_defenders(c: TrainDefendersCommand) -> int:
         existing = [p for p in (stem.with_suffix(".json") for stem in stems) if p.exists()]
         if existing:
             raise bad_value("overwrite", False, f"`overwrite` to replace {existing[0]} and {len(existing) - 1} more")
-    train_defenders(agents, cfg, c.out, c.overwrite, workers=c.workers, executor=c.executor)
+    train_defenders(agents, cfg, c.out, c.overwrite, FanOut(c.workers, c.executor))
     return 0
 
 
@@ -180,6 +181,7 @@ def run_train_baselines(c: TrainBaselinesCommand) -> int:
     from rts_tutorial.defence.baseline_store import ensemble_stem
     from rts_tutorial.defence.store import check_shipped, defender_stem
     from rts_tutorial.defence.training import train_baselines
+    from rts_tutorial.executors import FanOut
 
     b, agents = c.baselines, shipped_victims(c.agents)
     if c.out is not None:
@@ -198,5 +200,5 @@ def run_train_baselines(c: TrainBaselinesCommand) -> int:
         existing = [p for p in (stem.with_suffix(".json") for stem in stems) if p.exists()]
         if existing:
             raise bad_value("overwrite", False, f"`overwrite` to replace {existing[0]} and {len(existing) - 1} more")
-    train_baselines(agents, b, None, c.out, c.overwrite, workers=c.workers, executor=c.executor)
+    train_baselines(agents, b, None, c.out, c.overwrite, FanOut(c.workers, c.executor))
     return 0

@@ -21,6 +21,7 @@ from rts_tutorial.defence.baseline_store import (
 from rts_tutorial.defence.data import Transitions, collect_transitions
 from rts_tutorial.defence.store import build_defender, save_defender
 from rts_tutorial.errors import bad_value
+from rts_tutorial.executors import ONE_PROCESS, FanOut
 from rts_tutorial.experiment_config import BaselineConfig
 from rts_tutorial.policy import Policy
 
@@ -111,9 +112,7 @@ def train_defenders(
     config: DefenderConfig | None = None,
     out_dir: Path | None = None,
     overwrite: bool = False,
-    progress: bool = True,
-    workers: int = 1,
-    executor: str = "local",
+    fan: FanOut = ONE_PROCESS,
 ) -> list[Path]:
     """For each victim: collect clean data, train every recipe x objective x model seed, ship them.
 
@@ -125,17 +124,12 @@ def train_defenders(
     :param config: data, calibration, recipes and seeds (default: :class:`DefenderConfig`).
     :param out_dir: the data directory to ship into (default: the package's ``data/``).
     :param overwrite: replace shipped defenders.
-    :param progress: show tqdm bars.
-    :param workers: local worker processes (results do not depend on it).
-    :param executor: ``local`` or ``ray``.
+    :param fan: workers, executor and progress bars (results do not depend on them).
     :return: the manifests written.
     """
-    from rts_tutorial.executors import map_ordered
-
     cfg = config or DefenderConfig()
     agents = tuple(agents)
-    fan = {"workers": workers, "executor": executor, "progress": progress}
-    data = dict(zip(agents, map_ordered(collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)))
+    data = dict(zip(agents, fan.map(collect_job, [(a, cfg) for a in agents], desc="clean data")))
     jobs = [
         (agent, recipe, objective, seed, cfg, data[agent])
         for agent in agents
@@ -145,7 +139,7 @@ def train_defenders(
     ]
     command = _train_command(agents, cfg)
     written = []
-    for job, (model, fields) in zip(jobs, map_ordered(_train_job, jobs, desc="defenders", **fan)):
+    for job, (model, fields) in zip(jobs, fan.map(_train_job, jobs, desc="defenders")):
         agent, recipe, objective, seed = job[:4]
         extra = {"data": _data_fields(cfg, data[agent]), "command": command}
         written.append(save_defender(model, fields, (recipe, agent, objective, seed), extra, out_dir, overwrite))
@@ -165,9 +159,7 @@ def train_baselines(
     config: DefenderConfig | None = None,
     out_dir: Path | None = None,
     overwrite: bool = False,
-    progress: bool = True,
-    workers: int = 1,
-    executor: str = "local",
+    fan: FanOut = ONE_PROCESS,
 ) -> list[Path]:
     """For each victim: collect the clean data of its defenders again, fit the ridge model, calibrate the
     ensembles of its shipped members and fit the activation detector (those ``baselines.fit`` names); ship
@@ -181,13 +173,10 @@ def train_baselines(
     :param config: the data, rates and box margin (default: :class:`DefenderConfig`, the shipped defenders').
     :param out_dir: the data directory (default: the package's ``data/``).
     :param overwrite: replace shipped baselines.
-    :param progress: show tqdm bars.
-    :param workers: local worker processes for the data collection (results do not depend on it).
-    :param executor: ``local`` or ``ray``.
+    :param fan: workers, executor and progress bars of the data collection (results do not depend on them).
     :return: the manifests written.
     """
     from rts_tutorial.defence.store import load_defender_manifest
-    from rts_tutorial.executors import map_ordered
 
     cfg, bcfg, agents = config or DefenderConfig(), baselines or BaselineConfig(), tuple(agents)
     how = _data_fields(cfg, None)  # how the data are made, without the episode counts
@@ -195,8 +184,7 @@ def train_baselines(
         for m in [load_defender_manifest(agent, "single", s, out_dir, r) for r in bcfg.recipes for s in bcfg.members]:
             if {k: m.get("data", {}).get(k) for k in how} != how:
                 raise bad_value("agents", agent, f"victims whose defenders were trained on the default data {how}")
-    fan = {"workers": workers, "executor": executor, "progress": progress}
-    data = map_ordered(collect_job, [(a, cfg) for a in agents], desc="clean data", **fan)
+    data = fan.map(collect_job, [(a, cfg) for a in agents], desc="clean data")
     command = _baselines_command(agents, bcfg)
     written = []
     for agent, d in zip(agents, data):

@@ -21,6 +21,7 @@ from rts_tutorial.attack import AttackSchedule, paper_trigger
 from rts_tutorial.config import DefenderConfig
 from rts_tutorial.defence.training import train_baselines, train_defenders
 from rts_tutorial.errors import bad_value
+from rts_tutorial.executors import FanOut
 from rts_tutorial.experiment_config import BaselineConfig, ReproduceConfig
 from rts_tutorial.experiments.backdoor_claims import backdoor_claims
 from rts_tutorial.experiments.backdoors_study import (
@@ -94,7 +95,7 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
         n_transitions=10_000 if quick else base.n_transitions,
         calibration_transitions=20_000 if quick else base.calibration_transitions,
     )
-    fan = {"out_dir": out, "overwrite": overwrite, "progress": False, "workers": cfg.workers, "executor": cfg.executor}
+    fan = {"out_dir": out, "overwrite": overwrite, "fan": FanOut(cfg.workers, cfg.executor, progress=False)}
     train_defenders(POISONED_AGENTS, dcfg, **fan)
     victims = pool_victims()[0][: 2 if quick else None]  # --quick: the two victims its study runs
     victims += [a for agents in backdoor_victims().values() for a in agents[: 1 if quick else None]]
