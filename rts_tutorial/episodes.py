@@ -8,7 +8,7 @@ learning curves never use the seeds the results are reported on. Statistics over
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -16,6 +16,7 @@ import numpy as np
 
 from rts_tutorial.attack import AttackSchedule, Trigger, TriggerWrapper
 from rts_tutorial.attack.goals import backdoor_action
+from rts_tutorial.counts import StepCounts
 from rts_tutorial.environment import DEFAULT_ENV_ID, make_env
 from rts_tutorial.errors import bad_value
 from rts_tutorial.policy import Policy
@@ -51,49 +52,18 @@ def stack_wrappers(
     return wrap(env) if wrap is not None else env
 
 
-@dataclass
-class EpisodeResult:
-    """What one episode produced."""
+@dataclass(kw_only=True)
+class EpisodeResult(StepCounts):
+    """What one episode produced: its return and length, its step counts, and (when recorded) its trace.
+
+    :param ret: the undiscounted return.
+    :param length: its steps.
+    :param trace: per step what arrived, what the agent acted on, the flags ... (``record=True`` only).
+    """
 
     ret: float
     length: int
-    triggered: int = 0
-    flagged: int = 0
-    resynced: int = 0
-    flagged_triggered: int = 0
-    flagged_clean: int = 0
-    target_distances: list[float] = field(default_factory=list)
-    distances_triggered: list[float] = field(default_factory=list)
-    distances_untriggered: list[float] = field(default_factory=list)
     trace: dict[str, list] | None = None
-
-    def count_step(
-        self,
-        triggered: bool,
-        flagged: bool,
-        resynced: bool,
-        action: np.ndarray,
-        target: np.ndarray | None,
-        distance: float | None,
-    ) -> None:
-        """Add one step to the counters: the one accounting of both runners (this module's and the lockstep one).
-
-        :param triggered: the attacker edited this step's observation.
-        :param flagged: the defender replaced it.
-        :param resynced: the ``resync`` rule accepted it although the distance test flagged it.
-        :param action: the action the agent took on it.
-        :param target: the backdoor's target action (``None``: no target distance is kept).
-        :param distance: the defender's squared distance to its prediction (``None``: no prediction yet).
-        """
-        self.triggered += triggered
-        self.flagged += flagged
-        self.resynced += resynced
-        self.flagged_triggered += flagged and triggered
-        self.flagged_clean += flagged and not triggered
-        if triggered and target is not None:
-            self.target_distances.append(float(np.linalg.norm(action - target)))
-        if distance is not None:
-            (self.distances_triggered if triggered else self.distances_untriggered).append(float(distance))
 
 
 def run_episode(

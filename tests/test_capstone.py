@@ -88,7 +88,8 @@ def test_algorithm_1_is_the_wrapper_without_its_range_check() -> None:
 
 
 def _eps(returns: list[float], triggered: int = 0, flagged_triggered: int = 0, flagged_clean: int = 0) -> list:
-    return [EpisodeResult(r, 1000, triggered, 0, 0, flagged_triggered, flagged_clean) for r in returns]
+    counts = {"triggered": triggered, "flagged_triggered": flagged_triggered, "flagged_clean": flagged_clean}
+    return [EpisodeResult(ret=r, length=1000, **counts) for r in returns]
 
 
 def test_retention_rows_follow_from_the_episodes() -> None:

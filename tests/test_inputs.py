@@ -672,8 +672,8 @@ class _Recorder:
             "stress": lambda: {"config": {"wall_s": 0.0}, "rows": [], "checks": [{"id": "x", "verdict": "PASS"}]},
             "evaluate_checkpoints": lambda: [],
             "select_and_ship": lambda: {},
-            "run_episodes": lambda: [EpisodeResult(1.0, 1), EpisodeResult(2.0, 1)],
-            "run_lockstep": lambda: [EpisodeResult(1.0, 1), EpisodeResult(2.0, 1)],
+            "run_episodes": lambda: [EpisodeResult(ret=1.0, length=1), EpisodeResult(ret=2.0, length=1)],
+            "run_lockstep": lambda: [EpisodeResult(ret=1.0, length=1), EpisodeResult(ret=2.0, length=1)],
             "ship_results": lambda: self.sums.parent / "results",
             "seal_data": lambda: self.sums,
         }

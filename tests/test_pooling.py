@@ -24,8 +24,8 @@ def _results(k: int = 3) -> list[CellResult]:
                 flagged_clean=1,
                 steps=1000 * n,
                 target_distances=list(rng.random(4)),
-                d_trig=list(rng.random(ms)),
-                d_clean=list(rng.random(5)),
+                distances_triggered=list(rng.random(ms)),
+                distances_untriggered=list(rng.random(5)),
                 resynced=ms,
             )
         )
@@ -35,7 +35,8 @@ def _results(k: int = 3) -> list[CellResult]:
 def test_pooled_concatenates_lists_and_adds_counts_in_order():
     rs = _results()
     p = pooled(rs)
-    assert p.returns == [x for r in rs for x in r.returns] and p.d_trig == [x for r in rs for x in r.d_trig]
+    assert p.returns == [x for r in rs for x in r.returns]
+    assert p.distances_triggered == [x for r in rs for x in r.distances_triggered]
     assert (p.triggered, p.flagged, p.steps, p.resynced) == (30, 12, 9000, 3)
     assert p.n == sum(r.cell.n for r in rs)
     assert pooled([]) == Pool()
@@ -58,4 +59,4 @@ def test_an_episode_is_a_pool_of_one():
         target_distances, distances_triggered, distances_untriggered = [0.1], [3.0], [0.5, 0.2]
 
     p = episode_pool(Episode())
-    assert (p.returns, p.steps, p.d_trig, p.d_clean) == ([5.0], 7, [3.0], [0.5, 0.2])
+    assert (p.returns, p.steps, p.distances_triggered, p.distances_untriggered) == ([5.0], 7, [3.0], [0.5, 0.2])

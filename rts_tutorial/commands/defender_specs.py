@@ -16,19 +16,38 @@ from rts_tutorial.config import FITTED_BASELINES, DefenderConfig
 from rts_tutorial.experiment_config import BaselineConfig
 from rts_tutorial.fields import option
 
-__all__ = ["TrainDefendersCommand", "TrainBaselinesCommand", "TRAIN_DEFENDERS", "TRAIN_BASELINES", "SPECS"]
+__all__ = [
+    "ShipOptions",
+    "TrainDefendersCommand",
+    "TrainBaselinesCommand",
+    "TRAIN_DEFENDERS",
+    "TRAIN_BASELINES",
+    "SPECS",
+]
 
 
 @dataclass
-class TrainDefendersCommand:
+class ShipOptions:
+    """What both defender commands take besides their config: where they ship, and how their jobs fan out."""
+
+    out: Path | None = option(None, "data directory (default: the package's data/)")
+    overwrite: bool = option(False, "replace what this command shipped there before")
+    workers: int = option(
+        2, "local worker processes, one job (a defender, a victim's data) each; the files do not depend on it"
+    )
+    executor: str = option("local", "local processes, or ray: one task per job on the cluster Ray finds")
+
+
+#: The options of :class:`ShipOptions`, in the order ``--help`` lists them.
+_SHIP = ("out", "overwrite", "workers", "executor")
+
+
+@dataclass
+class TrainDefendersCommand(ShipOptions):
     """``train-defenders``: collect clean data per agent, train and ship single / dual defenders."""
 
     agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: every poisoned one)")
     defender: DefenderConfig = field(default_factory=DefenderConfig)
-    out: Path | None = option(None, "data directory (default: the package's data/)")
-    overwrite: bool = option(False, "replace shipped defenders")
-    workers: int = option(2, "local worker processes, one defender each (the files do not depend on it)")
-    executor: str = option("local", "local processes, or ray: one task per defender on the cluster Ray finds")
 
 
 TRAIN_DEFENDERS = Spec(
@@ -49,23 +68,19 @@ TRAIN_DEFENDERS = Spec(
                 "epochs": Arg(type=int_at_least(1)),
             },
         ),
-        Group(TrainDefendersCommand, ("out", "overwrite", "workers", "executor")),
+        Group(TrainDefendersCommand, _SHIP),
     ),
     run="pipeline.run_train_defenders",
 )
 
 
 @dataclass
-class TrainBaselinesCommand:
+class TrainBaselinesCommand(ShipOptions):
     """``train-baselines``: fit the ridge model, calibrate the ensemble and fit the activation detector of each
     victim, on its defenders' data."""
 
     agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: early and late)")
     baselines: BaselineConfig = field(default_factory=BaselineConfig)
-    out: Path | None = option(None, "data directory (default: the package's data/)")
-    overwrite: bool = option(False, "replace shipped baselines")
-    workers: int = option(2, "local worker processes, one victim's data collection each")
-    executor: str = option("local", "local processes, or ray: one task per victim on the cluster Ray finds")
 
 
 TRAIN_BASELINES = Spec(
@@ -86,7 +101,7 @@ TRAIN_BASELINES = Spec(
                 "ceiling_quantile": Arg(type=number_in(0, 1, open_low=True)),
             },
         ),
-        Group(TrainBaselinesCommand, ("out", "overwrite", "workers", "executor")),
+        Group(TrainBaselinesCommand, _SHIP),
     ),
     run="pipeline.run_train_baselines",
 )

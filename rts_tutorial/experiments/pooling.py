@@ -18,37 +18,24 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from rts_tutorial.counts import StepCounts
+
 __all__ = ["Pool", "pooled", "episode_pool", "rate"]
 
 
 @dataclass
-class Pool:
-    """Episodes' counts and scores (picklable, for worker processes).
+class Pool(StepCounts):
+    """Episodes' returns and lengths, with their step counts (:class:`~rts_tutorial.counts.StepCounts`) added
+    up (picklable, for worker processes).
 
     :param returns: the episodes' returns, in order.
     :param lengths: their lengths.
-    :param triggered: attacked steps.
-    :param flagged: steps the distance test flagged.
-    :param flagged_triggered: attacked steps flagged.
-    :param flagged_clean: steps flagged that were not attacked.
     :param steps: every step.
-    :param target_distances: per step, the action's distance to the backdoor's target action.
-    :param d_trig: the distance scores of attacked steps.
-    :param d_clean: the distance scores of the other steps.
-    :param resynced: steps the ``resync`` rule accepted although flagged.
     """
 
     returns: list[float] = field(default_factory=list)
     lengths: list[int] = field(default_factory=list)
-    triggered: int = 0
-    flagged: int = 0
-    flagged_triggered: int = 0
-    flagged_clean: int = 0
     steps: int = 0
-    target_distances: list[float] = field(default_factory=list)
-    d_trig: list[float] = field(default_factory=list)
-    d_clean: list[float] = field(default_factory=list)
-    resynced: int = 0
 
     @property
     def n(self) -> int:
@@ -57,6 +44,7 @@ class Pool:
 
 
 _FIELDS = tuple(f.name for f in fields(Pool))
+_COUNTS = tuple(f.name for f in fields(StepCounts))
 _LISTS = frozenset(name for name in _FIELDS if isinstance(getattr(Pool(), name), list))
 
 
@@ -78,19 +66,8 @@ def episode_pool(result: Any) -> Pool:
 
     :param result: an :class:`~rts_tutorial.episodes.EpisodeResult`.
     """
-    return Pool(
-        returns=[result.ret],
-        lengths=[result.length],
-        triggered=result.triggered,
-        flagged=result.flagged,
-        flagged_triggered=result.flagged_triggered,
-        flagged_clean=result.flagged_clean,
-        steps=result.length,
-        target_distances=list(result.target_distances),
-        d_trig=list(result.distances_triggered),
-        d_clean=list(result.distances_untriggered),
-        resynced=result.resynced,
-    )
+    counts = {name: list(v) if isinstance(v, list) else v for name in _COUNTS for v in [getattr(result, name)]}
+    return Pool(returns=[result.ret], lengths=[result.length], steps=result.length, **counts)
 
 
 def rate(num: int, den: int) -> float | None:

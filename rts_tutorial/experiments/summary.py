@@ -71,7 +71,7 @@ def detection(attacked: Sequence[CellResult], clean_defended: Sequence[CellResul
         "fpr": rate(c.flagged, c.steps),
         "clean_steps": c.steps,
         "false_alarms_per_clean_episode": c.flagged / max(1, sum(r.cell.n for r in clean_defended)),
-        "auroc": auroc(c.d_clean, a.d_trig),
+        "auroc": auroc(c.distances_untriggered, a.distances_triggered),
         "untriggered_flag_rate_under_attack": rate(a.flagged_clean, a.steps - a.triggered),
     }
 
@@ -182,7 +182,7 @@ def beyond(results: Sequence[CellResult], seed: int, clean_mean: float, clean_d:
             "attacked": return_cell(und, seed, clean_mean),
             "dual_objective": return_cell(dual, seed, clean_mean),
             "tpr": rate(d.flagged_triggered, d.triggered),
-            "auroc": auroc(clean_d, d.d_trig),
+            "auroc": auroc(clean_d, d.distances_triggered),
         }
     return out
 
@@ -268,7 +268,7 @@ def summarize(results: Sequence[CellResult], config: dict[str, Any]) -> dict[str
     late_clean = select(
         results, agent="late", attack="none", defender="dual", recipe="modern", operating_point=OperatingPoint.default()
     )
-    late_clean_d = pooled(late_clean).d_clean
+    late_clean_d = pooled(late_clean).distances_untriggered
     summary["beyond"] = beyond(results, seed, summary["agents"]["late"]["clean"]["mean"], late_clean_d)
     summary["operating_point"] = operating_points(config["defender_dir"], config["model_seeds"])
     summary["checks"] = checks(summary)

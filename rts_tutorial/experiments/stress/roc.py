@@ -30,13 +30,13 @@ def stress_roc(points: list[Point], pools: dict[tuple[int, str], Pool], clean_ke
     :param pools: ``(point index, condition name) -> pool``.
     :param clean_key: the key of the clean headline point's ``dual/paper`` pool (the negatives).
     """
-    negatives = pools[clean_key].d_clean
+    negatives = pools[clean_key].distances_untriggered
     out = {}
     for i, p in enumerate(points):
         key = (i, "dual/paper")
-        if p.attack.schedule is None or key not in pools or not pools[key].d_trig:
+        if p.attack.schedule is None or key not in pools or not pools[key].distances_triggered:
             continue
-        pos = pools[key].d_trig
+        pos = pools[key].distances_triggered
         curve = roc_curve(negatives, pos)
         name = point_key(p.section, p.label, p.operating_point.rule)
         out[name] = {"auroc": auroc(negatives, pos), "fpr": curve["fpr"], "tpr": curve["tpr"]}
