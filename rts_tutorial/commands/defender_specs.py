@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rts_tutorial.commands.arguments import Arg
-from rts_tutorial.commands.generate import Group, Spec
+from rts_tutorial.commands.generate import Group, Spec, around
 from rts_tutorial.commands.options import int_at_least, int_list, number_in, subset_of
 from rts_tutorial.config import FITTED_BASELINES, DefenderConfig
 from rts_tutorial.experiment_config import BaselineConfig
@@ -50,26 +50,23 @@ class TrainDefendersCommand(ShipOptions):
     defender: DefenderConfig = field(default_factory=DefenderConfig)
 
 
+_DEFENDER_OPTIONS = Group(
+    DefenderConfig,
+    ("recipes", "model_seeds", "n_transitions", "calibration_transitions", "noise_prob", "data_seed", "epochs"),
+    into="defender",
+    args={
+        "model_seeds": Arg(flag="--seeds", type=int_list(0, distinct=True)),
+        "n_transitions": Arg(flag="--transitions", type=int_at_least(100)),
+        "calibration_transitions": Arg(type=int_at_least(100)),
+        "noise_prob": Arg(type=number_in(0, 1)),
+        "epochs": Arg(type=int_at_least(1)),
+    },
+)
 TRAIN_DEFENDERS = Spec(
     "train-defenders",
     "collect clean data and train single/dual defenders",
     TrainDefendersCommand,
-    (
-        Group(TrainDefendersCommand, ("agents",)),
-        Group(
-            DefenderConfig,
-            ("recipes", "model_seeds", "n_transitions", "calibration_transitions", "noise_prob", "data_seed", "epochs"),
-            into="defender",
-            args={
-                "model_seeds": Arg(flag="--seeds", type=int_list(0, distinct=True)),
-                "n_transitions": Arg(flag="--transitions", type=int_at_least(100)),
-                "calibration_transitions": Arg(type=int_at_least(100)),
-                "noise_prob": Arg(type=number_in(0, 1)),
-                "epochs": Arg(type=int_at_least(1)),
-            },
-        ),
-        Group(TrainDefendersCommand, _SHIP),
-    ),
+    around(TrainDefendersCommand, ("agents",), _DEFENDER_OPTIONS, _SHIP),
     run="pipeline.run_train_defenders",
 )
 
@@ -83,26 +80,23 @@ class TrainBaselinesCommand(ShipOptions):
     baselines: BaselineConfig = field(default_factory=BaselineConfig)
 
 
+_BASELINE_OPTIONS = Group(
+    BaselineConfig,
+    ("members", "recipes", "floor_quantile", "ceiling_quantile", "fit", "activation_shrinkage"),
+    into="baselines",
+    args={
+        "fit": Arg(type=subset_of(FITTED_BASELINES)),
+        "activation_shrinkage": Arg(type=number_in(0, 1, open_low=True)),
+        "members": Arg(type=int_list(0, distinct=True)),
+        "floor_quantile": Arg(type=number_in(0, 1, open_high=True)),
+        "ceiling_quantile": Arg(type=number_in(0, 1, open_low=True)),
+    },
+)
 TRAIN_BASELINES = Spec(
     "train-baselines",
     "fit the linear (ridge), ensemble and activation baseline defenders on each victim's clean data",
     TrainBaselinesCommand,
-    (
-        Group(TrainBaselinesCommand, ("agents",)),
-        Group(
-            BaselineConfig,
-            ("members", "recipes", "floor_quantile", "ceiling_quantile", "fit", "activation_shrinkage"),
-            into="baselines",
-            args={
-                "fit": Arg(type=subset_of(FITTED_BASELINES)),
-                "activation_shrinkage": Arg(type=number_in(0, 1, open_low=True)),
-                "members": Arg(type=int_list(0, distinct=True)),
-                "floor_quantile": Arg(type=number_in(0, 1, open_high=True)),
-                "ceiling_quantile": Arg(type=number_in(0, 1, open_low=True)),
-            },
-        ),
-        Group(TrainBaselinesCommand, _SHIP),
-    ),
+    around(TrainBaselinesCommand, ("agents",), _BASELINE_OPTIONS, _SHIP),
     run="pipeline.run_train_baselines",
 )
 

@@ -21,7 +21,7 @@ from typing import Any
 from rts_tutorial.commands.arguments import SHARED_ARGS, Arg
 from rts_tutorial.commands.options import TYPES, int_list
 
-__all__ = ["Group", "Spec", "add_command", "config_of", "flags_of", "command_line"]
+__all__ = ["Group", "Spec", "around", "add_command", "config_of", "flags_of", "command_line"]
 
 
 @dataclass(frozen=True)
@@ -88,6 +88,17 @@ class Spec:
         """The function that runs the command (:attr:`run`: ``module.function`` in :mod:`rts_tutorial.commands`)."""
         module, _, name = self.run.rpartition(".")
         return getattr(importlib.import_module(f"rts_tutorial.commands.{module}"), name)
+
+
+def around(command: type, head: tuple[str, ...], config: Group, tail: tuple[str, ...]) -> tuple[Group, ...]:
+    """The groups of a command whose own options stand around one config's: ``head``, ``config``, ``tail``.
+
+    :param command: the command's config dataclass.
+    :param head: its fields listed first (e.g. where the output goes).
+    :param config: the stage config's group.
+    :param tail: its fields listed last (its flags).
+    """
+    return (Group(command, head), config, Group(command, tail))
 
 
 def _default(f: dataclasses.Field[Any]) -> Any:

@@ -11,7 +11,7 @@ from pathlib import Path
 from rts_tutorial import paper
 from rts_tutorial.attack.schedule import AttackSchedule
 from rts_tutorial.commands.arguments import EPISODES_2, Arg, agents_arg, lazy
-from rts_tutorial.commands.generate import Group, Spec
+from rts_tutorial.commands.generate import Group, Spec, around
 from rts_tutorial.commands.options import int_at_least, int_list, number_in, operating_point_arg, subset_of
 from rts_tutorial.config import RECIPES, RECOVERY_RULES
 from rts_tutorial.experiment_config import (
@@ -130,24 +130,21 @@ class ReproduceCommand:
     ship: bool = option(False, "copy summary.json and report.md into data/results/ (full runs only)")
 
 
+_REPRODUCE_OPTIONS = Group(
+    ReproduceConfig,
+    ("seed", "episodes", "pool_episodes", "workers", "executor"),
+    into="reproduce",
+    args={
+        "seed": Arg(type=_SEED),
+        "episodes": Arg(type=int_at_least(1, 100_000)),
+        "pool_episodes": Arg(type=int_at_least(1, 100_000)),
+    },
+)
 REPRODUCE = Spec(
     "reproduce",
     "the paper's experiments with honest statistics",
     ReproduceCommand,
-    (
-        Group(ReproduceCommand, ("out",)),
-        Group(
-            ReproduceConfig,
-            ("seed", "episodes", "pool_episodes", "workers", "executor"),
-            into="reproduce",
-            args={
-                "seed": Arg(type=_SEED),
-                "episodes": Arg(type=int_at_least(1, 100_000)),
-                "pool_episodes": Arg(type=int_at_least(1, 100_000)),
-            },
-        ),
-        Group(ReproduceCommand, ("quick", "retrain", "overwrite", "strict", "ship")),
-    ),
+    around(ReproduceCommand, ("out",), _REPRODUCE_OPTIONS, ("quick", "retrain", "overwrite", "strict", "ship")),
     run="studies.run_reproduce",
 )
 
@@ -164,26 +161,23 @@ class AblateCommand:
     ship: bool = option(False, "also copy the results into data/ablation/ and data/factorial/ (hash-listed)")
 
 
+_ABLATE_OPTIONS = Group(
+    AblateConfig,
+    into="ablate",
+    args={
+        "episodes": EPISODES_2,
+        "seed": Arg(type=int_at_least(0)),
+        "studies": Arg(type=subset_of(ABLATE_STUDIES)),
+        "factorial_victims": Arg(type=agents_arg),
+        "factorial_seeds": Arg(type=int_list(0, distinct=True)),
+        "factorial_episodes": Arg(type=int_at_least(1)),
+    },
+)
 ABLATE = Spec(
     "ablate",
     "threshold and lambda sweeps (about 15 minutes on 2 cores), the recipe factorial (about 25)",
     AblateCommand,
-    (
-        Group(AblateCommand, ("out",)),
-        Group(
-            AblateConfig,
-            into="ablate",
-            args={
-                "episodes": EPISODES_2,
-                "seed": Arg(type=int_at_least(0)),
-                "studies": Arg(type=subset_of(ABLATE_STUDIES)),
-                "factorial_victims": Arg(type=agents_arg),
-                "factorial_seeds": Arg(type=int_list(0, distinct=True)),
-                "factorial_episodes": Arg(type=int_at_least(1)),
-            },
-        ),
-        Group(AblateCommand, ("quick", "ship")),
-    ),
+    around(AblateCommand, ("out",), _ABLATE_OPTIONS, ("quick", "ship")),
     run="studies.run_ablate",
 )
 
@@ -198,20 +192,17 @@ class StressCommand:
     ship: bool = option(False, "also copy the results into data/stress/ (another agent: data/stress/AGENT/)")
 
 
+_STRESS_OPTIONS = Group(
+    StressConfig,
+    ("seed", "agent", "with_baselines", "episodes", "headline_episodes", "workers", "executor"),
+    into="stress",
+    args={"seed": Arg(type=_SEED), "episodes": EPISODES_2, "headline_episodes": EPISODES_2},
+)
 STRESS = Spec(
     "stress",
     "Breaking RTS: the lock-out, bursts, the stealth frontier, adaptive attackers (4 to 10 minutes on 2 cores)",
     StressCommand,
-    (
-        Group(StressCommand, ("out",)),
-        Group(
-            StressConfig,
-            ("seed", "agent", "with_baselines", "episodes", "headline_episodes", "workers", "executor"),
-            into="stress",
-            args={"seed": Arg(type=_SEED), "episodes": EPISODES_2, "headline_episodes": EPISODES_2},
-        ),
-        Group(StressCommand, ("overwrite", "ship")),
-    ),
+    around(StressCommand, ("out",), _STRESS_OPTIONS, ("overwrite", "ship")),
     run="studies.run_stress",
 )
 
