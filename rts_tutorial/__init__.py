@@ -8,9 +8,10 @@ The package follows the pipeline the course teaches, one subpackage per side::
     buffer, test-time      shipped victims    RTS wrapper, shipped           reproduce        figures
     wrapper                                   defenders
 
-Core modules (``paper``, ``config``, ``experiment_config``, ``fields``, ``seeds``, ``environment``, ``policy``,
-``stats``, ``cluster_bootstrap``, ``executors``, ``artifacts``, ``integrity`` and ``errors``) import none of the
-sides; ``episodes`` and ``lockstep`` use the attack side and the RTS decision:
+Core modules (``paper``, ``config``, ``experiment_config``, ``fields``, ``seeds``, ``environment``,
+``simulation``, ``policy``, ``counts``, ``stats``, ``cluster_bootstrap``, ``executors``, ``artifacts``,
+``integrity`` and ``errors``) import none of the sides; ``episodes`` and ``lockstep`` use the attack side and
+the RTS decision:
 
 - :mod:`rts_tutorial.paper`        the paper's values and numbers (threshold 110, trigger, period 20 ...)
 - :mod:`rts_tutorial.config`       every configurable default: one dataclass per stage, the CLI reads them
@@ -18,7 +19,9 @@ sides; ``episodes`` and ``lockstep`` use the attack side and the RTS decision:
   carry their help text)
 - :mod:`rts_tutorial.seeds`        episode seeds by purpose (report, curve, select, data, calibration)
 - :mod:`rts_tutorial.environment`  the MDP (``Hopper-v5`` by default)
+- :mod:`rts_tutorial.simulation`   one simulator step as the lockstep runner takes it (Gymnasium's, leaner)
 - :mod:`rts_tutorial.policy`       the victim's actor as a plain torch module
+- :mod:`rts_tutorial.counts`       what every episode counts per step (one accounting for both runners)
 - :mod:`rts_tutorial.episodes`     the wrapper stack (env -> attacker -> defender -> agent) and rollouts
 - :mod:`rts_tutorial.lockstep`     many episodes at once: one batched actor and model call per step
 - :mod:`rts_tutorial.stats`        means, bootstrap CIs, AUROC, three-valued verdicts

@@ -1,20 +1,16 @@
-"""What every defended episode counts, step by step: :class:`StepCounts`, one accounting for every runner.
+"""What every defended episode counts: :class:`StepCounts`, the counters an episode and a pool share.
 
-An episode's result (:class:`~rts_tutorial.episodes.EpisodeResult`) and a pool of episodes
-(:class:`~rts_tutorial.experiments.pooling.Pool`) both hold these counters; :meth:`StepCounts.count_step`
-is the one place a step is counted (the one-episode runner and the lockstep runner both call it).
+An episode's result (:class:`~rts_tutorial.episodes.EpisodeResult`, whose ``count_step`` is the one place a
+step is counted, by both runners) and a pool of episodes (:class:`~rts_tutorial.experiments.pooling.Pool`,
+their sums) hold the same counters under the same names.
 
->>> c = StepCounts()
->>> c.count_step(True, True, False, np.zeros(3), np.ones(3), 4.0)
->>> c.triggered, c.flagged_triggered, c.distances_triggered
-(1, 1, [4.0])
+>>> StepCounts(triggered=2, flagged_triggered=1).flagged_triggered
+1
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-
-import numpy as np
 
 __all__ = ["StepCounts"]
 
@@ -41,31 +37,3 @@ class StepCounts:
     target_distances: list[float] = field(default_factory=list)
     distances_triggered: list[float] = field(default_factory=list)
     distances_untriggered: list[float] = field(default_factory=list)
-
-    def count_step(
-        self,
-        triggered: bool,
-        flagged: bool,
-        resynced: bool,
-        action: np.ndarray,
-        target: np.ndarray | None,
-        distance: float | None,
-    ) -> None:
-        """Add one step to the counters.
-
-        :param triggered: the attacker edited this step's observation.
-        :param flagged: the defender replaced it.
-        :param resynced: the ``resync`` rule accepted it although the distance test flagged it.
-        :param action: the action the agent took on it.
-        :param target: the backdoor's target action (``None``: no target distance is kept).
-        :param distance: the defender's squared distance to its prediction (``None``: no prediction yet).
-        """
-        self.triggered += triggered
-        self.flagged += flagged
-        self.resynced += resynced
-        self.flagged_triggered += flagged and triggered
-        self.flagged_clean += flagged and not triggered
-        if triggered and target is not None:
-            self.target_distances.append(float(np.linalg.norm(action - target)))
-        if distance is not None:
-            (self.distances_triggered if triggered else self.distances_untriggered).append(float(distance))

@@ -65,6 +65,34 @@ class EpisodeResult(StepCounts):
     length: int
     trace: dict[str, list] | None = None
 
+    def count_step(
+        self,
+        triggered: bool,
+        flagged: bool,
+        resynced: bool,
+        action: np.ndarray,
+        target: np.ndarray | None,
+        distance: float | None,
+    ) -> None:
+        """Add one step to the counters: the one accounting of both runners (this module's and the lockstep one).
+
+        :param triggered: the attacker edited this step's observation.
+        :param flagged: the defender replaced it.
+        :param resynced: the ``resync`` rule accepted it although the distance test flagged it.
+        :param action: the action the agent took on it.
+        :param target: the backdoor's target action (``None``: no target distance is kept).
+        :param distance: the defender's squared distance to its prediction (``None``: no prediction yet).
+        """
+        self.triggered += triggered
+        self.flagged += flagged
+        self.resynced += resynced
+        self.flagged_triggered += flagged and triggered
+        self.flagged_clean += flagged and not triggered
+        if triggered and target is not None:
+            self.target_distances.append(float(np.linalg.norm(action - target)))
+        if distance is not None:
+            (self.distances_triggered if triggered else self.distances_untriggered).append(float(distance))
+
 
 def run_episode(
     policy: Policy,

@@ -28,12 +28,14 @@ def _numpy_linear(layer: nn.Linear) -> tuple[np.ndarray, np.ndarray]:
     """``layer``'s weight (transposed) and bias as numpy views of its tensors, made once per tensor.
 
     The views share the tensors' memory, so training in place shows through; a replaced tensor (a new
-    object or new storage, e.g. ``load_state_dict(assign=True)`` or a deep copy) makes new views.
+    object, new storage or a new layout, e.g. ``load_state_dict(assign=True)``, ``.data = ...``, a deep copy,
+    an in-place transpose) makes new views.
     """
     w, b = layer.weight, layer.bias
+    layout = (w.data_ptr(), w.shape, w.stride(), w.dtype, b.data_ptr(), b.shape, b.stride(), b.dtype)
     hit = _NUMPY_VIEWS.get(layer)
-    if hit is None or hit[0] is not w or hit[1] is not b or hit[2] != (w.data_ptr(), b.data_ptr()):
-        hit = (w, b, (w.data_ptr(), b.data_ptr()), w.detach().numpy().T, b.detach().numpy())
+    if hit is None or hit[0] is not w or hit[1] is not b or hit[2] != layout:
+        hit = (w, b, layout, w.detach().numpy().T, b.detach().numpy())
         _NUMPY_VIEWS[layer] = hit
     return hit[3], hit[4]
 

@@ -49,7 +49,9 @@ def stepper(env: gym.Env) -> Step:
 
 class HopperStep:
     """``HopperEnv.step`` (Gymnasium 1.x, Hopper-v5) without its info dict: the same arithmetic in the same
-    order, with the environment's constants read once.
+    order, with the environment's constants (frame skip, reward weights, healthy ranges) read when it is
+    built: build a new one after changing them (the lockstep runner builds one per batch). A new ``MjData``
+    is noticed and read again.
 
     :param env: Gymnasium's Hopper (the bare environment, ``env.unwrapped``).
     """

@@ -68,6 +68,14 @@ def test_numpy_forward_follows_the_weights_however_they_change():
     assert agrees()
     pol.mu[0].weight.data = torch.ones_like(pol.mu[0].weight)  # new storage, same Parameter
     assert agrees()
+    square = Policy(3, 3, (3,), -np.ones(3), np.ones(3))  # a square layer, so that a transpose still runs
+    with torch.no_grad():
+        square.mu[0].weight.copy_(torch.arange(9.0).reshape(3, 3))
+    y = np.ones((16, 3), dtype=np.float32)
+    square.act(y)
+    square.mu[0].weight.data = square.mu[0].weight.data.t()  # same storage, another layout
+    with torch.no_grad():
+        assert np.allclose(square.act(y), square(torch.as_tensor(y)).numpy(), atol=1e-6)
     twin = copy.deepcopy(pol)
     with torch.no_grad():
         twin.mu[0].weight.zero_()

@@ -114,3 +114,19 @@ def test_an_existing_summary_is_never_overwritten(runs, capsys):
     before = (d2 / "summary.json").read_bytes()
     assert main(["reproduce", "--quick", "--out", str(d2)]) == 2
     assert "--out" in capsys.readouterr().err and (d2 / "summary.json").read_bytes() == before
+
+
+def test_quick_retraining_trains_what_its_baselines_need(monkeypatch, tmp_path):
+    """--quick --seed N: the grids run one model seed, but every victim the ensemble baseline is fitted on has
+    its two members trained (an ensemble needs two); nothing is trained here (the training is stubbed)."""
+    import importlib
+
+    rep = importlib.import_module("rts_tutorial.experiments.reproduce")
+    calls = []
+    monkeypatch.setattr(rep, "train_defenders", lambda agents, cfg, **kw: calls.append(("d", agents, cfg.model_seeds)))
+    monkeypatch.setattr(rep, "train_baselines", lambda agents, b, cfg, **kw: calls.append(("b", agents, b.members)))
+    _, seeds = rep._retrain(tmp_path, ReproduceConfig(seed=3), quick=True, overwrite=False)
+    assert seeds == (30,)  # the paper grid's seeds: the first of seed 3's
+    trained = {a: set(s) for kind, agents, s in calls if kind == "d" for a in agents}
+    ((_, fitted, members),) = [c for c in calls if c[0] == "b"]
+    assert len(members) == 2 and all(set(members) <= trained[a] for a in fitted)

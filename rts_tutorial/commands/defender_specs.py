@@ -33,7 +33,8 @@ class ShipOptions:
     out: Path | None = option(None, "data directory (default: the package's data/)")
     overwrite: bool = option(False, "replace what this command shipped there before")
     workers: int = option(
-        2, "local worker processes, one job (a defender, a victim's data) each; the files do not depend on it"
+        2,
+        "local worker processes, one job each (a victim's data collection, a defender); the files do not depend on it",
     )
     executor: str = option("local", "local processes, or ray: one task per job on the cluster Ray finds")
 

@@ -75,21 +75,26 @@ def check_out_dir(out: Path, overwrite: bool, name: str = "out") -> Path:
     return out
 
 
-def _seeds(cfg: ReproduceConfig, base: tuple[int, ...], quick: bool) -> tuple[int, ...]:
-    """This run's dynamics-model seeds of ``base`` (:meth:`ReproduceConfig.model_seeds`); ``quick``: the first."""
+#: ``--quick``: the model seeds its grids run (the first), and those it trains when it retrains (an ensemble
+#: baseline needs two members).
+QUICK_SEEDS, QUICK_TRAINED_SEEDS = 1, 2
+
+
+def _seeds(cfg: ReproduceConfig, base: tuple[int, ...], quick: bool, keep: int = QUICK_SEEDS) -> tuple[int, ...]:
+    """This run's model seeds of ``base`` (:meth:`ReproduceConfig.model_seeds`); ``quick``: the first ``keep``."""
     seeds = cfg.model_seeds(base)
-    return seeds[:1] if quick else seeds
+    return seeds[:keep] if quick else seeds
 
 
 def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> tuple[str, tuple[int, ...]]:
     """Train this run's defenders into ``out`` (every random choice follows ``cfg.seed``): ``early`` and
     ``late`` on every model seed, the pool's other poisoned victims (and the other backdoors') on the pool's
-    (fewer) seeds."""
+    (fewer) seeds; ``quick``: two seeds each (the ensemble's members). Returns the directory and the paper
+    grid's model seeds."""
     base = DefenderConfig()
-    model_seeds = _seeds(cfg, base.model_seeds, quick)
     dcfg = replace(
         base,
-        model_seeds=model_seeds,
+        model_seeds=_seeds(cfg, base.model_seeds, quick, QUICK_TRAINED_SEEDS),
         data_seed=cfg.seed,
         epochs=5 if quick else base.epochs,
         n_transitions=10_000 if quick else base.n_transitions,
@@ -100,10 +105,11 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
     victims = pool_victims()[0][: 2 if quick else None]  # --quick: the two victims its study runs
     victims += [a for agents in backdoor_victims().values() for a in agents[: 1 if quick else None]]
     others = [a for a in victims if a not in POISONED_AGENTS]
+    members = _seeds(cfg, POOL.model_seeds, quick, QUICK_TRAINED_SEEDS)
     if others:
-        train_defenders(tuple(others), replace(dcfg, model_seeds=_seeds(cfg, POOL.model_seeds, quick)), **fan)
-    train_baselines(tuple(victims), BaselineConfig(members=_seeds(cfg, POOL.model_seeds, quick)), dcfg, **fan)
-    return str(out), model_seeds
+        train_defenders(tuple(others), replace(dcfg, model_seeds=members), **fan)
+    train_baselines(tuple(victims), BaselineConfig(members=members), dcfg, **fan)
+    return str(out), _seeds(cfg, base.model_seeds, quick)
 
 
 def _pool_cells(
@@ -213,7 +219,7 @@ def reproduce(
     out = check_out_dir(out, overwrite)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
-    episodes = min(cfg.episodes, cfg.quick_episodes) if quick else cfg.episodes
+    episodes = max(2, min(cfg.episodes, cfg.quick_episodes)) if quick else cfg.episodes  # a paired CI needs 2
     defender_dir, model_seeds = None, _seeds(cfg, DefenderConfig().model_seeds, quick)
     if retrain or cfg.seed != 0:
         defender_dir, model_seeds = _retrain(out, cfg, quick, overwrite)
