@@ -169,3 +169,22 @@ def test_the_shipped_rows_are_paired_and_complete(shipped):
         r["n"] == (cfg.headline_episodes if r["section"].startswith("headline") else cfg.episodes)
         for r in shipped["rows"]
     )
+
+
+def test_the_recorded_command_runs_the_same_grid():
+    """A stress run's ``config.command`` parses back to its config (a run with 2 episodes once recorded only
+    ``--out`` and ``--seed``); the fan-out options, which change no result, are left out."""
+    import importlib
+    import shlex
+    from dataclasses import replace
+    from pathlib import Path
+
+    from rts_tutorial.cli import COMMANDS, build_parser
+    from rts_tutorial.commands.generate import config_of
+    from rts_tutorial.experiment_config import StressConfig
+
+    run = importlib.import_module("rts_tutorial.experiments.stress.run")
+    cfg = StressConfig(episodes=2, headline_episodes=4, agent="in_range_s1", with_baselines=True, seed=3, workers=1)
+    words = shlex.split(run._command(cfg, Path("some dir")))[3:]  # after "python -m rts_tutorial"
+    back = config_of(COMMANDS["stress"].spec, build_parser().parse_args(words))
+    assert back.out == Path("some dir") and back.stress == replace(cfg, workers=StressConfig().workers)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
+import shlex
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import MISSING, dataclass, field
 from typing import Any
@@ -198,7 +199,7 @@ def command_line(spec: Spec, config: Any, skip: Sequence[str] = ()) -> str:
             if isinstance(value, bool):
                 words += [group.flag(f.name)] if value != _default(f) else []
             elif group.arg(f.name).nargs in ("+", "*"):
-                words += [group.flag(f.name), *map(str, value)]
+                words += [group.flag(f.name), *(shlex.quote(str(v)) for v in value)]
             elif value is not None:
-                words += [group.flag(f.name), _shown(value)]
+                words += [group.flag(f.name), shlex.quote(_shown(value))]  # a path with a space stays one word
     return " ".join(words)

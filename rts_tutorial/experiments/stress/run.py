@@ -91,11 +91,12 @@ def _paired(points: list[Point], pools: dict[tuple[int, str], Pool], clean_mean:
 
 
 def _command(cfg: StressConfig, out: Path) -> str:
-    """The command line of this run (the options a shipped run may differ in)."""
-    victim = "" if cfg.agent == StressConfig().agent else f" --agent {cfg.agent}"
-    return f"python -m rts_tutorial stress --out {out} --seed {cfg.seed}{victim}" + (
-        " --with-baselines" if cfg.with_baselines else ""
-    )
+    """The command line that runs this grid again (every option of ``stress`` that changes its results:
+    a run with other episode counts said only ``--out`` and ``--seed`` before)."""
+    from rts_tutorial.commands.generate import command_line
+    from rts_tutorial.commands.study_specs import STRESS, StressCommand
+
+    return command_line(STRESS, StressCommand(out=out, stress=cfg), skip=("workers", "executor", "overwrite", "ship"))
 
 
 def _config(cfg: StressConfig, out: Path) -> dict[str, Any]:
