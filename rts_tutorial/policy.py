@@ -20,7 +20,7 @@ from rts_tutorial.errors import bad_value
 __all__ = ["Policy", "numpy_forward", "policy_from_sb3"]
 
 
-#: Per ``Linear`` layer: its weight and bias tensors, their storage addresses, and numpy views of them.
+#: Per ``Linear`` layer: its weight and bias tensors, their layout (address, shape, strides, dtype), numpy views.
 _NUMPY_VIEWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 

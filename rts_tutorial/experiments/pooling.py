@@ -14,6 +14,7 @@ computed from a pool (means, bootstrap CIs) depends on the grid's order only.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Iterable
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -66,7 +67,7 @@ def episode_pool(result: Any) -> Pool:
 
     :param result: an :class:`~rts_tutorial.episodes.EpisodeResult`.
     """
-    counts = {name: list(v) if isinstance(v, list) else v for name in _COUNTS for v in [getattr(result, name)]}
+    counts = {name: copy.copy(getattr(result, name)) for name in _COUNTS}  # lists copied, counts as they are
     return Pool(returns=[result.ret], lengths=[result.length], steps=result.length, **counts)
 
 

@@ -100,15 +100,15 @@ def _retrain(out: Path, cfg: ReproduceConfig, quick: bool, overwrite: bool) -> t
         n_transitions=10_000 if quick else base.n_transitions,
         calibration_transitions=20_000 if quick else base.calibration_transitions,
     )
-    fan = {"out_dir": out, "overwrite": overwrite, "fan": FanOut(cfg.workers, cfg.executor, progress=False)}
-    train_defenders(POISONED_AGENTS, dcfg, **fan)
+    ship = {"out_dir": out, "overwrite": overwrite, "fan": FanOut(cfg.workers, cfg.executor, progress=False)}
+    train_defenders(POISONED_AGENTS, dcfg, **ship)
     victims = pool_victims()[0][: 2 if quick else None]  # --quick: the two victims its study runs
     victims += [a for agents in backdoor_victims().values() for a in agents[: 1 if quick else None]]
     others = [a for a in victims if a not in POISONED_AGENTS]
     members = _seeds(cfg, POOL.model_seeds, quick, QUICK_TRAINED_SEEDS)
     if others:
-        train_defenders(tuple(others), replace(dcfg, model_seeds=members), **fan)
-    train_baselines(tuple(victims), BaselineConfig(members=members), dcfg, **fan)
+        train_defenders(tuple(others), replace(dcfg, model_seeds=members), **ship)
+    train_baselines(tuple(victims), BaselineConfig(members=members), dcfg, **ship)
     return str(out), _seeds(cfg, base.model_seeds, quick)
 
 
