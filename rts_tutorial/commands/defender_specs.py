@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rts_tutorial.commands.arguments import Arg
-from rts_tutorial.commands.generate import Group, Spec, around
+from rts_tutorial.commands.generate import Group, Spec
 from rts_tutorial.commands.options import int_at_least, int_list, number_in, subset_of
 from rts_tutorial.config import FITTED_BASELINES, DefenderConfig
 from rts_tutorial.experiment_config import BaselineConfig
@@ -39,13 +39,9 @@ class ShipOptions:
     executor: str = option("local", "local processes, or ray: one task per job on the cluster Ray finds")
 
 
-#: The options of :class:`ShipOptions`, in the order ``--help`` lists them.
-_SHIP = ("out", "overwrite", "workers", "executor")
-
-
 @dataclass
 class TrainDefendersCommand(ShipOptions):
-    """``train-defenders``: collect clean data per agent, train and ship single / dual defenders."""
+    """``train-defenders``: collect clean data and train single/dual defenders."""
 
     agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: every poisoned one)")
     defender: DefenderConfig = field(default_factory=DefenderConfig)
@@ -63,19 +59,18 @@ _DEFENDER_OPTIONS = Group(
         "epochs": Arg(type=int_at_least(1)),
     },
 )
-TRAIN_DEFENDERS = Spec(
-    "train-defenders",
-    "collect clean data and train single/dual defenders",
-    TrainDefendersCommand,
-    around(TrainDefendersCommand, ("agents",), _DEFENDER_OPTIONS, _SHIP),
-    run="pipeline.run_train_defenders",
+TRAIN_DEFENDERS = Spec.around(
+    "train-defenders", TrainDefendersCommand, _DEFENDER_OPTIONS, run="pipeline.run_train_defenders", head=("agents",)
 )
 
 
 @dataclass
 class TrainBaselinesCommand(ShipOptions):
-    """``train-baselines``: fit the ridge model, calibrate the ensemble and fit the activation detector of each
-    victim, on its defenders' data."""
+    """``train-baselines``: fit the linear (ridge), ensemble and activation baseline defenders on each victim's
+    clean data.
+
+    The ensemble is calibrated, not fitted: its members are the victim's shipped defenders.
+    """
 
     agents: tuple[str, ...] | None = option(None, "the victims, comma-separated (default: early and late)")
     baselines: BaselineConfig = field(default_factory=BaselineConfig)
@@ -93,12 +88,8 @@ _BASELINE_OPTIONS = Group(
         "ceiling_quantile": Arg(type=number_in(0, 1, open_low=True)),
     },
 )
-TRAIN_BASELINES = Spec(
-    "train-baselines",
-    "fit the linear (ridge), ensemble and activation baseline defenders on each victim's clean data",
-    TrainBaselinesCommand,
-    around(TrainBaselinesCommand, ("agents",), _BASELINE_OPTIONS, _SHIP),
-    run="pipeline.run_train_baselines",
+TRAIN_BASELINES = Spec.around(
+    "train-baselines", TrainBaselinesCommand, _BASELINE_OPTIONS, run="pipeline.run_train_baselines", head=("agents",)
 )
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
+import re
 import shlex
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import MISSING, dataclass, field
@@ -22,7 +23,7 @@ from typing import Any
 from rts_tutorial.commands.arguments import SHARED_ARGS, Arg
 from rts_tutorial.commands.options import TYPES, int_list
 
-__all__ = ["Group", "Spec", "around", "add_command", "config_of", "flags_of", "command_line"]
+__all__ = ["Group", "Spec", "around", "described", "add_command", "config_of", "flags_of", "command_line"]
 
 
 @dataclass(frozen=True)
@@ -90,16 +91,47 @@ class Spec:
         module, _, name = self.run.rpartition(".")
         return getattr(importlib.import_module(f"rts_tutorial.commands.{module}"), name)
 
+    @classmethod
+    def around(cls, name: str, command: type, config: Group, *, run: str, head: tuple[str, ...] = ("out",)) -> Spec:
+        """A command whose options stand around one config's (:func:`around`), described by its docstring
+        (:func:`described`).
 
-def around(command: type, head: tuple[str, ...], config: Group, tail: tuple[str, ...]) -> tuple[Group, ...]:
-    """The groups of a command whose own options stand around one config's: ``head``, ``config``, ``tail``.
+        :param name: the sub-command.
+        :param command: the command's config dataclass.
+        :param config: the stage config's group.
+        :param run: what runs it (:attr:`run`).
+        :param head: the command's fields listed first.
+        """
+        return cls(name, described(command), command, around(command, config, head), run=run)
+
+
+def around(command: type, config: Group, head: tuple[str, ...] = ("out",)) -> tuple[Group, ...]:
+    """The groups of a command whose own options stand around one config's: ``head``, ``config``, then the
+    command's other fields in the order it declares them (its flags).
 
     :param command: the command's config dataclass.
-    :param head: its fields listed first (e.g. where the output goes).
-    :param config: the stage config's group.
-    :param tail: its fields listed last (its flags).
+    :param config: the stage config's group (its :attr:`Group.into` names the command's field it fills).
+    :param head: the command's fields listed first (where the output goes).
     """
+    tail = tuple(f.name for f in dataclasses.fields(command) if f.name not in (*head, config.into))
     return (Group(command, head), config, Group(command, tail))
+
+
+def described(command: type) -> str:
+    """A command's one-line help: the first paragraph of its config's docstring, less the leading name.
+
+    :param command: a config dataclass whose docstring starts with its name in double back-quotes and a colon.
+
+    >>> class C:
+    ...     '''``c``: does a thing,
+    ...     in two lines.
+    ...
+    ...     More.'''
+    >>> described(C)
+    'does a thing, in two lines'
+    """
+    first = " ".join((command.__doc__ or "").split("\n\n")[0].split())
+    return re.sub(r"^``[^`]+``: ", "", first).rstrip(".")
 
 
 def _default(f: dataclasses.Field[Any]) -> Any:

@@ -11,7 +11,7 @@ from pathlib import Path
 from rts_tutorial import paper
 from rts_tutorial.attack.schedule import AttackSchedule
 from rts_tutorial.commands.arguments import EPISODES_2, Arg, agents_arg, lazy
-from rts_tutorial.commands.generate import Group, Spec, around
+from rts_tutorial.commands.generate import Group, Spec
 from rts_tutorial.commands.options import int_at_least, int_list, number_in, operating_point_arg, subset_of
 from rts_tutorial.config import RECIPES, RECOVERY_RULES
 from rts_tutorial.experiment_config import (
@@ -112,7 +112,7 @@ EVALUATE = Spec(
 
 @dataclass
 class ReproduceCommand:
-    """``reproduce``: the paper's experiments; prints the checked claims."""
+    """``reproduce``: the paper's experiments with honest statistics; prints the checked claims."""
 
     out: Path = option(Path("reproduce_out"), "output directory (summary.json, report.md, figures)")
     reproduce: ReproduceConfig = field(default_factory=ReproduceConfig)
@@ -140,18 +140,12 @@ _REPRODUCE_OPTIONS = Group(
         "pool_episodes": Arg(type=int_at_least(1, 100_000)),
     },
 )
-REPRODUCE = Spec(
-    "reproduce",
-    "the paper's experiments with honest statistics",
-    ReproduceCommand,
-    around(ReproduceCommand, ("out",), _REPRODUCE_OPTIONS, ("quick", "retrain", "overwrite", "strict", "ship")),
-    run="studies.run_reproduce",
-)
+REPRODUCE = Spec.around("reproduce", ReproduceCommand, _REPRODUCE_OPTIONS, run="studies.run_reproduce")
 
 
 @dataclass
 class AblateCommand:
-    """``ablate``: the threshold and lambda sweeps, and the recipe factorial."""
+    """``ablate``: threshold and lambda sweeps (about 15 minutes on 2 cores), the recipe factorial (about 25)."""
 
     out: Path = option(Path("ablate_out"), "output directory (ablation.json, ablation_thresholds.csv, factorial.json)")
     ablate: AblateConfig = field(default_factory=AblateConfig)
@@ -173,18 +167,16 @@ _ABLATE_OPTIONS = Group(
         "factorial_episodes": Arg(type=int_at_least(1)),
     },
 )
-ABLATE = Spec(
-    "ablate",
-    "threshold and lambda sweeps (about 15 minutes on 2 cores), the recipe factorial (about 25)",
-    AblateCommand,
-    around(AblateCommand, ("out",), _ABLATE_OPTIONS, ("quick", "ship")),
-    run="studies.run_ablate",
-)
+ABLATE = Spec.around("ablate", AblateCommand, _ABLATE_OPTIONS, run="studies.run_ablate")
 
 
 @dataclass
 class StressCommand:
-    """``stress``: attacks beyond the paper and the resync recovery rule (notebook 06)."""
+    """``stress``: Breaking RTS: the lock-out, bursts, the stealth frontier, adaptive attackers (4 to 10 minutes on 2
+    cores).
+
+    Attacks beyond the paper and the resync recovery rule (notebook 06).
+    """
 
     out: Path = option(Path("stress_out"), "output directory (stress.json, stress.md, figures)")
     stress: StressConfig = field(default_factory=StressConfig)
@@ -198,13 +190,7 @@ _STRESS_OPTIONS = Group(
     into="stress",
     args={"seed": Arg(type=_SEED), "episodes": EPISODES_2, "headline_episodes": EPISODES_2},
 )
-STRESS = Spec(
-    "stress",
-    "Breaking RTS: the lock-out, bursts, the stealth frontier, adaptive attackers (4 to 10 minutes on 2 cores)",
-    StressCommand,
-    around(StressCommand, ("out",), _STRESS_OPTIONS, ("overwrite", "ship")),
-    run="studies.run_stress",
-)
+STRESS = Spec.around("stress", StressCommand, _STRESS_OPTIONS, run="studies.run_stress")
 
 
 @dataclass
