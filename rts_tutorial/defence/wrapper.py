@@ -6,6 +6,7 @@ runner makes for many episodes at once (:mod:`rts_tutorial.defence.rts` explains
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Any
 
 import gymnasium as gym
@@ -68,27 +69,19 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
         recovery: Recovery | None = None,
         screen_class: type[Screen] | None = None,
     ) -> None:
-        RecordConstructorArgs.__init__(
-            self,
-            model=model,
-            threshold=threshold,
-            box=box,
-            initial_state=initial_state,
-            recovery=recovery,
-            screen_class=screen_class,
-        )
         gym.Wrapper.__init__(self, env)
         if not isinstance(threshold, (int, float, np.integer, np.floating)) or not threshold > 0:
             raise bad_value("threshold", threshold, "a squared-L2 distance > 0 (inf: no distance test)")
         if recovery is not None and not isinstance(recovery, Recovery):
             raise bad_value("recovery", recovery, "a Recovery (rule 'paper' or 'resync')")
-        self.model, self.threshold, self.box = model, float(threshold), box
         self.obs_dim = int(model.obs_dim)
-        self.initial_state = (
-            np.zeros(self.obs_dim) if initial_state is None else np.asarray(initial_state, dtype=np.float64)
-        )
-        self.recovery = recovery or Recovery()
-        self.screen = Defence(model, self.threshold, box, self.initial_state, self.recovery, screen_class).screen()
+        start = np.zeros(self.obs_dim) if initial_state is None else np.asarray(initial_state, dtype=np.float64)
+        self.defence = Defence(model, float(threshold), box, start, recovery or Recovery(), screen_class)
+        self.model, self.threshold, self.box = model, self.defence.threshold, box
+        self.initial_state, self.recovery = start, self.defence.recovery
+        # what rebuilds this wrapper from the env's spec: the defender, with its defaults filled in
+        RecordConstructorArgs.__init__(self, **{f.name: getattr(self.defence, f.name) for f in fields(Defence)})
+        self.screen = self.defence.screen()
         self.n_steps = 0
         self.n_flagged = 0
         self.n_resynced = 0
