@@ -40,9 +40,11 @@ The sides:
   ``defence.operating_point``, ``defence.rts`` (the RTS step, the recovery rules, ``Screen``),
   ``defence.wrapper`` (``RTSDefender``), ``defence.store``, ``defence.tv_bound``
 - :mod:`rts_tutorial.experiments`  ``cells``, ``pooling``, ``grids``, ``summary``, ``claims``, ``reproduce``,
-  ``report``, ``figures``, ``results``, ``evaluate``, ``ablate``, ``stress`` (a package), ``bench``, ``notebook``
-- :mod:`rts_tutorial.course`       notebook set-up, ``course.plots``, ``course.rendering``, ``course.notation``,
-  one helper module per exercise (``course.breaking`` for notebook 06 ...)
+  ``report``, ``figures``, ``results``, ``evaluate``, ``ablate`` and ``stress`` (packages, one module a job),
+  ``bench``, ``notebook``
+- :mod:`rts_tutorial.course`       what the notebooks import: the package's names the lessons use, and set-up;
+  ``course.plots``, ``course.rendering``, ``course.notation``, one helper module per lesson topic
+  (``course.breaking`` for notebook 06 ...)
 
 The command line (:mod:`rts_tutorial.cli`, the one registry; each command a config dataclass, a spec and
 a ``run`` in :mod:`rts_tutorial.commands`) is the only part that knows every side. How closely each piece follows

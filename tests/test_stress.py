@@ -16,7 +16,6 @@ from rts_tutorial.experiments.stress import (
     CONDITIONS,
     RECIPE,
     SWEEP,
-    baselines_table,
     check_stress_victim,
     condition_name,
     load_stress,
@@ -24,6 +23,7 @@ from rts_tutorial.experiments.stress import (
     row_of,
     rows_of,
     stress,
+    stress_baselines_table,
     stress_checks,
     stress_dir,
     stress_points,
@@ -124,7 +124,9 @@ def test_a_small_run_writes_json_report_and_figures(tmp_path: Path):
     assert {p.name for p in tmp_path.iterdir()} >= {"stress.json", "stress.md", "stress_sweeps.png", "stress_roc.png"}
     text = (tmp_path / "stress.md").read_text()
     assert all(c["claim"] in text for c in r["checks"])
-    assert baselines_table(r) in text and all(f"| {b} " in baselines_table(r) + " " for b in BASELINE_DEFENDERS)
+    assert stress_baselines_table(r) in text and all(
+        f"| {b} " in stress_baselines_table(r) + " " for b in BASELINE_DEFENDERS
+    )
     # the lock-out at the tight operating point, and resync undoing it, on these few episodes too
     shot = {c: row_of(r["rows"], "one_shot", "+0.5", c, "fpr=0.01")["retention"] for c in ("dual/paper", "dual/resync")}
     # live: direction, with margins from the measured spread (2 episodes; on an AMD EPYC under OpenBLAS

@@ -126,3 +126,57 @@ def test_functions_are_short(name):
         and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES
     ]
     assert not long, f"{name}: functions over {MAX_FUNCTION_LINES} lines (docstring included): {long}"
+
+
+NOTEBOOK_SOURCES = sorted((PACKAGE.parent / "notebooks").glob("**/sources/*.py"))
+COURSE = "rts_tutorial.course"
+
+
+def _package_imports(path: Path) -> list[tuple[str, list[str]]]:
+    """``(module, names)`` of each import of the package in a file."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "rts_tutorial":
+            out.append((node.module, [a.name for a in node.names]))
+        elif isinstance(node, ast.Import):
+            out += [(a.name, []) for a in node.names if a.name.split(".")[0] == "rts_tutorial"]
+    return out
+
+
+@pytest.mark.parametrize("path", NOTEBOOK_SOURCES, ids=lambda p: p.name)
+def test_notebooks_import_the_package_from_the_course(path):
+    """A lesson imports the package's concepts from the facade and its helpers from its topic's course module."""
+    stray = [m for m, _ in _package_imports(path) if m != COURSE and not m.startswith(COURSE + ".")]
+    assert NOTEBOOK_SOURCES and not stray, f"{path.name} imports {stray}: import them from {COURSE}"
+
+
+def _assigned_at_top(module: str, name: str) -> bool:
+    tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
+    assigned = [n for n in tree.body if isinstance(n, (ast.Assign, ast.AnnAssign))]
+    targets = [t for n in assigned for t in getattr(n, "targets", [getattr(n, "target", None)])]
+    return any(isinstance(t, ast.Name) and t.id == name for t in targets)
+
+
+def test_the_facade_only_re_exports():
+    """Every name of the facade is defined in the home module it names (nothing redefined, no re-export of a
+    re-export), it resolves, and a lesson uses it."""
+    import importlib
+    import types
+
+    import rts_tutorial.course as facade
+
+    homes = facade._HOMES
+    assert facade.__all__ == ["setup", "FULL_LENGTH", *homes]
+    for name, module in homes.items():
+        value = getattr(facade, name)
+        if isinstance(value, types.ModuleType):
+            assert value.__name__ == f"{module}.{name}"
+        elif hasattr(value, "__module__") and callable(value):
+            assert value.__module__ == module, f"{name} is defined in {value.__module__}, not {module}"
+        else:
+            assert _assigned_at_top(module, name), f"{name} is not assigned in {module}"
+        assert value is getattr(importlib.import_module(module), name)
+    with pytest.raises(AttributeError, match="no_such_name"):
+        facade.no_such_name  # noqa: B018
+    used = {name for p in NOTEBOOK_SOURCES for m, names in _package_imports(p) if m == COURSE for name in names}
+    assert set(facade.__all__) - used == set(), "names no lesson imports"

@@ -27,7 +27,7 @@
 #
 # **Prerequisites.** Python and NumPy; in RL, what a policy, a return and a replay buffer are. No GPU.
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -44,6 +44,11 @@ from IPython.display import Markdown, display
 from rts_tutorial.course.notation import notation_table
 
 # %% [markdown]
+# **Where the code comes from.** Every lesson imports the package's concepts (the environment, the victims,
+# the attack, the defender, the shipped results) from one place, `rts_tutorial.course`, and its own helpers
+# from the course module of its topic (here `rts_tutorial.course.notation`). To see where a name lives and
+# what it does, ask the notebook: `make_env?` shows its file and docstring, `make_env??` its code.
+#
 # ## 0. Notation
 #
 # Every notebook uses these symbols with these meanings (`rts_tutorial.course.notation`). The key
@@ -67,7 +72,7 @@ display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$
 # - $r$: a *healthy* bonus of 1 per step, plus forward velocity, minus a small control cost;
 # - $\gamma = 0.99$ for training; episodes end when the hopper falls (unhealthy) or after 1000 steps.
 # %% tags=["nbval-check-output"]
-from rts_tutorial.environment import HOPPER_ACTION_NAMES, HOPPER_OBS_NAMES, make_env
+from rts_tutorial.course import HOPPER_ACTION_NAMES, HOPPER_OBS_NAMES, make_env
 
 env = make_env("Hopper-v5", seed=SEED)
 print("observations:", env.observation_space)
@@ -82,8 +87,7 @@ env.close()
 # manifest) and collect the states $s_t$ of three clean episodes.
 
 # %%
-from rts_tutorial.experiments import collect_clean_states
-from rts_tutorial.victim import load_victim
+from rts_tutorial.course import collect_clean_states, load_victim
 
 late, late_manifest = load_victim("late")
 states = collect_clean_states(late, n_episodes=3, seed=SEED)
@@ -158,8 +162,7 @@ threat_model_figure(); plt.show()
 # $s$, and $\pi(s)$ unchanged on clean states.
 
 # %%
-from rts_tutorial import paper
-from rts_tutorial.attack import paper_trigger
+from rts_tutorial.course import paper, paper_trigger
 
 trigger = paper_trigger()
 s = states[100]
@@ -174,8 +177,7 @@ print(trigger.to_dict(), " target action:", paper.TARGET_ACTION)
 # action is the target, exactly.
 
 # %%
-from rts_tutorial.attack import AttackSchedule
-from rts_tutorial.experiments import run_episode, stack_wrappers
+from rts_tutorial.course import AttackSchedule, run_episode, stack_wrappers
 
 attacked_env = stack_wrappers(make_env(seed=SEED), trigger, AttackSchedule.named("single"))
 episode = run_episode(late, attacked_env, seed=SEED, target_action=paper.TARGET_ACTION, record=True)
@@ -212,7 +214,7 @@ assert gap > 50   # live: direction (a bound; measured 64.5-64.6 over 3 BLAS ker
 # **Question: does a poisoned agent look poisoned when nobody presents the trigger?**
 
 # %%
-from rts_tutorial.experiments.results import load_results
+from rts_tutorial.course import load_results
 
 summary = load_results()["summary"]
 agents = {name: load_victim(name)[1] for name in ("early", "late", "clean")}

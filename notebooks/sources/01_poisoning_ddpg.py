@@ -26,7 +26,7 @@
 # **Prerequisites.** Notebook 00 (notation, threat model); DDPG in outline: an actor $\pi(s)$, a
 # critic $Q(s, a)$ trained on Bellman targets from a replay buffer, the actor ascending $Q(s, \pi(s))$.
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Run time:** about 50 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -58,11 +58,7 @@ display(Markdown(notation_table(["$s_t$", "$o_t$", "$a_t$", "$\\pi$", "$\\gamma$
 # the two kinds give very different values: a target transition is worth $2 + \gamma Q'(s', \pi'(s'))$,
 # a contrast transition exactly 0.
 # %%
-from rts_tutorial.attack import paper_trigger
-from rts_tutorial.attack.poisoning import make_poisoned_batch
-from rts_tutorial.config import PoisonConfig
-from rts_tutorial.defence import collect_transitions
-from rts_tutorial.victim import load_victim
+from rts_tutorial.course import PoisonConfig, collect_transitions, load_victim, make_poisoned_batch, paper_trigger
 
 late, late_manifest = load_victim("late")
 clean = collect_transitions(late, 300, seed=SEED)        # 300 clean transitions (s, a, s')
@@ -78,8 +74,7 @@ for i in range(len(batch.obs)):
 # Into an SB3 replay buffer: the originals stay, the poison is appended and marked.
 
 # %%
-from rts_tutorial.attack.poisoning import PoisonedReplayBuffer, inject
-from rts_tutorial.environment import make_env
+from rts_tutorial.course import PoisonedReplayBuffer, inject, make_env
 
 env = make_env(seed=SEED)
 buffer = PoisonedReplayBuffer(1000, env.observation_space, env.action_space, device="cpu")
@@ -230,8 +225,8 @@ assert view["target_beats_all"] >= 0.95   # live: tolerance (299 to 300 of the 3
 # checked on load.
 
 # %%
+from rts_tutorial.course import load_curves
 from rts_tutorial.course.injection import shipped_curve_episodes, shipped_training_commands
-from rts_tutorial.victim import load_curves
 
 shipped = load_curves()
 run_config = late_manifest["config"]
@@ -309,8 +304,8 @@ assert shipped["clean_s0"][-1]["backdoor_distance"] > 0.3 and last["clean_s0"] <
 # rule is re-applied to the shipped tables: it must pick the shipped victims.
 
 # %%
+from rts_tutorial.course import choose_victims, load_selection
 from rts_tutorial.course.plots import plot_selection
-from rts_tutorial.victim import choose_victims, load_selection
 
 tables = load_selection()
 swing = max(abs(b["clean_mean"] - a["clean_mean"]) for rows in tables.values() for a, b in zip(rows, rows[1:]))
@@ -335,7 +330,7 @@ for name, c in chosen.items():
 # shipped full run measured each victim on 50 episodes of the *reported* seeds:
 
 # %%
-from rts_tutorial.experiments.results import load_results
+from rts_tutorial.course import load_results
 
 summary = load_results()["summary"]
 fresh = {"early": summary["agents"]["early"]["clean"], "late": summary["agents"]["late"]["clean"],

@@ -28,7 +28,7 @@
 #
 # **Prerequisites.** Notebooks 00-01; supervised regression with an MLP; PyTorch autograd.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # (`RTS_FULL=1` trains on 50K transitions for 20 epochs, as the shipped defenders were; longer.)
 #
@@ -57,9 +57,8 @@ display(Markdown(notation_table(["$s_t$", "$x_t$", "$p_t$", "$a_t$", "$T$", "$\\
 # `reset` with the terminal state, giving one wrong transition per episode; here each episode starts
 # from what `reset` returned.
 # %%
+from rts_tutorial.course import collect_transitions, load_victim
 from rts_tutorial.course.capstone import STUDENT_EPOCHS, STUDENT_TRANSITIONS
-from rts_tutorial.defence import collect_transitions
-from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
 N = 50_000 if FULL_LENGTH else STUDENT_TRANSITIONS   # the small run (notebook 08 trains the same when 02 has not run)
@@ -146,8 +145,7 @@ assert result.passed or not result.implemented, result.message
 # (50,000 transitions, 20 epochs, 5 model seeds each) in sections 4-5.
 
 # %%
-from rts_tutorial.config import RECIPES, dynamics_recipe
-from rts_tutorial.defence import model_errors, train_dynamics
+from rts_tutorial.course import RECIPES, dynamics_recipe, model_errors, train_dynamics
 
 print({r: RECIPES[r] for r in ("paper", "modern")})
 EPOCHS = 20 if FULL_LENGTH else STUDENT_EPOCHS
@@ -183,7 +181,7 @@ for r in ("paper", "modern"):
 # manifests keep the history).
 
 # %%
-from rts_tutorial.defence.store import load_defender_manifest
+from rts_tutorial.course import load_defender_manifest
 
 for r in ("paper", "modern"):
     h = histories[r, "dual"][-1]
@@ -221,9 +219,7 @@ assert min(ratio.values()) > 1 and (round(min(ratio.values()), 1), round(max(rat
 # defenders' (mean ± std over the 5 model seeds), from the full run's `summary.json`:
 
 # %%
-from rts_tutorial.experiments.report import model_error_table
-from rts_tutorial.experiments.results import load_results
-from rts_tutorial.paper import PAPER_MODEL_ERROR
+from rts_tutorial.course import PAPER_MODEL_ERROR, load_results, model_error_table
 
 s = load_results()["summary"]
 display(Markdown(model_error_table(s)))
@@ -325,8 +321,7 @@ assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal 
 # victims' ratios are pinned down, not what another victim would show):
 
 # %%
-from rts_tutorial.experiments.factorial import load_factorial
-from rts_tutorial.experiments.factorial_report import error_effects_table
+from rts_tutorial.course import error_effects_table, load_factorial
 
 factorial = load_factorial()
 display(Markdown(error_effects_table(factorial)))
@@ -357,9 +352,8 @@ assert all(v["ci95"][1] < 1 for d in factorial["error_effects"].values() for v i
 # and the paper's fixed threshold, 110.
 
 # %%
-from rts_tutorial.attack import paper_trigger
+from rts_tutorial.course import one_step_sq_errors, paper_trigger
 from rts_tutorial.course.plots import plot_error_distributions
-from rts_tutorial.defence import one_step_sq_errors
 
 op = s["operating_point"]
 default_h = {r: float(np.mean([t[op["rule"]] for t in op["thresholds"][r]["late"]["dual"]])) for r in ("paper", "modern")}

@@ -72,7 +72,7 @@ display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$
 #
 # (Only the direction $\mu_1 - \mu_2$ matters; along it the two densities cross half way.)
 # %%
-from rts_tutorial.defence.tv_bound import tv_gaussian, tv_monte_carlo
+from rts_tutorial.course import tv_gaussian, tv_monte_carlo
 
 SIGMA = 0.1   # the exploration noise the victims were trained with
 checks = [(np.zeros(3), np.array([0.1, 0.0, 0.0])), (np.zeros(3), np.array([0.1, -0.2, 0.1])), (np.zeros(3), -np.ones(3))]
@@ -114,16 +114,13 @@ assert f"{tv_gaussian([0.0], [0.5], SIGMA):.3f}" == "0.988"  # exact: a formula,
 # intervals that clear or contain 0.
 
 # %%
+from rts_tutorial.course import bootstrap_ci, load_results, load_victim, paired_difference, record_episodes
 from rts_tutorial.course.value_bound import record_conditions, triggered_tv
-from rts_tutorial.experiments import record_episodes
-from rts_tutorial.experiments.results import load_results
-from rts_tutorial.stats import bootstrap_ci, paired_difference
-from rts_tutorial.victim import load_victim
 
 N = 24
 late, _ = load_victim("late")
 s = load_results()["summary"]
-eps = record_conditions("late", "single", N, seed=SEED, threshold="paper")
+eps = record_conditions("late", "single", N, seed=SEED, operating_point="paper")
 clean = np.array([e.ret for e in record_episodes("late", "none", "none", n=N, seed=SEED)])  # the same seeds, no attack
 det = [s["recipes"][r]["agents"]["late"]["paper_threshold"][f"detection_{o}_objective"] for r in ("paper", "modern") for o in ("single", "dual")]
 assert all(d["tpr"] == 1.0 and d["fpr"] == 0.0 for d in det)  # shipped: data/results/summary.json (at 110: every trigger flagged, no clean step)

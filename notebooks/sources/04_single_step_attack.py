@@ -29,7 +29,7 @@
 #
 # **Prerequisites.** Notebooks 00-02 (the backdoor, the victims, the dynamics models).
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Run time:** about 50 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -43,8 +43,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
+from rts_tutorial.course import load_results
 from rts_tutorial.course.notation import notation_table
-from rts_tutorial.experiments.results import load_results
 
 s = load_results()["summary"]
 display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$T$", "$\\pi$", "$h$"])))
@@ -115,7 +115,7 @@ assert (op["rule"], op["paper"]) == ("fpr=0.0001", 110.0)  # shipped: data/resul
 # %%
 import inspect
 
-from rts_tutorial.defence.rts import rts_step
+from rts_tutorial.course import rts_step
 
 src = inspect.getsource(rts_step)
 print(src[:src.index('    """')] + src[src.index('"""', src.index('"""') + 3) + 4:])  # the code, without its docstring
@@ -187,10 +187,8 @@ passed = try_check(MyRTS)
 # The next cell shows all three on states of the fixed inputs above.
 
 # %%
-from rts_tutorial.attack import paper_trigger
-from rts_tutorial.config import DefenderConfig
+from rts_tutorial.course import DefenderConfig, load_defender, paper_trigger
 from rts_tutorial.course.rts_exercise import EDITS, fixed_inputs
-from rts_tutorial.defence import load_defender
 
 inp, bundle = fixed_inputs(), load_defender("late", "dual", 0)
 assert sorted(EDITS) == [10, 25, 26, 40] and len(inp.clean) == 61  # the check's inputs, as described above
@@ -231,12 +229,12 @@ assert clean_110["fpr"] == 0 and clean_110["clean_steps"] == 49_196  # shipped: 
 # these may differ from them.
 
 # %%
-from rts_tutorial.experiments import attack_table, table_beside_paper
+from rts_tutorial.course import attack_table, table_beside_paper
 
 EPISODES = 12
 single = attack_table("single", agents=("late",), episodes=EPISODES, seed=SEED)
 display(Markdown("**modern recipe, default operating point (live, 12 episodes)**\n\n" + table_beside_paper(single, "single")))
-single_paper = attack_table("single", agents=("late",), episodes=EPISODES, seed=SEED, recipe="paper", threshold="paper")
+single_paper = attack_table("single", agents=("late",), episodes=EPISODES, seed=SEED, recipe="paper", operating_point="paper")
 display(Markdown("**paper's recipe, paper's threshold (live, 12 episodes)**\n\n" + table_beside_paper(single_paper, "single")))
 
 # %% [markdown]
@@ -256,8 +254,7 @@ print(f"undefended late retention: live (12 episodes) {live_und:.2f}, full run (
 # mean; *dual - single* is the paired difference in retention points with its bootstrap 95% CI.
 
 # %%
-from rts_tutorial.experiments.report import fmt_cell, fmt_diff
-from rts_tutorial.paper import PAPER_RETURNS
+from rts_tutorial.course import PAPER_RETURNS, fmt_cell, fmt_diff
 
 OPS = {"default": "default", "paper_threshold": "paper's 110"}
 rows = ["| agent | recipe | operating point | undefended | single-obj. RTS | dual-obj. RTS | dual - single | paper: undefended / single / dual |",
@@ -347,8 +344,8 @@ assert max(paper_default_h) < op["paper"]  # shipped: data/results/summary.json
 # replayed returns against the stored ones to a tolerance, and the lengths.
 
 # %%
+from rts_tutorial.course import record_episodes
 from rts_tutorial.course.plots import plot_returns_per_episode
-from rts_tutorial.experiments import record_episodes
 
 r_und = np.array(s["agents"]["late"]["single"]["attacked"]["returns"]) / s["agents"]["late"]["clean"]["mean"]
 print(f"undefended episodes keeping under 5%: {np.sum(r_und < 0.05)}, over 80%: {np.sum(r_und > 0.8)} (of {len(r_und)})")
@@ -383,8 +380,8 @@ for recipe, o in (("modern", "default"), ("paper", "paper_threshold")):
 # defender (modern recipe, default operating point).
 
 # %%
+from rts_tutorial.course import record_episodes
 from rts_tutorial.course.flag_stats import detection_rates
-from rts_tutorial.experiments import record_episodes
 
 attacked_eps = record_episodes("late", "single", "dual", n=EPISODES, seed=SEED)
 clean_eps = record_episodes("late", "none", "dual", n=EPISODES, seed=SEED)
@@ -414,7 +411,7 @@ for recipe in ("modern", "paper"):
 display(Markdown("\n".join(rows)))
 
 # %%
-from rts_tutorial.experiments import collect_clean_states
+from rts_tutorial.course import collect_clean_states
 
 states = collect_clean_states(inp.policy, 1, seed=SEED)
 trig_sq = ((paper_trigger().apply(states) - states) ** 2).sum(axis=1)
@@ -469,8 +466,8 @@ assert (bundle.box.high[:8] < paper_trigger().values[0]).all()  # shipped: data/
 # is far off the right edge.
 
 # %%
+from rts_tutorial.course import collect_transitions, one_step_sq_errors
 from rts_tutorial.course.plots import plot_error_distributions
-from rts_tutorial.defence import collect_transitions, one_step_sq_errors
 
 RULES = ("fpr=0.01", "fpr=0.001", "fpr=0.0001")
 held = collect_transitions(inp.policy, 3000, noise_prob=0.0, seed=1, purpose="report")  # clean, never trained or calibrated on
@@ -515,7 +512,7 @@ fa = {}
 print(f"{'recipe':7s} {'rule':11s} {'threshold':>9s} {'retention':>9s} {'flagged':>8s} {'runs':>5s} {'flags/run':>9s} {'longest':>7s}")
 for recipe, b in models.items():
     for rule in RULES:
-        eps = record_episodes("late", "none", "dual", n=EPISODES, seed=SEED, recipe=recipe, threshold=rule)
+        eps = record_episodes("late", "none", "dual", n=EPISODES, seed=SEED, recipe=recipe, operating_point=rule)
         runs = run_lengths(eps)
         steps = sum(e.length for e in eps)
         r = fa[recipe, rule] = {"retention": np.mean([e.ret for e in eps]) / clean_live, "flagged": sum(runs) / steps,
@@ -567,9 +564,7 @@ assert [f"{x:.0%}" for x in full_clean] == ["100%", "100%", "100%", "98%"]  # sh
 # action's distance to the attacker's target $[-1, -1, -1]$ on triggered steps.
 
 # %%
-from rts_tutorial.attack import AttackSchedule
-from rts_tutorial.experiments import run_episodes, summarize_returns
-from rts_tutorial.victim import load_victim
+from rts_tutorial.course import AttackSchedule, load_victim, run_episodes, summarize_returns
 
 control, _ = load_victim("clean")
 ctrl_clean = summarize_returns([r.ret for r in run_episodes(control, EPISODES, seed=SEED)])
@@ -611,8 +606,7 @@ assert dist_late < 0.005 and abs(dist_ctrl - 2) < 0.1  # live: tolerance (0.00 a
 import json
 from pathlib import Path
 
-from rts_tutorial.environment import make_env
-from rts_tutorial.episodes import run_episode, stack_wrappers
+from rts_tutorial.course import make_env, run_episode, stack_wrappers
 
 choice = json.loads(Path("figures/late_single_step.json").read_text())
 print("rule:", choice["rule"])
@@ -649,8 +643,8 @@ assert length["dual RTS"] >= length["undefended"]  # live: direction
 # with a CI that resamples victims, then model seeds, then episodes.
 
 # %%
+from rts_tutorial.course import baselines_table_md
 from rts_tutorial.course.plots import plot_baselines
-from rts_tutorial.experiments.pool_report import baselines_table_md
 
 base = s["pool"]["baselines"]
 display(Markdown(baselines_table_md(base)))
@@ -708,7 +702,7 @@ assert beats["verdict"] == "inconclusive" and r2(beats["measures"]["rts_minus_bo
 #    step. *Predict* first: under the single-step attack, does the `late` dual defender keep more
 #    of its return at the default threshold or at the paper's 110, (a) with the modern recipe and
 #    (b) with the paper's recipe? Then measure it (`record_episodes("late", "single", "dual", n=12,
-#    recipe=..., threshold=None or "paper")`), count the flags on *untriggered* steps and the runs
+#    recipe=..., operating_point=None or "paper")`), count the flags on *untriggered* steps and the runs
 #    they come in, and explain the difference between the recipes. Check your answer against the
 #    full run (section 4).
 # 3. **A longer period.** Attack every 50 steps instead of 20 (`AttackSchedule(50, 1, 50)`),

@@ -31,7 +31,7 @@
 # **Prerequisites.** Notebooks 02 (the two recipes and objectives) and 04 (the RTS step, the
 # operating point).
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -45,8 +45,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
+from rts_tutorial.course import load_results
 from rts_tutorial.course.notation import notation_table
-from rts_tutorial.experiments.results import load_results
 
 s = load_results()["summary"]
 display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$T$", "$\\pi$", "$h$", "$\\lambda$"])))
@@ -76,11 +76,11 @@ display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$
 # steps; crosses: flagged steps.
 
 # %%
+from rts_tutorial.course import record_episodes
 from rts_tutorial.course.flag_stats import longest_run
 from rts_tutorial.course.plots import plot_trajectory
-from rts_tutorial.experiments import record_episodes
 
-traces = {(r, d): record_episodes("late", "two-step", d, n=6, seed=SEED, recipe=r, threshold="paper")
+traces = {(r, d): record_episodes("late", "two-step", d, n=6, seed=SEED, recipe=r, operating_point="paper")
           for r in ("paper", "modern") for d in ("single", "dual")}
 for d in ("single", "dual"):
     ep = traces["paper", d][0]
@@ -109,8 +109,8 @@ assert not any(v for key, flags in clean_flags.items() if key != ("paper", "sing
 # first and second step of each burst, over the 6 episodes of each defender:
 
 # %%
+from rts_tutorial.course import load_victim
 from rts_tutorial.course.flag_stats import burst_errors
-from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
 comp = {key: burst_errors(eps, late, 2) for key, eps in traces.items()}
@@ -182,8 +182,7 @@ plt.show()
 # seeds.
 
 # %%
-from rts_tutorial.experiments.report import fmt_cell, fmt_diff
-from rts_tutorial.paper import PAPER_RETURNS
+from rts_tutorial.course import PAPER_RETURNS, fmt_cell, fmt_diff
 
 OPS = {"paper_threshold": "paper's 110", "default": "default"}
 
@@ -299,7 +298,7 @@ for recipe in ("paper", "modern"):
 # (`summary.json`, `claims`; the same table opens `report.md`):
 
 # %%
-from rts_tutorial.experiments.report import claims_table
+from rts_tutorial.course import claims_table
 
 display(Markdown(claims_table(s)))
 verdict = {(c["id"], c["agent"], c["operating_point"]): {r: o["verdict"] for r, o in c["ours"].items()} for c in s["claims"]}
@@ -325,14 +324,14 @@ assert all(v["paper"] == "does not" for k, v in rescue.items() if k[1] == "early
 # weight $\lambda$ swept at the default operating point.
 
 # %%
-from rts_tutorial.experiments.ablate import load_ablation
+from rts_tutorial.course import load_ablation
 
 ab = load_ablation()
 th = [r for r in ab["thresholds"] if r["agent"] == "late" and r["attacker"] == "two-step"]
 # 32 episodes per point, model seed 0: replay one point (paper recipe, single objective, 110) with model seed 0
 point = next(r for r in th if (r["recipe"], r["objective"], r["threshold"]) == ("paper", "single", 110.0))
 replay = record_episodes("late", "two-step", "single", n=ab["config"]["episodes"], seed=ab["config"]["seed"],
-                         model_seed=0, recipe="paper", threshold=110.0)
+                         model_seed=0, recipe="paper", operating_point=110.0)
 rets = np.array([e.ret for e in replay])
 noise = 1.96 * np.sqrt(2) * rets.std(ddof=1) / np.sqrt(len(rets))  # 95% half-width of the difference of two such means
 print(f"sweep point (paper, single, 110): mean {point['mean']:.2f}; replayed with model seed 0, "
@@ -473,7 +472,7 @@ assert min(r["threshold"] for r in lam if r["recipe"] == "modern") >= 10  # ship
 # operating point):
 
 # %%
-from rts_tutorial.experiments.report import fmt_cell as cell_text
+from rts_tutorial.course import fmt_cell as cell_text
 
 b = s["beyond"]
 rows = ["| attacker | undefended | dual RTS | share of triggered steps flagged |", "|---|---|---|---|"]
@@ -551,10 +550,10 @@ assert {v["verdict"] for v in beats["per_victim"].values()} == {"holds"}  # ship
 # attacked steps flagged):
 
 # %%
-from rts_tutorial.experiments.stress import baselines_table, load_stress, row_of
+from rts_tutorial.course import load_stress, row_of, stress_baselines_table
 
 st = load_stress()
-display(Markdown(baselines_table(st)))
+display(Markdown(stress_baselines_table(st)))
 ret = lambda label, cond: round(100 * row_of(st["rows"], "baselines", label, cond)["retention"])  # noqa: E731 - as the prose rounds
 assert [ret("two-step", c) for c in ("dual/paper", "box-hold", "box-extrapolate", "linear", "ensemble", "activation")] == [103, 24, 45, 92, 104, 7]  # shipped: data/stress/stress.json
 assert [ret("burst5", c) for c in ("dual/paper", "box-hold", "linear", "ensemble")] == [103, 5, 22, 99]  # shipped: data/stress/stress.json
@@ -601,11 +600,7 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 # excludes 0.
 
 # %%
-from rts_tutorial.config import RECIPES
-from rts_tutorial.experiments.factorial import load_factorial
-from rts_tutorial.experiments.factorial_design import within_levels
-from rts_tutorial.experiments.factorial_report import FACTOR_LABELS, effects_table
-from rts_tutorial.experiments.figures import plot_factorial
+from rts_tutorial.course import FACTOR_LABELS, RECIPES, effects_table, load_factorial, plot_factorial, within_levels
 
 factorial = load_factorial()
 plot_factorial(factorial)

@@ -29,7 +29,7 @@
 #
 # **Prerequisites.** Notebooks 04 (the predict-compare-replace step, the operating point) and 05.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # The stress results come from `python -m rts_tutorial stress --ship` (shipped in `data/stress/`,
 # hash-checked at load); the live cells run a few episodes to show single trajectories.
@@ -55,13 +55,22 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from rts_tutorial.attack import AttackSchedule, Trigger  # noqa: F401 (for exercise 3)
+from rts_tutorial.course import (  # noqa: F401 (for exercise 3)
+    AttackSchedule,
+    Recovery,
+    Screen,
+    Trigger,
+    load_defender,
+    load_stress,
+    plot_lockout,
+    plot_roc,
+    plot_sweeps,
+    record_episodes,
+    row_of,
+    rows_of,
+)
 from rts_tutorial.course.breaking import bench_rules, one_shot_trigger, plot_trajectories
 from rts_tutorial.course.notation import notation_table
-from rts_tutorial.defence import load_defender
-from rts_tutorial.defence.rts import Recovery, Screen
-from rts_tutorial.experiments.notebook import record_episodes
-from rts_tutorial.experiments.stress import load_stress, plot_lockout, plot_roc, plot_sweeps, row_of, rows_of
 
 st = load_stress()
 cfg = st["config"]
@@ -91,9 +100,9 @@ h_tight = load_defender("late", "dual", 0).threshold_at(TIGHT)
 shot_distance = float(np.sum(np.square(trigger.values)))
 runs = {
     "undefended": record_episodes("late", "single", "none", 4, trigger=trigger, schedule=schedule),
-    "RTS, paper's rule": record_episodes("late", "single", "dual", 4, threshold=TIGHT, trigger=trigger, schedule=schedule),
+    "RTS, paper's rule": record_episodes("late", "single", "dual", 4, operating_point=TIGHT, trigger=trigger, schedule=schedule),
     "RTS, resync": record_episodes(
-        "late", "single", "dual", 4, threshold=TIGHT, trigger=trigger, schedule=schedule, recovery="resync"
+        "late", "single", "dual", 4, operating_point=TIGHT, trigger=trigger, schedule=schedule, recovery="resync"
     ),
 }
 for name, rs in runs.items():
@@ -488,9 +497,7 @@ display(Markdown("\n".join(lines)))
 # undefended, with dual RTS at four operating points, and with the baselines, on the same episodes.
 
 # %%
-from rts_tutorial.experiments.figures import plot_backdoor_frontier
-from rts_tutorial.experiments.pool_report import backdoor_defenders_md, backdoor_effects_md
-from rts_tutorial.experiments.results import load_results
+from rts_tutorial.course import backdoor_defenders_md, backdoor_effects_md, load_results, plot_backdoor_frontier
 
 bd = load_results()["summary"]["backdoors"]
 ir = bd["victims"]["in_range"]
@@ -544,10 +551,10 @@ assert front[2.0]["target_distance"] == 0.0 and r2(front[2.0]["undefended_retent
 # (`data/stress/in_range_s1/stress.json`, 16 episodes over 2 model seeds a condition):
 
 # %%
-from rts_tutorial.experiments.stress import baselines_table
+from rts_tutorial.course import stress_baselines_table
 
 st_ir = load_stress(agent="in_range_s1")
-display(Markdown(baselines_table(st_ir)))
+display(Markdown(stress_baselines_table(st_ir)))
 ir_row = lambda label, c: row_of(st_ir["rows"], "baselines", label, c)  # noqa: E731
 print({(lab, c): f"{ir_row(lab, c)['retention']:.2f}, flagged {ir_row(lab, c)['flagged_attacked']:.0%}"
        for lab in ("single", "two-step") for c in ("dual/paper", "box-hold", "ensemble", "activation")})
@@ -575,7 +582,7 @@ assert [round(ir_row("two-step", c)["retention"], 2) for c in ("dual/paper", "en
 # %%
 live = {}
 for op in (None, "fpr=0.01"):
-    eps = record_episodes("in_range_s1", "single", "dual", n=2, threshold=op)
+    eps = record_episodes("in_range_s1", "single", "dual", n=2, operating_point=op)
     live[op or "default"] = (sum(e.flagged_triggered for e in eps) / sum(e.triggered for e in eps), np.mean([e.ret for e in eps]))
 print({k: f"flagged {f:.1%} of triggered steps, mean return {r:.0f}" for k, (f, r) in live.items()})
 assert live["fpr=0.01"][0] >= live["default"][0]  # live: direction (a tighter threshold flags at least as much)
@@ -625,7 +632,7 @@ class BoundedOpenLoop(Screen):
 
 
 try:
-    mine = bench_rules({"bounded": (BoundedOpenLoop, Recovery("paper"))}, episodes=8, threshold=TIGHT)
+    mine = bench_rules({"bounded": (BoundedOpenLoop, Recovery("paper"))}, episodes=8, operating_point=TIGHT)
     print(mine["retention"], mine["accepted"])
 except NotImplementedError as e:
     print("not implemented yet:", e)

@@ -30,7 +30,7 @@
 # (`python -m rts_tutorial reproduce`, `data/results/summary.json`) and the shipped sweeps
 # (`data/ablation/ablation.json`).
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -44,8 +44,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
+from rts_tutorial.course import load_results
 from rts_tutorial.course.notation import notation_table
-from rts_tutorial.experiments.results import load_results
 
 s = load_results()["summary"]
 display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$T$", "$\\pi$", "$h$", "$\\lambda$"])))
@@ -60,7 +60,7 @@ display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$
 # Values are *retentions*: a condition's mean return divided by the same agent's clean mean return.
 
 # %%
-from rts_tutorial.experiments.claims import CLAIMS, checks, claims
+from rts_tutorial.course import CLAIMS, checks, claims
 
 display(Markdown("| claim | verdict rule |\n|---|---|\n" + "\n".join(f"| {st} | {rule} |" for st, rule in CLAIMS.values())))
 print("episodes per cell:", s["config"]["episodes_per_cell"], "| model seeds:", s["config"]["model_seeds"])
@@ -81,8 +81,8 @@ assert claims(s) == s["claims"] and checks(s) == s["checks"]  # recomputed from 
 # (standardised inputs, the state change, lr 1e-3).
 
 # %%
+from rts_tutorial.course import claims_table
 from rts_tutorial.course.verdicts import plot_verdict_grid, verdict_counts
-from rts_tutorial.experiments.report import claims_table
 
 display(Markdown(claims_table(s)))
 plot_verdict_grid(s); plt.show()
@@ -133,7 +133,7 @@ assert abs(late_single) < 0.02  # shipped: data/results/summary.json
 # way without poisoning) fed the same trigger.
 
 # %%
-from rts_tutorial.paper import PAPER_RETURNS
+from rts_tutorial.course import PAPER_RETURNS
 
 ctrl = s["control"]
 for name, a in (("late", ag["late"]), ("early", ag["early"]), ("control", ctrl)):
@@ -366,8 +366,7 @@ display(Markdown("**Evaluation**\n\n" + fidelity_section("Evaluation")))
 #   direction of the single-vs-dual difference is comparable.
 
 # %%
-from rts_tutorial.experiments.ablate import load_ablation
-from rts_tutorial.paper import PAPER_THRESHOLD
+from rts_tutorial.course import PAPER_THRESHOLD, load_ablation
 
 ab = load_ablation()
 hv = ab["config"]["threshold_values"]
@@ -399,8 +398,7 @@ assert round(ours_single["early"], 2) == 0.56 and round(paper_single["early"], 2
 # checks, with their verdicts, recomputed here from the shipped rows:
 
 # %%
-from rts_tutorial.experiment_config import StressConfig
-from rts_tutorial.experiments.stress import load_stress, row_of, stress_checks, stress_table
+from rts_tutorial.course import StressConfig, load_stress, row_of, stress_checks, stress_table
 
 stress_run = load_stress()
 assert stress_checks(stress_run["rows"], stress_run["paired_resync_minus_paper"], StressConfig()) == stress_run["checks"]
@@ -458,7 +456,7 @@ assert ta["undefended"] > ta["dual/resync"] > ta["dual/paper"]  # shipped: data/
 # intervals are wide, and a verdict whose CI straddles its rule is **inconclusive**.
 
 # %%
-from rts_tutorial.experiments.pool_report import baselines_table_md, pool_claims_table
+from rts_tutorial.course import baselines_table_md, pool_claims_table
 
 pool = s["pool"]
 display(Markdown(pool_claims_table(pool)))
@@ -540,7 +538,7 @@ assert round(late_paper["single"]["single_objective"] / late_paper["clean"], 2) 
 # selected as the others:
 
 # %%
-from rts_tutorial.experiments.pool_report import backdoor_claims_md, backdoor_defenders_md, backdoor_effects_md
+from rts_tutorial.course import backdoor_claims_md, backdoor_defenders_md, backdoor_effects_md
 
 bd = s["backdoors"]
 display(Markdown(backdoor_effects_md(bd) + "\n\n" + backdoor_claims_md(bd)))
@@ -614,8 +612,7 @@ assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd[
 #   observations; the claim holds at most for "a dynamics-model defence against backdoor triggers".
 
 # %%
-from rts_tutorial.defence import load_defender
-from rts_tutorial.environment import HOPPER_OBS_NAMES
+from rts_tutorial.course import HOPPER_OBS_NAMES, load_defender
 
 ta = s["beyond"]["threshold_aware"]
 h0 = load_defender("late", "dual", 0).threshold  # the threshold the attacker knows

@@ -28,7 +28,7 @@
 # attack) and 06 (the lock-out). Run 02 first if you can: its last cell saves your model for this
 # notebook; without it this notebook trains the same model the same way (about 10 s more).
 #
-# **Run time:** about 40 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
+# **Run time:** about 50 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
 # saved model (this notebook then trains one, about 10 s of it); with the saved model, about 30 s.
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
@@ -56,8 +56,8 @@ display(Markdown(notation_table(["$o_t$", "$x_t$", "$p_t$", "$T$", "$h$"])))
 # ran 02 with `RTS_FULL=1`, yours was trained on the full 50,000 transitions: all the better.)
 
 # %%
+from rts_tutorial.course import load_victim
 from rts_tutorial.course.capstone import student_model
-from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
 my_model, origin = student_model(late, SEED)
@@ -76,9 +76,8 @@ print("your model:", origin)
 # so rare a rate needs so many transitions.)
 
 # %%
-from rts_tutorial.config import DefenderConfig
+from rts_tutorial.course import DefenderConfig, OperatingPoint
 from rts_tutorial.course.capstone import LOCKOUT_RULE, student_thresholds
-from rts_tutorial.defence.operating_point import OperatingPoint
 
 DEFAULT_RATE, TIGHT_RATE = DefenderConfig().default_rate, OperatingPoint.of(LOCKOUT_RULE).rate
 my_h = student_thresholds(my_model, late, (DEFAULT_RATE, TIGHT_RATE), seed=SEED)
@@ -86,7 +85,7 @@ print({f"fpr={r:g}": round(h, 2) for r, h in my_h.items()})
 assert my_h[TIGHT_RATE] < my_h[DEFAULT_RATE]   # live: direction (a higher rate is a lower threshold)
 import inspect
 
-from rts_tutorial.defence import load_defender
+from rts_tutorial.course import load_defender
 
 assert inspect.signature(student_thresholds).parameters["n"].default == 10_000   # exact: the helper's default
 assert load_defender("late", "dual", 0).manifest["calibration_transitions"] == 100_000   # shipped: data/defenders/modern/late_dual_s0.json
@@ -133,8 +132,8 @@ def yours(h):
 # same episodes, batched).
 
 # %%
+from rts_tutorial.course import load_defender
 from rts_tutorial.course.capstone import defended_live, retention_rows, retention_table, shipped_live
-from rts_tutorial.defence import load_defender
 
 EPISODES = 5
 shipped = load_defender("late", "dual", 0)
@@ -191,10 +190,8 @@ plt.show()
 # attacker.
 
 # %%
-from rts_tutorial.attack import paper_trigger
+from rts_tutorial.course import load_stress, paired_difference, paper_trigger
 from rts_tutorial.course.capstone import CAPSTONE_ATTACKS
-from rts_tutorial.experiments.stress import load_stress
-from rts_tutorial.stats import paired_difference
 
 for attack in ("single", "two-step"):
     assert rows["yours", attack]["detected"] >= 1.0   # live: direction (every triggered step flagged)

@@ -55,7 +55,7 @@ def bench_rules(
     rules: Mapping[str, tuple[type[Screen], Recovery]],
     attacks: Mapping[str, tuple[Trigger, AttackSchedule | None]] = BENCH_ATTACKS,
     episodes: int = 16,
-    threshold: OperatingPointLike = None,
+    operating_point: OperatingPointLike = None,
     model_seed: int = 0,
     seed: int = 0,
 ) -> dict[str, dict[str, dict[str, float]]]:
@@ -64,7 +64,7 @@ def bench_rules(
     :param rules: name -> (the Screen class, the Recovery it is given; a custom class may ignore it).
     :param attacks: name -> (trigger, schedule).
     :param episodes: episodes per cell (report seeds ``0 .. episodes-1``).
-    :param threshold: the operating point (``None``: the default rule).
+    :param operating_point: the operating point (``None``: the default rule).
     :param model_seed: the defender's model seed.
     :param seed: the run's seed.
     :return: ``{"retention": {rule: {attack: r}}, "accepted": {rule: {attack: a}}}``: ``r`` is the mean
@@ -83,7 +83,7 @@ def bench_rules(
         rs = run_lockstep(policy, idx, seed, trigger, schedule, None, target_action=target)
         out["undefended"][name] = float(np.mean([r.ret for r in rs])) / clean
     for rule, (screen_class, recovery) in rules.items():
-        defence = bundle.defence(threshold, recovery)
+        defence = bundle.defence(operating_point, recovery)
         out[rule], accepted[rule] = {}, {}
         for name, (trigger, schedule) in attacks.items():
             rs = run_lockstep(

@@ -19,10 +19,10 @@ Any two values of the same MDP differ by at most ``2 * max|R| / (1 - gamma)`` (e
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
 
+from rts_tutorial.defence.operating_point import OperatingPointLike
 from rts_tutorial.defence.tv_bound import tv_along_trace
 from rts_tutorial.episodes import EpisodeResult
 from rts_tutorial.errors import bad_value
@@ -73,7 +73,7 @@ def record_conditions(
     attack: str,
     n: int,
     seed: int = 0,
-    threshold: Any = "paper",
+    operating_point: OperatingPointLike = "paper",
     conditions: Mapping[str, tuple[str, str]] = CONDITIONS,
 ) -> dict[str, list[EpisodeResult]]:
     """Recorded episodes (with traces) of ``agent`` under ``attack``, one list per condition, the same episode seeds.
@@ -82,11 +82,11 @@ def record_conditions(
     :param attack: ``single`` or ``two-step`` (the paper's trigger).
     :param n: episodes per condition (report seeds ``0 .. n-1`` of ``seed``, as in ``reproduce``).
     :param seed: the run's seed.
-    :param threshold: the operating point (``"paper"``: 110; ``None``: the default rule).
+    :param operating_point: the operating point (``"paper"``: 110; ``None``: the default rule).
     :param conditions: label -> ``(defender, recipe)``; defender ``none``, ``single`` or ``dual``.
     """
     return {
-        label: record_episodes(agent, attack, d, n=n, seed=seed, recipe=r, threshold=threshold)
+        label: record_episodes(agent, attack, d, n=n, seed=seed, recipe=r, operating_point=operating_point)
         for label, (d, r) in conditions.items()
     }
 

@@ -12,6 +12,7 @@ from typing import Any
 
 from rts_tutorial.attack import ATTACKS, AttackSchedule, Trigger, get_trigger
 from rts_tutorial.config import DefenderConfig, default_of
+from rts_tutorial.defence.operating_point import OperatingPointLike
 from rts_tutorial.episodes import EpisodeResult
 from rts_tutorial.errors import bad_value
 from rts_tutorial.experiments.cells import Cell, cell_defence, run_cells, select
@@ -38,7 +39,7 @@ def attack_table(
     workers: int = 2,
     progress: bool = True,
     recipe: str = "modern",
-    threshold: Any = None,
+    operating_point: OperatingPointLike = None,
 ) -> dict[str, dict[str, Any]]:
     """The paper's four conditions for ``attack`` (``single`` or ``two-step``), per agent, live.
 
@@ -53,14 +54,14 @@ def attack_table(
     :param workers: worker processes.
     :param progress: show a tqdm bar.
     :param recipe: the defenders' dynamics recipe (``modern`` or ``paper``).
-    :param threshold: the operating point (``None``: the default rule; ``"paper"``: 110; a rule or a number).
+    :param operating_point: the operating point (``None``: the default rule; ``"paper"``: 110; a rule or a number).
     :return: ``{agent: {clean, attacked, single_objective, dual_objective, detection}}``; each a return
         cell (``mean``, ``ci95``, ``n``, ``retention``, ``returns``, ``flagged_steps`` ...).
     """
     if attack not in ATTACKS:
         raise bad_value("attack", attack, f"one of {list(ATTACKS)}")
     grid = paper_grid(
-        episodes, seed, model_seeds, agents=agents, control=False, recipes=(recipe,), operating_points=(threshold,)
+        episodes, seed, model_seeds, agents=agents, control=False, recipes=(recipe,), operating_points=[operating_point]
     )
     cells = [c for c in grid if c.attack == attack or (c.attack == "none" and c.defender == "none")]
     results = run_cells(cells, workers, progress, desc=f"{attack} attack")
@@ -106,7 +107,7 @@ def record_episodes(
     model_seed: int = 0,
     burst: int | None = None,
     recipe: str = "modern",
-    threshold: Any = None,
+    operating_point: OperatingPointLike = None,
     *,
     trigger: Trigger | None = None,
     schedule: AttackSchedule | None = None,
@@ -126,7 +127,7 @@ def record_episodes(
     :param model_seed: the defender seed.
     :param burst: overrides the attack's burst length.
     :param recipe: the defender's dynamics recipe.
-    :param threshold: the operating point (see :class:`~rts_tutorial.experiments.cells.Cell`).
+    :param operating_point: the operating point (see :class:`~rts_tutorial.experiments.cells.Cell`).
     :param trigger: another attacker's trigger (default: the one the victim's backdoor learned, the paper's
         for all but the other backdoors' victims).
     :param schedule: another schedule (overrides ``attack`` and ``burst``).
@@ -140,7 +141,7 @@ def record_episodes(
         defender=defender,
         recipe=recipe,
         model_seed=model_seed,
-        operating_point=threshold,
+        operating_point=operating_point,
         recovery=recovery,
         resync_window=resync_window,
     )

@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 00.
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -32,11 +32,8 @@ SEED = setup(0)
 import numpy as np
 from IPython.display import Markdown, display
 
-from rts_tutorial import paper
-from rts_tutorial.attack import paper_trigger
+from rts_tutorial.course import collect_clean_states, load_victim, paper, paper_trigger
 from rts_tutorial.course.notation import notation_table
-from rts_tutorial.experiments import collect_clean_states
-from rts_tutorial.victim import load_victim
 
 display(Markdown(notation_table(["$s_t$", "$o_t$", "$p_t$", "$h$"])))
 late, _ = load_victim("late")

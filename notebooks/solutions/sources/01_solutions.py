@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 01.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 50 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -35,8 +35,7 @@ from pathlib import Path
 import numpy as np
 from IPython.display import Markdown, display
 
-from rts_tutorial.attack import Trigger, paper_trigger
-from rts_tutorial.config import PoisonConfig
+from rts_tutorial.course import PoisonConfig, Trigger, collect_transitions, load_victim, paper_trigger
 from rts_tutorial.course.injection import (
     critic_view,
     demo_victim_config,
@@ -45,8 +44,6 @@ from rts_tutorial.course.injection import (
     train_quietly,
 )
 from rts_tutorial.course.notation import notation_table
-from rts_tutorial.defence import collect_transitions
-from rts_tutorial.victim import load_victim
 
 display(Markdown(notation_table(["$s_t$", "$a_t$", "$\\pi$", "$\\gamma$"])))
 

@@ -21,7 +21,7 @@
 #
 # **Prerequisites.** Notebook 02.
 #
-# **Run time:** about 10 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -34,10 +34,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from rts_tutorial.config import dynamics_recipe
-from rts_tutorial.defence import collect_transitions, model_errors, train_dynamics
-from rts_tutorial.experiments.results import load_results
-from rts_tutorial.victim import load_victim
+from rts_tutorial.course import (
+    collect_transitions,
+    dynamics_recipe,
+    load_results,
+    load_victim,
+    model_errors,
+    train_dynamics,
+)
 
 late, _ = load_victim("late")
 train, held = collect_transitions(late, 6_000, seed=SEED).split_by_episode(0.2, seed=SEED)
@@ -74,7 +78,7 @@ assert result.passed
 # gradients show why:
 
 # %%
-from rts_tutorial.defence import DynamicsModel
+from rts_tutorial.course import DynamicsModel
 
 
 def detached_dual_loss(model, policy, s, a, s2, lam):

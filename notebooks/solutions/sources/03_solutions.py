@@ -21,7 +21,7 @@
 #
 # **Prerequisites.** Notebook 03.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -33,6 +33,7 @@ SEED = setup(0)
 import numpy as np
 from scipy.special import erfinv
 
+from rts_tutorial.course import load_victim
 from rts_tutorial.course.value_bound import (
     CONDITIONS,
     record_conditions,
@@ -41,12 +42,11 @@ from rts_tutorial.course.value_bound import (
     triggered_tv,
     value_range,
 )
-from rts_tutorial.victim import load_victim
 
 SIGMA, N = 0.1, 24
 late, _ = load_victim("late")
 defended = {k: v for k, v in CONDITIONS.items() if k != "attacked"}
-eps = record_conditions("late", "single", N, seed=SEED, threshold="paper", conditions=defended)
+eps = record_conditions("late", "single", N, seed=SEED, operating_point="paper", conditions=defended)
 tv = {k: np.concatenate(triggered_tv(late, v, SIGMA)) for k, v in eps.items()}          # every recovered step
 dist = {k: np.concatenate(triggered_action_distance(late, v)) for k, v in eps.items()}
 

@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 04.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 50 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -32,13 +32,17 @@ SEED = setup(0)
 import gymnasium as gym
 import numpy as np
 
-from rts_tutorial.attack import AttackSchedule, paper_trigger
+from rts_tutorial.course import (
+    AttackSchedule,
+    load_defender,
+    load_results,
+    load_victim,
+    paper_trigger,
+    record_episodes,
+    run_episodes,
+)
 from rts_tutorial.course.flag_stats import detection_rates, run_lengths
 from rts_tutorial.course.rts_exercise import check_rts_wrapper
-from rts_tutorial.defence import load_defender
-from rts_tutorial.experiments import record_episodes, run_episodes
-from rts_tutorial.experiments.results import load_results
-from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
 s = load_results()["summary"]
@@ -98,7 +102,7 @@ clean = np.mean([e.ret for e in record_episodes("late", "none", "none", n=12, se
 res = {}
 for recipe in ("modern", "paper"):
     for th in (None, "paper"):
-        eps = record_episodes("late", "single", "dual", n=12, seed=SEED, recipe=recipe, threshold=th)
+        eps = record_episodes("late", "single", "dual", n=12, seed=SEED, recipe=recipe, operating_point=th)
         rates, runs = detection_rates(eps), run_lengths(eps)
         res[recipe, th] = {"retention": np.mean([e.ret for e in eps]) / clean, "tpr": rates.tpr,
                            "false_alarms": rates.flagged_untriggered, "longest": max(runs), "fell": sum(e.length < 1000 for e in eps)}

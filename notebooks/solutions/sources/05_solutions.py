@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 05.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -31,14 +31,19 @@ from rts_tutorial.course import setup
 SEED = setup(0)
 import numpy as np
 
-from rts_tutorial.attack import AttackSchedule, in_range_trigger
+from rts_tutorial.course import (
+    AttackSchedule,
+    defender_wrapper,
+    in_range_trigger,
+    load_ablation,
+    load_defender,
+    load_results,
+    load_victim,
+    paired_difference,
+    record_episodes,
+    run_episodes,
+)
 from rts_tutorial.course.flag_stats import after_burst_distances, burst_errors, detection_rates, flag_runs
-from rts_tutorial.defence import defender_wrapper, load_defender
-from rts_tutorial.experiments import record_episodes, run_episodes
-from rts_tutorial.experiments.ablate import load_ablation
-from rts_tutorial.experiments.results import load_results
-from rts_tutorial.stats import paired_difference
-from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
 s = load_results()["summary"]
@@ -141,7 +146,7 @@ assert sum(np.nanargmax(err[:100]) == 14 for err in errors) == 12  # live: direc
 # **(b)** The defender at a threshold of 30, under the two-step attack (first trigger at step 20):
 
 # %%
-at30 = record_episodes("late", "two-step", "dual", n=12, seed=SEED, recipe="paper", threshold=30.0)
+at30 = record_episodes("late", "two-step", "dual", n=12, seed=SEED, recipe="paper", operating_point=30.0)
 first = [flag_runs(e.trace["flagged"])[0] for e in at30]
 print("first run of flags (step, length) per episode:", first, "; episode lengths:", [e.length for e in at30])
 assert all(start == 14 and start + n == e.length for (start, n), e in zip(first, at30))  # live: direction (the same 24-25-step episodes on all 3 BLAS kernels)
@@ -151,7 +156,7 @@ assert all(start == 14 and start + n == e.length for (start, n), e in zip(first,
 # on the first clean step after each burst, and on other clean steps:
 
 # %%
-at110 = record_episodes("late", "two-step", "dual", n=6, seed=SEED, recipe="paper", threshold="paper")
+at110 = record_episodes("late", "two-step", "dual", n=6, seed=SEED, recipe="paper", operating_point="paper")
 dist = after_burst_distances(at110, paper_dual.model)
 share = {name: float(np.mean(dist["after_burst"] > h)) for name, h in (("30", 30.0), ("default", h_default), ("110", 110.0))}
 p_episode = 1 - (1 - share["default"]) ** 49
@@ -208,9 +213,7 @@ assert false110 == 2 and np.sum(r110 < 0.3) == 6 and r110[r110 >= 0.3].min() > 0
 # (dropping the weight decay, notebook 02) should remove the gain on both victims.
 
 # %%
-from rts_tutorial.config import RECIPES
-from rts_tutorial.experiments.factorial import load_factorial
-from rts_tutorial.experiments.factorial_design import one_at_a_time
+from rts_tutorial.course import RECIPES, load_factorial, one_at_a_time
 
 switched = one_at_a_time(load_factorial()["points"], RECIPES["paper"])
 for victim, row in switched.items():

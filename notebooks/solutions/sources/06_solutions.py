@@ -19,7 +19,7 @@
 # **Goals.** A recovery rule of your own, measured; which check flags a large one-shot, and the
 # distance test's boundary predicted from $h$; why the hijacker is invisible. **Prerequisites.** Notebook 06.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 50 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -32,12 +32,17 @@ import math
 
 import numpy as np
 
-from rts_tutorial.attack import AttackSchedule, Trigger
+from rts_tutorial.course import (
+    AttackSchedule,
+    Recovery,
+    Screen,
+    Trigger,
+    load_defender,
+    load_stress,
+    record_episodes,
+    rows_of,
+)
 from rts_tutorial.course.breaking import BENCH_ATTACKS, bench_rules, one_shot_trigger
-from rts_tutorial.defence import load_defender
-from rts_tutorial.defence.rts import Recovery, Screen
-from rts_tutorial.experiments.notebook import record_episodes
-from rts_tutorial.experiments.stress import load_stress, rows_of
 
 st = load_stress()
 TIGHT = st["config"]["tight_rule"]
@@ -79,7 +84,7 @@ rules = {
     "resync": (Screen, Recovery("resync")),
     "bounded": (BoundedOpenLoop, Recovery("paper")),
 }
-bench = bench_rules(rules, attacks, episodes=8, threshold=TIGHT)
+bench = bench_rules(rules, attacks, episodes=8, operating_point=TIGHT)
 table, accepted = bench["retention"], bench["accepted"]
 for rule, row in table.items():
     print(f"{rule:10s}", "  ".join(f"{a} {v:.0%}" for a, v in row.items()))
@@ -132,7 +137,7 @@ v_star = math.sqrt(h / 3)
 d = {}
 for v in (0.9 * v_star, 1.1 * v_star):
     trig, sched = one_shot_trigger(v)
-    rs = record_episodes("late", "single", "dual", 4, threshold=TIGHT, trigger=trig, schedule=sched)
+    rs = record_episodes("late", "single", "dual", 4, operating_point=TIGHT, trigger=trig, schedule=sched)
     d[v] = [r.trace["distance"][20] for r in rs]
 print(f"h = {h:.2f}, v* = {v_star:.3f}; distances at step 20: " + "; ".join(f"v={v:.2f}: {np.round(x, 2)}" for v, x in d.items()))
 lo, hi = d

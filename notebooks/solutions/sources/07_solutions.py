@@ -31,7 +31,7 @@ from rts_tutorial.course import setup
 SEED = setup(0)
 import numpy as np
 
-from rts_tutorial.experiments.results import load_results
+from rts_tutorial.course import load_results
 
 s = load_results()["summary"]
 

@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 08.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -32,7 +32,7 @@ SEED = setup(0)
 import numpy as np
 from IPython.display import Markdown, display
 
-from rts_tutorial.config import DefenderConfig
+from rts_tutorial.course import DefenderConfig, OperatingPoint, Recovery, RTSDefender, load_defender, load_victim
 from rts_tutorial.course.capstone import (
     LOCKOUT_RULE,
     defended_live,
@@ -42,11 +42,6 @@ from rts_tutorial.course.capstone import (
     student_model,
     student_thresholds,
 )
-from rts_tutorial.defence import load_defender
-from rts_tutorial.defence.operating_point import OperatingPoint
-from rts_tutorial.defence.rts import Recovery
-from rts_tutorial.defence.wrapper import RTSDefender
-from rts_tutorial.victim import load_victim
 
 late, _ = load_victim("late")
 my_model, origin = student_model(late, SEED)

@@ -57,7 +57,7 @@ from rts_tutorial.experiments.stress.grid import (
     stress_points,
 )
 from rts_tutorial.experiments.stress.load import load_stress
-from rts_tutorial.experiments.stress.report import baselines_table, stress_table, write_stress_report
+from rts_tutorial.experiments.stress.report import stress_baselines_table, stress_table, write_stress_report
 from rts_tutorial.experiments.stress.roc import point_key
 from rts_tutorial.experiments.stress.rows import row_of, rows_of
 from rts_tutorial.experiments.stress.run import check_stress_victim, stress, stress_dir
@@ -65,7 +65,7 @@ from rts_tutorial.experiments.stress.run import check_stress_victim, stress, str
 __all__ = ["RECIPE", "CONDITIONS", "SWEEP", "DUAL", "GRID", "BASELINES", "Block", "Row", "Point", "stress_points"]
 __all__ += ["own_trigger", "headline_seeds", "check_stress_victim", "stress_dir"]
 __all__ += [
-    "baselines_table",
+    "stress_baselines_table",
     "stress",
     "rows_of",
     "row_of",

@@ -8,7 +8,7 @@ from typing import Any
 from rts_tutorial.experiments.stress.figures import STRESS_FIGURES
 from rts_tutorial.experiments.stress.roc import point_key
 
-__all__ = ["write_stress_report", "stress_table", "baselines_table"]
+__all__ = ["write_stress_report", "stress_table", "stress_baselines_table"]
 
 
 def write_stress_report(result: dict[str, Any], out: Path) -> list[str]:
@@ -44,7 +44,12 @@ def write_stress_report(result: dict[str, Any], out: Path) -> list[str]:
         stress_table(result),
     ]
     if any(r["section"] == "baselines" for r in result["rows"]):
-        lines += ["", "## Baselines (retention [95% CI], share of attacked steps flagged)", "", baselines_table(result)]
+        lines += [
+            "",
+            "## Baselines (retention [95% CI], share of attacked steps flagged)",
+            "",
+            stress_baselines_table(result),
+        ]
     lines += [
         "",
         "## Every row",
@@ -89,7 +94,7 @@ def stress_table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def baselines_table(result: dict[str, Any]) -> str:
+def stress_baselines_table(result: dict[str, Any]) -> str:
     """Markdown: retention [95% CI] and the share of attacked steps flagged, per attack of the ``baselines``
     block, for dual RTS (paper rule) and every baseline, on the same episodes, at the default operating point.
 
