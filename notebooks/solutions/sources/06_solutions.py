@@ -19,7 +19,7 @@
 # **Goals.** A recovery rule of your own, measured; which check flags a large one-shot, and the
 # distance test's boundary predicted from $h$; why the hijacker is invisible. **Prerequisites.** Notebook 06.
 #
-# **Run time:** about 50 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -32,16 +32,7 @@ import math
 
 import numpy as np
 
-from rts_tutorial.course import (
-    AttackSchedule,
-    Recovery,
-    Screen,
-    Trigger,
-    load_defender,
-    load_stress,
-    record_episodes,
-    rows_of,
-)
+from rts_tutorial.course import load_stress
 from rts_tutorial.course.breaking import BENCH_ATTACKS, bench_rules, one_shot_trigger
 
 st = load_stress()
@@ -55,6 +46,9 @@ TIGHT = st["config"]["tight_rule"]
 
 
 # %%
+from rts_tutorial.course import AttackSchedule, Recovery, Screen, Trigger
+
+
 class BoundedOpenLoop(Screen):
     """After ``limit`` consecutive flags, accept the next plausible observation."""
 
@@ -117,6 +111,8 @@ assert all(row["persistent"] < 0.2 for row in table.values()), "the persistent o
 # widened by half its span, and +1 leaves it).
 
 # %%
+from rts_tutorial.course import load_defender, record_episodes
+
 h_default = load_defender("late", "dual", 0).threshold
 box = load_defender("late", "dual", 0).box
 trig1, sched = one_shot_trigger(1.0)
@@ -158,6 +154,8 @@ assert all(x < h for x in d[lo]) and all(x > h for x in d[hi])  # live: directio
 # stream made with $T$ is perfectly consistent).
 
 # %%
+from rts_tutorial.course import rows_of
+
 hijack = Trigger(dims=(), mode="hijack")
 ep = record_episodes("late", "single", "dual", 1, trigger=hijack, schedule=AttackSchedule(1, 1, 20), recovery="resync")[0]
 clean = record_episodes("late", "none", "dual", 1)[0]
