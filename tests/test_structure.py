@@ -180,3 +180,16 @@ def test_the_facade_only_re_exports():
         facade.no_such_name  # noqa: B018
     used = {name for p in NOTEBOOK_SOURCES for m, names in _package_imports(p) if m == COURSE for name in names}
     assert set(facade.__all__) - used == set(), "names no lesson imports"
+
+
+def test_the_facade_is_lazy():
+    """Importing the facade (or a course module) imports none of the studies: a lesson pays for what it uses."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, rts_tutorial.course, rts_tutorial.course.notation; "
+        "heavy = [m for m in ('torch', 'rts_tutorial.experiments', 'rts_tutorial.defence') if m in sys.modules]; "
+        "assert not heavy, heavy; assert 'make_env' in dir(rts_tutorial.course)"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -63,3 +63,26 @@ def test_wrapper_records_its_constructor_arguments(name):
     env.close()
     assert spec is not None and spec.additional_wrappers, "the wrapper is not recorded in the env spec"
     assert all(w.kwargs is not None for w in spec.additional_wrappers)
+
+
+def test_the_defender_is_rebuilt_from_its_spec():
+    """``gym.make(env.spec)`` rebuilds the defender with the same parts (its recorded arguments are the Defence's
+    fields, defaults filled in), and the rebuilt one sees and flags the same."""
+    import gymnasium as gym
+
+    env = STACKS["trigger + resync defender"]()
+    again = gym.make(env.spec)
+    assert isinstance(again, RTSDefender)
+    weights = [m.state_dict() for m in (env.model, again.model)]  # a copy (Gymnasium deep-copies the arguments)
+    assert weights[0].keys() == weights[1].keys() and all((weights[0][k] == weights[1][k]).all() for k in weights[0])
+    assert (again.threshold, again.recovery, again.box) == (env.threshold, env.recovery, env.box)
+    assert np.array_equal(again.initial_state, env.initial_state)
+    for e in (env, again):
+        e.action_space.seed(0)
+    runs = []
+    for e in (env, again):
+        obs, info = e.reset(seed=3)
+        steps = [e.step(np.full(3, 0.1)) for _ in range(6)]
+        runs.append([obs, *[s[0] for s in steps], [s[4]["flagged"] for s in steps]])
+        e.close()
+    assert all(np.array_equal(a, b) for a, b in zip(*runs))

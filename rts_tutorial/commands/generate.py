@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
+import inspect
 import re
 import shlex
 from collections.abc import Callable, Mapping, Sequence
@@ -102,7 +103,7 @@ class Spec:
         :param run: what runs it (:attr:`run`).
         :param head: the command's fields listed first.
         """
-        return cls(name, described(command), command, around(command, config, head), run=run)
+        return cls(name, described(command, name), command, around(command, config, head), run=run)
 
 
 def around(command: type, config: Group, head: tuple[str, ...] = ("out",)) -> tuple[Group, ...]:
@@ -117,21 +118,26 @@ def around(command: type, config: Group, head: tuple[str, ...] = ("out",)) -> tu
     return (Group(command, head), config, Group(command, tail))
 
 
-def described(command: type) -> str:
+def described(command: type, name: str) -> str:
     """A command's one-line help: the first paragraph of its config's docstring, less the leading name.
 
-    :param command: a config dataclass whose docstring starts with its name in double back-quotes and a colon.
+    :param command: a config dataclass whose docstring starts with the command's name in double back-quotes and
+        a colon.
+    :param name: the command's name (the docstring must start with it).
 
     >>> class C:
     ...     '''``c``: does a thing,
     ...     in two lines.
     ...
     ...     More.'''
-    >>> described(C)
+    >>> described(C, "c")
     'does a thing, in two lines'
     """
-    first = " ".join((command.__doc__ or "").split("\n\n")[0].split())
-    return re.sub(r"^``[^`]+``: ", "", first).rstrip(".")
+    first = " ".join(re.split(r"\n\s*\n", inspect.getdoc(command) or "")[0].split())
+    lead = f"``{name}``: "
+    if not first.startswith(lead):
+        raise ValueError(f"the docstring of {command.__name__} should start with {lead!r}, not {first[:40]!r}")
+    return first[len(lead) :].rstrip(".")
 
 
 def _default(f: dataclasses.Field[Any]) -> Any:

@@ -154,7 +154,13 @@ def __getattr__(name: str) -> Any:
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     home = importlib.import_module(module)
-    value = getattr(home, name) if hasattr(home, name) else importlib.import_module(f"{module}.{name}")
+    try:
+        value = getattr(home, name)
+    except AttributeError:
+        try:
+            value = importlib.import_module(f"{module}.{name}")  # a module itself (paper)
+        except ModuleNotFoundError:
+            raise AttributeError(f"{module} has no {name!r}, which {__name__} promises") from None
     globals()[name] = value
     return value
 
