@@ -77,6 +77,8 @@ def test_the_defender_is_rebuilt_from_its_spec():
     assert weights[0].keys() == weights[1].keys() and all((weights[0][k] == weights[1][k]).all() for k in weights[0])
     assert (again.threshold, again.recovery, again.box) == (env.threshold, env.recovery, env.box)
     assert np.array_equal(again.initial_state, env.initial_state)
+    with pytest.raises(AttributeError):
+        env.threshold = 1.0  # one copy of the parts, the Defence's: a new threshold would not reach the screen
     for e in (env, again):
         e.action_space.seed(0)
     runs = []

@@ -77,14 +77,38 @@ class RTSDefender(gym.Wrapper, RecordConstructorArgs):
         self.obs_dim = int(model.obs_dim)
         start = np.zeros(self.obs_dim) if initial_state is None else np.asarray(initial_state, dtype=np.float64)
         self.defence = Defence(model, float(threshold), box, start, recovery or Recovery(), screen_class)
-        self.model, self.threshold, self.box = model, self.defence.threshold, box
-        self.initial_state, self.recovery = start, self.defence.recovery
         # what rebuilds this wrapper from the env's spec: the defender, with its defaults filled in
         RecordConstructorArgs.__init__(self, **{f.name: getattr(self.defence, f.name) for f in fields(Defence)})
         self.screen = self.defence.screen()
         self.n_steps = 0
         self.n_flagged = 0
         self.n_resynced = 0
+
+    # The defender's parts, read from its one Defence (read-only: a changed threshold would not reach the screen).
+    @property
+    def model(self) -> DynamicsModel:
+        """The dynamics model ``T``."""
+        return self.defence.model
+
+    @property
+    def threshold(self) -> float:
+        """The squared-L2 threshold."""
+        return self.defence.threshold
+
+    @property
+    def box(self) -> ObservationBox | None:
+        """The plausible observation range (``None``: no range check)."""
+        return self.defence.box
+
+    @property
+    def initial_state(self) -> np.ndarray:
+        """The stand-in for a flagged first observation."""
+        return self.defence.initial_state
+
+    @property
+    def recovery(self) -> Recovery:
+        """What a flag leads to."""
+        return self.defence.recovery
 
     @property
     def state(self) -> np.ndarray | None:

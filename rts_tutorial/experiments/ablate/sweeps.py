@@ -3,13 +3,13 @@ trained, measured and attacked (:mod:`.grid` holds their tables)."""
 
 from __future__ import annotations
 
-import multiprocessing as mp
 from typing import Any
 
 import numpy as np
 
 from rts_tutorial.attack import AttackSchedule, paper_trigger
 from rts_tutorial.config import DefenderConfig, dynamics_recipe
+from rts_tutorial.executors import map_ordered
 from rts_tutorial.experiments.ablate.grid import LAMBDA_SEEDS, lambda_points, threshold_cells
 from rts_tutorial.experiments.cells import CellResult, run_cells, select
 from rts_tutorial.experiments.pooling import rate
@@ -114,8 +114,7 @@ def lambda_sweep(
     cfg = DefenderConfig()
     _DATA.update(data=collect_defender_data(policy, cfg), policy=policy, cfg=cfg, episodes=episodes, seed=seed)
     clean = float(np.mean([r.ret for r in run_lockstep(policy, range(episodes), seed)]))
-    with mp.get_context("fork").Pool(workers) as pool:
-        rows = pool.map(_lambda_point, lambda_points(model_seeds))
+    rows = map_ordered(_lambda_point, lambda_points(model_seeds), workers, progress=False)  # forked: _DATA shared
     for row in rows:
         row["two_step_retention"] = row["two_step_mean"] / clean
     return rows
