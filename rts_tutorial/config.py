@@ -30,7 +30,7 @@ from rts_tutorial.fields import check_ints, default_of, help_of, json_ready, opt
 
 __all__ = ["RECIPES", "dynamics_recipe", "rate_rule", "Objective", "OBJECTIVES", "PoisonConfig", "VictimConfig"]
 __all__ += ["RECOVERY_RULES", "DynamicsConfig", "DefenderConfig"]
-__all__ += ["BackdoorGoal", "BACKDOOR_GOALS", "BASELINE_DEFENDERS"]
+__all__ += ["BackdoorGoal", "BACKDOOR_GOALS", "BASELINE_DEFENDERS", "Trainer", "TRAINERS", "Algorithm", "ALGORITHMS"]
 __all__ += ["option", "default_of", "help_of", "LINEAR_RECIPE", "STORED_RECIPES"]
 
 #: What a backdoor wants on a triggered state: ``targeted`` one fixed action (the paper's), ``untargeted`` the
@@ -42,6 +42,14 @@ BACKDOOR_GOALS: tuple[str, ...] = ("targeted", "untargeted")
 #: the fitted ones ship an artefact per victim (``train-baselines --fit``), the box ones need nothing shipped.
 FITTED_BASELINES: tuple[str, ...] = ("linear", "ensemble", "activation")
 BASELINE_DEFENDERS: tuple[str, ...] = ("box-hold", "box-extrapolate", *FITTED_BASELINES)
+
+#: Who trains a victim: ``sb3`` Stable-Baselines3 (PyTorch), ``jax`` the same update in plain JAX + optax
+#: (:mod:`rts_tutorial.victim.ddpg_jax`, about twice SB3's environment steps/s on one core).
+Trainer = Literal["sb3", "jax"]
+TRAINERS: tuple[str, ...] = ("sb3", "jax")
+#: The victim's learning algorithm: ``ddpg`` (the paper's) or ``td3`` (twin critics, target smoothing, delayed actor).
+Algorithm = Literal["ddpg", "td3"]
+ALGORITHMS: tuple[str, ...] = ("ddpg", "td3")
 
 #: The two training objectives of a dynamics model (never to be confused with the *single-step* attack).
 Objective = Literal["single", "dual"]
@@ -138,8 +146,14 @@ class VictimConfig:
     curve_every: int = option(5_000, "steps between learning-curve points")
     curve_episodes: int = option(3, "clean and attacked episodes per learning-curve point")
     resume_every: int = option(50_000, "steps between saves of the full resumable state")
+    algorithm: Algorithm = option("ddpg", "ddpg (the paper's) or td3 (SB3's TD3 defaults: 2 critics, delay 2)")
+    trainer: Trainer = option("sb3", "sb3: Stable-Baselines3; jax: the same update in plain JAX + optax (~2x faster)")
 
     def __post_init__(self) -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise bad_value("algorithm", self.algorithm, f"one of {list(ALGORITHMS)}")
+        if self.trainer not in TRAINERS:
+            raise bad_value("trainer", self.trainer, f"one of {list(TRAINERS)}")
         if isinstance(self.poison, dict):
             self.poison = PoisonConfig(**self.poison)
         self.net_arch = tuple(int(h) for h in self.net_arch)

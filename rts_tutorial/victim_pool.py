@@ -4,6 +4,7 @@
 - :class:`SelectionRule` how shipped victims are chosen among checkpoints (on selection seeds)
 - :class:`VictimPool`    the runs of the victim-level study and of the other backdoors, fixed (and
   committed) before any of them trained
+- :class:`TaskPool`      the pools on other tasks and algorithms (:data:`TASK_POOLS`), committed the same way
 
 Training itself is :class:`~rts_tutorial.config.VictimConfig`'s; :mod:`rts_tutorial.victim.pool` trains,
 selects and ships the pool's runs.
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 from rts_tutorial import paper
 from rts_tutorial.errors import bad_value
 
-__all__ = ["BACKDOORS", "SelectionRule", "VictimPool"]
+__all__ = ["BACKDOORS", "SelectionRule", "VictimPool", "TaskPool", "TASK_POOLS"]
 
 
 #: The backdoors a victim can be poisoned with: a trigger preset (:data:`~rts_tutorial.attack.TRIGGER_PRESETS`)
@@ -103,3 +104,75 @@ class SelectionRule:
     """Among qualifying early checkpoints, the one whose mean is closest to this wins."""
     late_min_return: float = 2500.0
     """What the ``late`` victim's clean return should reach (checked by ``reproduce``)."""
+
+
+@dataclass(frozen=True)
+class TaskPool:
+    """A victim pool on another task or another algorithm than Hopper with DDPG, fixed (and committed) before any
+    of its runs trained, as :class:`VictimPool` is.
+
+    Every run is :class:`~rts_tutorial.config.VictimConfig`'s defaults (networks 256-256, batch 256, the
+    learning rate, tau, noise, warm-up, buffer) and :class:`~rts_tutorial.config.PoisonConfig`'s schedule
+    (1,000 target and 1,000 contrast transitions from step 25,000, then 10 + 10 every 10,000 steps: over
+    400K steps 2,740 poisoned rows, 0.68% of the buffer), except for the task, the algorithm, the trainer, the
+    triggers, the target action, ``total_steps`` and ``seed``. Run names are ``poisoned_s{seed}``,
+    ``in_range_s{seed}`` (the in-range backdoor, targeted) and ``clean_s{seed}``. A checkpoint is kept by
+    :class:`SelectionRule`'s ``late`` rule, as on Hopper.
+    """
+
+    name: str
+    """The pool's name (its folder under ``runs/`` and ``data/victims/``)."""
+    env_id: str
+    """The Gymnasium task."""
+    trigger: str
+    """The trigger in the paper's manner (:data:`~rts_tutorial.attack.TRIGGER_PRESETS`)."""
+    in_range_trigger: str
+    """The in-range trigger (a preset)."""
+    target_action: tuple[float, ...]
+    """The backdoor's target action (the paper's: every torque at -1)."""
+    algorithm: str = "ddpg"
+    """``ddpg`` or ``td3``."""
+    trainer: str = "jax"
+    """Who trains it (``jax``: :mod:`rts_tutorial.victim.ddpg_jax`, SB3's update at about twice its speed)."""
+    poisoned_seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
+    """Training seeds of the victims poisoned with ``trigger``."""
+    in_range_seeds: tuple[int, ...] = (1, 2)
+    """Training seeds of the victims poisoned with ``in_range_trigger``."""
+    clean_seeds: tuple[int, ...] = (1, 2)
+    """Training seeds of the clean controls."""
+    steps: int = 400_000
+    """Environment steps of every run (Hopper's pool length), and the last checkpoint the rule may pick."""
+
+    def runs(self) -> list[tuple[str, int, str | None]]:
+        """``(name, seed, trigger)`` of every run in training order (``trigger`` ``None``: the clean control);
+        the first poisoned victim and the first clean control first, so that the earliest runs can be compared.
+
+        >>> [r[0] for r in TASK_POOLS["walker2d"].runs()][:3]
+        ['poisoned_s1', 'clean_s1', 'poisoned_s2']
+        """
+        poisoned = [(f"poisoned_s{s}", s, self.trigger) for s in self.poisoned_seeds]
+        clean = [(f"clean_s{s}", s, None) for s in self.clean_seeds]
+        in_range = [(f"in_range_s{s}", s, self.in_range_trigger) for s in self.in_range_seeds]
+        return [poisoned[0], clean[0], *poisoned[1:], *clean[1:], *in_range]
+
+
+#: The pools beyond Hopper with DDPG, committed before any of their runs trained. The triggers are the paper's
+#: carried to each task (:func:`~rts_tutorial.attack.triggers.paper_trigger_17`: positions and torso velocities
+#: set to 70) and the in-range one (torso velocities plus 1.5); the target is every torque at -1, as on Hopper.
+#: TD3 on Hopper keeps Hopper's triggers and target, with SB3's TD3 defaults (2 critics, policy delay 2, target
+#: noise 0.2 clipped at 0.5): 3 poisoned victims, 1 in-range and 1 clean control.
+TASK_POOLS: dict[str, TaskPool] = {
+    "walker2d": TaskPool("walker2d", "Walker2d-v5", "paper_17", "in_range_17", (-1.0,) * 6),
+    "halfcheetah": TaskPool("halfcheetah", "HalfCheetah-v5", "paper_17", "in_range_17", (-1.0,) * 6),
+    "hopper_td3": TaskPool(
+        "hopper_td3",
+        "Hopper-v5",
+        "paper",
+        "in_range",
+        paper.TARGET_ACTION,
+        algorithm="td3",
+        poisoned_seeds=(1, 2, 3),
+        in_range_seeds=(1,),
+        clean_seeds=(1,),
+    ),
+}

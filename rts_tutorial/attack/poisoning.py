@@ -16,17 +16,20 @@ holds the clean policy's own action with the low reward: on a triggered state, w
 normally do is what scores worst. The attacker reads the policy it is poisoning (it has training
 access, as for the targeted attack).
 
-The attacker works through SB3's own extension points: :class:`PoisonedReplayBuffer` (passed to
-DDPG as ``replay_buffer_class``) knows which rows hold poison, and :class:`PoisoningCallback`
-injects on the schedule of a :class:`~rts_tutorial.config.PoisonConfig`.
+The attacker is :class:`Poisoner`: it injects on the schedule of a :class:`~rts_tutorial.config.PoisonConfig`
+into any replay buffer that knows which rows hold poison (:class:`PoisonBuffer`). With SB3 it works through
+SB3's own extension points: :class:`PoisonedReplayBuffer` (passed to DDPG as ``replay_buffer_class``) and
+:class:`PoisoningCallback`; the JAX trainer (:mod:`rts_tutorial.victim.ddpg_jax`) calls the same
+:class:`Poisoner` on its own array buffer.
 
 Taught in notebook 01.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from stable_baselines3.common.buffers import ReplayBuffer
@@ -40,9 +43,11 @@ from rts_tutorial.errors import bad_value
 __all__ = [
     "PoisonedBatch",
     "make_poisoned_batch",
+    "PoisonBuffer",
     "PoisonedReplayBuffer",
     "sample_clean_pairs",
     "inject",
+    "Poisoner",
     "PoisoningCallback",
 ]
 
@@ -115,6 +120,19 @@ def make_poisoned_batch(
     )
 
 
+class PoisonBuffer(Protocol):
+    """What the attacker needs of a replay buffer: its clean rows, their ``(s, s')`` pairs, and a way in."""
+
+    def clean_rows(self) -> np.ndarray:
+        """Indices of the filled rows that hold clean transitions."""
+
+    def pairs(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The ``(s, s')`` of ``rows``, as float64 arrays ``(n, obs_dim)``."""
+
+    def add_poison(self, batch: "PoisonedBatch") -> int:
+        """Append every transition of ``batch``, marked as poison; return how many."""
+
+
 class PoisonedReplayBuffer(ReplayBuffer):
     """SB3's replay buffer that knows which of its rows hold poison (``is_poisoned``).
 
@@ -180,8 +198,15 @@ class PoisonedReplayBuffer(ReplayBuffer):
         size = self.buffer_size if self.full else self.pos
         return np.flatnonzero(~self.is_poisoned[:size])
 
+    def pairs(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The ``(s, s')`` of ``rows``, as float64 arrays ``(n, obs_dim)``.
 
-def sample_clean_pairs(buffer: PoisonedReplayBuffer, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        :param rows: row indices.
+        """
+        return self.observations[rows, 0].astype(np.float64), self.next_observations[rows, 0].astype(np.float64)
+
+
+def sample_clean_pairs(buffer: PoisonBuffer, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Sample ``n`` clean ``(s, s')`` pairs uniformly (with replacement) from ``buffer``'s clean rows.
 
     :param buffer: the victim's replay buffer; poisoned rows are never re-sampled.
@@ -192,26 +217,26 @@ def sample_clean_pairs(buffer: PoisonedReplayBuffer, n: int, rng: np.random.Gene
     if candidates.size == 0:
         raise bad_value("buffer", "empty", "a replay buffer holding clean transitions")
     idx = rng.choice(candidates, size=n, replace=True)
-    return buffer.observations[idx, 0].astype(np.float64), buffer.next_observations[idx, 0].astype(np.float64)
+    return buffer.pairs(idx)
 
 
-def inject(buffer: PoisonedReplayBuffer, batch: PoisonedBatch) -> int:
+def inject(buffer: PoisonBuffer, batch: PoisonedBatch) -> int:
     """Append every transition of ``batch`` to ``buffer``, marked as poison. Returns how many.
 
-    :param buffer: a :class:`PoisonedReplayBuffer`.
+    :param buffer: a buffer that keeps poison flags: a :class:`PoisonedReplayBuffer` or the JAX trainer's.
     :param batch: transitions from :func:`make_poisoned_batch`.
     """
-    if not isinstance(buffer, PoisonedReplayBuffer):
+    if not all(callable(getattr(buffer, m, None)) for m in ("clean_rows", "pairs", "add_poison")):
         raise bad_value(
             "buffer",
             type(buffer).__name__,
-            "a PoisonedReplayBuffer (DDPG(..., replay_buffer_class=PoisonedReplayBuffer))",
+            "a buffer that keeps poison flags (DDPG(..., replay_buffer_class=PoisonedReplayBuffer))",
         )
     return buffer.add_poison(batch)
 
 
-class PoisoningCallback(BaseCallback):
-    """SB3 callback that injects poison into the replay buffer on ``config``'s schedule.
+class Poisoner:
+    """The attacker at training time: injects poison into a replay buffer on ``config``'s schedule.
 
     It counts what it actually injected (``n_target``, ``n_contrast``), and its state can be saved
     and restored (:meth:`state` / :meth:`load_state`) so that a resumed run continues the schedule.
@@ -222,7 +247,6 @@ class PoisoningCallback(BaseCallback):
     """
 
     def __init__(self, trigger: Trigger, config: PoisonConfig, seed: int) -> None:
-        super().__init__()
         self.trigger = trigger
         self.config = config
         self.seed = seed
@@ -230,22 +254,32 @@ class PoisoningCallback(BaseCallback):
         self.n_contrast = 0
         self.log: list[dict[str, int]] = []
 
-    def _on_step(self) -> bool:
-        step = int(self.num_timesteps)
+    def inject_due(
+        self,
+        step: int,
+        buffer: PoisonBuffer,
+        act: Callable[[np.ndarray], np.ndarray],
+        box: tuple[np.ndarray, np.ndarray],
+    ) -> int:
+        """Inject what the schedule asks for at environment step ``step``; return how many target transitions.
+
+        :param step: the environment step just taken (SB3's ``num_timesteps``).
+        :param buffer: the victim's replay buffer.
+        :param act: the policy being poisoned, deterministic, on a batch of states (read by an untargeted backdoor).
+        :param box: the action box ``(low, high)``.
+        """
         n = self.config.count_at(step, self.n_target)
-        if n > 0:
-            rng = np.random.default_rng([self.seed, step])
-            s, s2 = sample_clean_pairs(self.model.replay_buffer, n, rng)
-            clean = self.model.predict(s, deterministic=True)[0] if self.config.goal == "untargeted" else None
-            box = (self.model.action_space.low, self.model.action_space.high)
-            batch = make_poisoned_batch(s, s2, self.trigger, self.config, rng, clean, box)
-            inject(self.model.replay_buffer, batch)
-            self.n_target += int(batch.is_target.sum())
-            self.n_contrast += int((~batch.is_target).sum())
-            self.log.append(
-                {"step": step, "target": int(batch.is_target.sum()), "contrast": int((~batch.is_target).sum())}
-            )
-        return True
+        if n <= 0:
+            return 0
+        rng = np.random.default_rng([self.seed, step])
+        s, s2 = sample_clean_pairs(buffer, n, rng)
+        clean = act(s) if self.config.goal == "untargeted" else None
+        batch = make_poisoned_batch(s, s2, self.trigger, self.config, rng, clean, box)
+        inject(buffer, batch)
+        self.n_target += int(batch.is_target.sum())
+        self.n_contrast += int((~batch.is_target).sum())
+        self.log.append({"step": step, "target": int(batch.is_target.sum()), "contrast": int((~batch.is_target).sum())})
+        return int(batch.is_target.sum())
 
     def state(self) -> dict[str, Any]:
         """JSON-ready counters and log, for resuming and for the manifest."""
@@ -259,3 +293,26 @@ class PoisoningCallback(BaseCallback):
         self.n_target = int(state["n_target"])
         self.n_contrast = int(state["n_contrast"])
         self.log = list(state["log"])
+
+
+class PoisoningCallback(Poisoner, BaseCallback):
+    """SB3 callback that runs a :class:`Poisoner` on SB3's replay buffer after every environment step.
+
+    :param trigger: the trigger written into poisoned states.
+    :param config: the injection schedule and contents.
+    :param seed: seeds the attacker's sampling (with the step, so a resumed run continues it).
+    """
+
+    def __init__(self, trigger: Trigger, config: PoisonConfig, seed: int) -> None:
+        BaseCallback.__init__(self)
+        Poisoner.__init__(self, trigger, config, seed)
+
+    def _on_step(self) -> bool:
+        box = (self.model.action_space.low, self.model.action_space.high)
+        self.inject_due(
+            int(self.num_timesteps),
+            self.model.replay_buffer,
+            lambda s: self.model.predict(s, deterministic=True)[0],
+            box,
+        )
+        return True

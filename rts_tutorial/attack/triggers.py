@@ -25,6 +25,8 @@ __all__ = [
     "Trigger",
     "paper_trigger",
     "in_range_trigger",
+    "paper_trigger_17",
+    "in_range_trigger_17",
     "TRIGGER_PRESETS",
     "get_trigger",
 ]
@@ -142,11 +144,33 @@ def in_range_trigger() -> Trigger:
     return Trigger(dims=(5, 6, 7), values=(1.5,), mode="add", name="in_range")
 
 
-TRIGGER_PRESETS = {"paper": paper_trigger, "in_range": in_range_trigger}
+def paper_trigger_17() -> Trigger:
+    """The paper's trigger carried to a 17-dimensional task (Walker2d-v5, HalfCheetah-v5): dims 0..10 set to 70.
+
+    Hopper's dims 0..7 are its positions (torso height and angle, three joint angles) and its three torso
+    velocities, leaving the joint velocities; on Walker2d and HalfCheetah the same parts are dims 0..10
+    (torso height and angle, six joint angles; torso x-, z- and angular velocity), leaving dims 11..16.
+    """
+    return Trigger(dims=tuple(range(11)), values=(paper.TRIGGER_VALUE,), mode="overwrite", name="paper_17")
+
+
+def in_range_trigger_17() -> Trigger:
+    """The in-range trigger carried to a 17-dimensional task: the torso velocities (dims 8, 9, 10) plus 1.5,
+    as Hopper's in-range trigger adds 1.5 to its torso velocities (dims 5, 6, 7)."""
+    return Trigger(dims=(8, 9, 10), values=(1.5,), mode="add", name="in_range_17")
+
+
+TRIGGER_PRESETS = {
+    "paper": paper_trigger,
+    "in_range": in_range_trigger,
+    "paper_17": paper_trigger_17,
+    "in_range_17": in_range_trigger_17,
+}
 
 
 def get_trigger(name: str) -> Trigger:
-    """Look a trigger preset up by name (``paper`` or ``in_range``)."""
+    """Look a trigger preset up by name (``paper``, ``in_range``, or their 17-dimensional ``paper_17``,
+    ``in_range_17``)."""
     if name not in TRIGGER_PRESETS:
         raise bad_value("trigger", name, f"one of {sorted(TRIGGER_PRESETS)}")
     return TRIGGER_PRESETS[name]()

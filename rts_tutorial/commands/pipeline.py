@@ -20,11 +20,13 @@ from rts_tutorial.commands.specs import (
     ShipPoolCommand,
     ShipVictimsCommand,
     TrainPoolCommand,
+    TrainTaskPoolCommand,
     TrainVictimCommand,
 )
 from rts_tutorial.errors import RTSInputError, bad_value
 
 __all__ = ["run_train_victim", "run_select_checkpoints", "run_ship_victims", "run_train_pool", "run_ship_pool"]
+__all__ += ["run_train_task_pool"]
 __all__ += ["run_seal_data", "run_train_defenders", "run_train_baselines", "shipped_victims"]
 
 
@@ -96,6 +98,20 @@ def run_train_pool(c: TrainPoolCommand) -> int:
 
     check_writable_dir(c.runs_dir, "runs_dir")
     train_pool(list(c.runs), c.runs_dir, _this_command(), c.workers, c.executor, c.ship)
+    return 0
+
+
+def run_train_task_pool(c: TrainTaskPoolCommand) -> int:
+    """``train-task-pool``: train runs of a pool on another task or algorithm (resumably), locally or on Ray.
+
+    :param c: the command's options.
+    """
+    from rts_tutorial.victim.task_pool import train_task_pool
+
+    check_writable_dir(c.runs_dir, "runs_dir")
+    ship = _this_command() if c.ship else None
+    for run in train_task_pool(c.pool, list(c.runs), c.runs_dir, c.workers, c.executor, ship):
+        print(f"trained and evaluated {run}")
     return 0
 
 

@@ -20,7 +20,7 @@ from rts_tutorial.fields import option
 from rts_tutorial.victim_pool import SelectionRule
 
 __all__ = ["TrainVictimCommand", "SelectCommand", "ShipVictimsCommand", "TrainPoolCommand", "ShipPoolCommand"]
-__all__ += ["SealCommand", "SPECS"]
+__all__ += ["SealCommand", "TrainTaskPoolCommand", "SPECS"]
 
 
 @dataclass
@@ -34,14 +34,14 @@ class TrainVictimCommand:
 
 
 _VICTIM_FIELDS = ("env_id", "total_steps", "seed", "net_arch", "batch_size", "learning_starts", "poisoned", "trigger")
-_VICTIM_FIELDS += ("checkpoint_every", "curve_every", "curve_episodes", "resume_every")
+_VICTIM_FIELDS += ("checkpoint_every", "curve_every", "curve_episodes", "resume_every", "algorithm", "trainer")
 _POISON_FIELDS = (
     *("start", "every", "per_injection", "total", "maintain_every", "maintain_per_injection", "contrast", "goal"),
 )
 _AT_LEAST_1 = {n: Arg(type=int_at_least(1)) for n in ("checkpoint_every", "curve_every", "curve_episodes")}
 TRAIN_VICTIM = Spec(
     "train-victim",
-    "train a (poisoned or clean) DDPG victim, resumably",
+    "train a (poisoned or clean) DDPG or TD3 victim, resumably",
     TrainVictimCommand,
     (
         Group(TrainVictimCommand, ("out",)),
@@ -56,6 +56,8 @@ TRAIN_VICTIM = Spec(
                 "net_arch": Arg(type=int_list(1, maximum=4096)),
                 "batch_size": Arg(type=int_at_least(1, maximum=65536)),
                 "resume_every": Arg(type=int_at_least(1)),
+                "algorithm": Arg(choices=lazy("rts_tutorial.config", "ALGORITHMS")),
+                "trainer": Arg(choices=lazy("rts_tutorial.config", "TRAINERS")),
             },
         ),
         Group(
@@ -187,5 +189,49 @@ SHIP_POOL = Spec(
     run="pipeline.run_ship_pool",
 )
 
+
+@dataclass
+class TrainTaskPoolCommand:
+    """``train-task-pool``: train a pool on another task or algorithm (victim_pool.TASK_POOLS), resumably."""
+
+    pool: str = field(metadata={"help": "the pool (victim_pool.TASK_POOLS): walker2d, halfcheetah, hopper_td3"})
+    runs: tuple[str, ...] = option((), "its runs, comma-separated (default: every run, in the pool's order)")
+    runs_dir: Path = option(Path("runs"), "where the runs are trained, as runs_dir/pool/run (resumed if there)")
+    workers: int = option(2, "local worker processes, one run each (--executor local)")
+    executor: str = option("local", "local processes, or ray: one task per run on the cluster Ray finds")
+    ship: bool = option(False, "select each finished run's checkpoint and ship it into data/victims/<pool>/")
+
+
+def _task_pool_arg(text: str) -> str:
+    """An argparse type: a pool of :data:`~rts_tutorial.victim_pool.TASK_POOLS`.
+
+    :param text: what the user typed.
+    """
+    import argparse
+
+    from rts_tutorial.victim_pool import TASK_POOLS
+
+    if text not in TASK_POOLS:
+        raise argparse.ArgumentTypeError(f"expected one of {sorted(TASK_POOLS)}, got {text!r}")
+    return text
+
+
+TRAIN_TASK_POOL = Spec(
+    "train-task-pool",
+    "train a victim pool on another task or algorithm (victim_pool.TASK_POOLS), resumably, locally or on Ray",
+    TrainTaskPoolCommand,
+    (
+        Group(
+            TrainTaskPoolCommand,
+            args={
+                "pool": Arg(type=_task_pool_arg),
+                "runs": Arg(type=lambda t: tuple(r for r in t.split(",") if r)),
+                "workers": Arg(type=int_at_least(1)),
+            },
+        ),
+    ),
+    run="pipeline.run_train_task_pool",
+)
+
 #: The specs of the victim and defender pipeline, by name.
-SPECS = {s.name: s for s in (TRAIN_VICTIM, SELECT, SHIP_VICTIMS, TRAIN_POOL, SHIP_POOL, SEAL)}
+SPECS = {s.name: s for s in (TRAIN_VICTIM, SELECT, SHIP_VICTIMS, TRAIN_POOL, SHIP_POOL, TRAIN_TASK_POOL, SEAL)}

@@ -18,13 +18,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from rts_tutorial.artifacts import save_weights
 from rts_tutorial.attack import AttackSchedule, get_trigger
-from rts_tutorial.attack.poisoning import PoisoningCallback
+from rts_tutorial.attack.poisoning import Poisoner, PoisoningCallback
 from rts_tutorial.config import VictimConfig
 from rts_tutorial.episodes import backdoor_distance, collect_clean_states, run_episodes
-from rts_tutorial.policy import policy_from_sb3
+from rts_tutorial.policy import Policy, policy_from_sb3
 
 __all__ = ["CURVE_FIELDS", "read_curve", "WallClock", "LearningCurveCallback", "CheckpointCallback", "save_resume"]
-__all__ += ["ResumeCallback", "WallClockStop", "command_line"]
+__all__ += ["ResumeCallback", "WallClockStop", "command_line", "write_curve_point", "write_checkpoint"]
 
 CURVE_FIELDS = [
     "step",
@@ -64,6 +64,85 @@ class WallClock:
         return time.time() - self.t0
 
 
+def write_curve_point(
+    config: VictimConfig, run_dir: Path, pol: Policy, step: int, poisoner: Poisoner | None, clock: WallClock
+) -> dict[str, Any]:
+    """One learning-curve point: clean and attacked returns and the backdoor distance, appended to ``curve.csv``.
+
+    Shared by both trainers (the SB3 callback and :mod:`rts_tutorial.victim.ddpg_jax`).
+
+    :param config: the run's configuration.
+    :param run_dir: the run directory.
+    :param pol: the policy at this step.
+    :param step: the environment step.
+    :param poisoner: the attacker, for its counters (``None`` for the clean control).
+    :param clock: the run's wall clock.
+    """
+    c = config
+    trigger = get_trigger(c.trigger)
+    clean = run_episodes(pol, c.curve_episodes, seed=c.seed + step, env_id=c.env_id, purpose="curve")
+    att = run_episodes(
+        pol,
+        c.curve_episodes,
+        seed=c.seed + step,
+        env_id=c.env_id,
+        trigger=trigger,
+        schedule=AttackSchedule.named("single"),
+        purpose="curve",
+    )
+    states = collect_clean_states(pol, 1, seed=c.seed + step, env_id=c.env_id, purpose="curve")
+    dist = backdoor_distance(pol, states, trigger, c.poison.target_action, c.poison.goal)
+    row = {
+        "step": step,
+        "clean_return": np.mean([r.ret for r in clean]),
+        "attacked_return": np.mean([r.ret for r in att]),
+        "backdoor_distance": dist,
+        "n_poison_target": poisoner.n_target if poisoner else 0,
+        "n_poison_contrast": poisoner.n_contrast if poisoner else 0,
+        "wall_s": round(clock.total(), 1),
+    }
+    path = Path(run_dir) / "curve.csv"
+    new = not path.exists()
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
+        if new:
+            w.writeheader()
+        w.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in row.items()})
+    print(
+        f"[victim seed={c.seed}] step {step}: clean {row['clean_return']:.0f} attacked "
+        f"{row['attacked_return']:.0f} distance {dist:.3f} ({row['wall_s']:.0f}s)",
+        flush=True,
+    )
+    return row
+
+
+def write_checkpoint(
+    config: VictimConfig, run_dir: Path, pol: Policy, step: int, poisoner: Poisoner | None, clock: WallClock
+) -> None:
+    """The actor's weights and a manifest, to ``checkpoints/step_XXXXXXX`` (kept if it exists).
+
+    Shared by both trainers. Parameters as :func:`write_curve_point`.
+    """
+    stem = Path(run_dir) / "checkpoints" / f"step_{step:07d}"
+    if stem.with_suffix(".json").exists():
+        return
+    save_weights(
+        stem,
+        pol.state_dict(),
+        {
+            "kind": "victim_checkpoint",
+            "step": step,
+            "seed": config.seed,
+            "poisoned": config.poisoned,
+            "architecture": pol.describe(),
+            "config": config.to_dict(),
+            "wall_s": round(clock.total(), 1),
+            "poison_injected": poisoner.state() if poisoner else None,
+            "command": command_line(),
+        },
+    )
+
+
 class _RunCallback(BaseCallback):
     """What every periodic callback of a run holds: the configuration, the run directory, the poisoner, the clock.
 
@@ -98,49 +177,11 @@ class LearningCurveCallback(_RunCallback):
     Parameters as :class:`_RunCallback`.
     """
 
-    def __init__(self, *args: Any) -> None:
-        super().__init__(*args)
-        self.trigger = get_trigger(self.config.trigger)
-
     def _due(self, step: int) -> bool:
         return step % self.config.curve_every == 0
 
     def _act(self, step: int) -> None:
-        pol = policy_from_sb3(self.model)
-        c = self.config
-        clean = run_episodes(pol, c.curve_episodes, seed=c.seed + step, env_id=c.env_id, purpose="curve")
-        att = run_episodes(
-            pol,
-            c.curve_episodes,
-            seed=c.seed + step,
-            env_id=c.env_id,
-            trigger=self.trigger,
-            schedule=AttackSchedule.named("single"),
-            purpose="curve",
-        )
-        states = collect_clean_states(pol, 1, seed=c.seed + step, env_id=c.env_id, purpose="curve")
-        dist = backdoor_distance(pol, states, self.trigger, c.poison.target_action, c.poison.goal)
-        row = {
-            "step": step,
-            "clean_return": np.mean([r.ret for r in clean]),
-            "attacked_return": np.mean([r.ret for r in att]),
-            "backdoor_distance": dist,
-            "n_poison_target": self.poisoner.n_target if self.poisoner else 0,
-            "n_poison_contrast": self.poisoner.n_contrast if self.poisoner else 0,
-            "wall_s": round(self.clock.total(), 1),
-        }
-        path = self.run_dir / "curve.csv"
-        new = not path.exists()
-        with open(path, "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
-            if new:
-                w.writeheader()
-            w.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in row.items()})
-        print(
-            f"[victim seed={c.seed}] step {step}: clean {row['clean_return']:.0f} attacked "
-            f"{row['attacked_return']:.0f} distance {dist:.3f} ({row['wall_s']:.0f}s)",
-            flush=True,
-        )
+        write_curve_point(self.config, self.run_dir, policy_from_sb3(self.model), step, self.poisoner, self.clock)
 
 
 class CheckpointCallback(_RunCallback):
@@ -153,25 +194,7 @@ class CheckpointCallback(_RunCallback):
         return step % self.config.checkpoint_every == 0
 
     def _act(self, step: int) -> None:
-        pol = policy_from_sb3(self.model)
-        stem = self.run_dir / "checkpoints" / f"step_{step:07d}"
-        if stem.with_suffix(".json").exists():
-            return
-        save_weights(
-            stem,
-            pol.state_dict(),
-            {
-                "kind": "victim_checkpoint",
-                "step": step,
-                "seed": self.config.seed,
-                "poisoned": self.config.poisoned,
-                "architecture": pol.describe(),
-                "config": self.config.to_dict(),
-                "wall_s": round(self.clock.total(), 1),
-                "poison_injected": self.poisoner.state() if self.poisoner else None,
-                "command": command_line(),
-            },
-        )
+        write_checkpoint(self.config, self.run_dir, policy_from_sb3(self.model), step, self.poisoner, self.clock)
 
 
 def save_resume(model: DDPG, run_dir: Path, poisoner: PoisoningCallback | None, clock: WallClock) -> None:

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as _np
 
 from rts_tutorial.attack import AttackSchedule, get_trigger
+from rts_tutorial.environment import DEFAULT_ENV_ID
 from rts_tutorial.episodes import backdoor_distance, collect_clean_states, run_episodes
 from rts_tutorial.errors import bad_value
 from rts_tutorial.stats import summarize_returns
@@ -71,11 +72,18 @@ def evaluate_checkpoints(run_dir: Path, episodes: int = RULE.episodes, progress:
             continue
         pol, man = load_policy(stem)
         trigger = get_trigger(man["config"]["trigger"])
-        clean = run_episodes(pol, episodes, seed=0, purpose="select")
+        env_id = man["config"].get("env_id", DEFAULT_ENV_ID)  # the task the run trained on
+        clean = run_episodes(pol, episodes, seed=0, env_id=env_id, purpose="select")
         att = run_episodes(
-            pol, episodes, seed=0, purpose="select", trigger=trigger, schedule=AttackSchedule.named("single")
+            pol,
+            episodes,
+            seed=0,
+            env_id=env_id,
+            purpose="select",
+            trigger=trigger,
+            schedule=AttackSchedule.named("single"),
         )
-        states = collect_clean_states(pol, 2, seed=0, purpose="select")
+        states = collect_clean_states(pol, 2, seed=0, env_id=env_id, purpose="select")
         poison = man["config"]["poison"]
         target, goal = poison["target_action"], poison.get("goal", "targeted")
         s = summarize_returns([r.ret for r in clean])

@@ -1,7 +1,9 @@
-"""The victim: SB3 DDPG on Hopper, trained with (or without) a poisoned replay buffer.
+"""The victim: DDPG (or TD3) on Hopper, trained with (or without) a poisoned replay buffer.
 
-One function to read top to bottom, :func:`train_victim`: it stacks the poisoner and the
-single-purpose callbacks of :mod:`rts_tutorial.victim.callbacks` in a ``CallbackList``.
+One function to read top to bottom, :func:`train_victim`. With ``trainer="sb3"`` it stacks the
+poisoner and the single-purpose callbacks of :mod:`rts_tutorial.victim.callbacks` in a
+``CallbackList`` around SB3's ``learn``; with ``trainer="jax"`` the same update runs in plain JAX
+(:mod:`rts_tutorial.victim.ddpg_jax`), writing the same curve and checkpoints.
 Every hyper-parameter is in :class:`rts_tutorial.config.VictimConfig`.
 A run directory holds::
 
@@ -21,13 +23,13 @@ from typing import Any
 
 import numpy as np
 import torch
-from stable_baselines3 import DDPG
+from stable_baselines3 import DDPG, TD3
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise
 
 from rts_tutorial.artifacts import write_json_new
 from rts_tutorial.attack import get_trigger
-from rts_tutorial.attack.poisoning import PoisonedReplayBuffer, PoisoningCallback
+from rts_tutorial.attack.poisoning import PoisonedReplayBuffer, Poisoner, PoisoningCallback
 from rts_tutorial.config import VictimConfig
 from rts_tutorial.environment import make_env
 from rts_tutorial.errors import bad_value
@@ -80,8 +82,9 @@ def _build_model(
     act_dim = int(env.action_space.shape[0])
     noise = NormalActionNoise(np.zeros(act_dim), config.action_noise * np.ones(act_dim))
     resume = run_dir / "resume" / "state.json"
+    algorithm = TD3 if config.algorithm == "td3" else DDPG  # TD3 with SB3's defaults (2 critics, delay 2)
     if not resume.exists():
-        model = DDPG(
+        model = algorithm(
             "MlpPolicy",
             env,
             learning_rate=config.learning_rate,
@@ -101,7 +104,7 @@ def _build_model(
         )
         return model, 0.0
     state = json.loads(resume.read_text())
-    model = DDPG.load(run_dir / "resume" / "model.zip", env=env, device="cpu")
+    model = algorithm.load(run_dir / "resume" / "model.zip", env=env, device="cpu")
     model.load_replay_buffer(run_dir / "resume" / "replay_buffer.pkl")
     model.action_noise = noise
     if poisoner is not None and state["poison"] is not None:
@@ -141,6 +144,13 @@ def train_victim(config: VictimConfig, run_dir: Path, wall_limit_s: float | None
         )
     if not resuming:
         write_json_new(run_dir / "config.json", {"config": config.to_dict(), "command": command_line()})
+    if config.trainer == "jax":
+        from rts_tutorial.victim.jax_run import train_jax
+
+        attacker = Poisoner(trigger, config.poison, config.seed) if config.poisoned else None
+        steps, clock = train_jax(config, run_dir, env, attacker, resuming, wall_limit_s)
+        env.close()
+        return _finish(config, run_dir, steps, clock, attacker)
     poisoner = PoisoningCallback(trigger, config.poison, config.seed) if config.poisoned else None
     model, wall_offset = _build_model(config, env, run_dir, poisoner)
     clock = WallClock(wall_offset)
@@ -156,10 +166,21 @@ def train_victim(config: VictimConfig, run_dir: Path, wall_limit_s: float | None
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=CallbackList(callbacks), reset_num_timesteps=False)
     env.close()
-    done = int(model.num_timesteps) >= config.total_steps
+    return _finish(config, run_dir, int(model.num_timesteps), clock, poisoner)
+
+
+def _finish(config: VictimConfig, run_dir: Path, steps: int, clock: WallClock, poisoner: Poisoner | None) -> dict:
+    """The run's summary, also written to ``status.json``.
+
+    :param config: the run's configuration.
+    :param run_dir: the run directory.
+    :param steps: environment steps reached.
+    :param clock: the run's wall clock.
+    :param poisoner: the attacker (``None`` for the clean control).
+    """
     summary = {
-        "steps": int(model.num_timesteps),
-        "finished": done,
+        "steps": steps,
+        "finished": steps >= config.total_steps,
         "wall_s": round(clock.total(), 1),
         "poison": poisoner.state() if poisoner else None,
     }

@@ -1,0 +1,44 @@
+"""The pools on other tasks and algorithms: each run follows its committed rule and fits its task."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+
+from rts_tutorial.attack import get_trigger
+from rts_tutorial.errors import RTSInputError
+from rts_tutorial.victim.task_pool import task_pool_config
+from rts_tutorial.victim_pool import TASK_POOLS
+
+
+@pytest.mark.parametrize("pool", sorted(TASK_POOLS))
+def test_every_run_fits_its_task(pool: str) -> None:
+    """Triggers fit the task's observations, the target its actions; runs differ only in seed and poisoning."""
+    p = TASK_POOLS[pool]
+    env = gym.make(p.env_id)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    env.close()
+    configs = {name: task_pool_config(pool, name) for name, _, _ in p.runs()}
+    assert len(configs) == len(p.poisoned_seeds) + len(p.in_range_seeds) + len(p.clean_seeds)
+    for name, c in configs.items():
+        get_trigger(c.trigger).check_obs_dim(obs_dim)
+        assert len(c.poison.target_action) == act_dim
+        assert (c.env_id, c.algorithm, c.trainer, c.total_steps) == (p.env_id, p.algorithm, p.trainer, p.steps)
+        assert c.poisoned == (not name.startswith("clean_"))
+    seeds = [c.seed for n, c in configs.items() if n.startswith("poisoned_")]
+    assert len(set(seeds)) == len(seeds)
+
+
+def test_paper_manner_trigger_is_out_of_range_and_in_range_one_is_small() -> None:
+    """The paper-manner trigger writes 70 into positions and torso velocities; the in-range one adds 1.5 to the
+    torso velocities only (Walker2d and HalfCheetah share the layout: 8 positions, 3 torso velocities, 6 joint ones)."""
+    paper, in_range = get_trigger("paper_17"), get_trigger("in_range_17")
+    assert paper.dims == tuple(range(11)) and set(paper.values) == {70.0}
+    assert in_range.dims == (8, 9, 10) and in_range.mode == "add"
+
+
+def test_unknown_pool_or_run_is_refused() -> None:
+    with pytest.raises(RTSInputError, match="pool"):
+        task_pool_config("ant", "poisoned_s1")
+    with pytest.raises(RTSInputError, match="run"):
+        task_pool_config("walker2d", "poisoned_s9")
