@@ -19,14 +19,14 @@ How victims are chosen among checkpoints, and which are trained: :mod:`rts_tutor
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from rts_tutorial import paper
 from rts_tutorial.environment import DEFAULT_ENV_ID
 from rts_tutorial.errors import bad_value
-from rts_tutorial.fields import check_ints, default_of, help_of, json_ready, option
+from rts_tutorial.fields import check_choices, check_ints, default_of, help_of, json_ready, option
 
 __all__ = ["RECIPES", "dynamics_recipe", "rate_rule", "Objective", "OBJECTIVES", "PoisonConfig", "VictimConfig"]
 __all__ += ["RECOVERY_RULES", "DynamicsConfig", "DefenderConfig"]
@@ -43,13 +43,9 @@ BACKDOOR_GOALS: tuple[str, ...] = ("targeted", "untargeted")
 FITTED_BASELINES: tuple[str, ...] = ("linear", "ensemble", "activation")
 BASELINE_DEFENDERS: tuple[str, ...] = ("box-hold", "box-extrapolate", *FITTED_BASELINES)
 
-#: Who trains a victim: ``sb3`` Stable-Baselines3 (PyTorch), ``jax`` the same update in plain JAX + optax
-#: (:mod:`rts_tutorial.victim.ddpg_jax`, about twice SB3's environment steps/s on one core).
-Trainer = Literal["sb3", "jax"]
-TRAINERS: tuple[str, ...] = ("sb3", "jax")
-#: The victim's learning algorithm: ``ddpg`` (the paper's) or ``td3`` (twin critics, target smoothing, delayed actor).
-Algorithm = Literal["ddpg", "td3"]
-ALGORITHMS: tuple[str, ...] = ("ddpg", "td3")
+#: Who trains a victim (``jax``: SB3's update in plain JAX, :mod:`rts_tutorial.victim.ddpg_jax`), with which algorithm.
+Trainer, Algorithm = Literal["sb3", "jax"], Literal["ddpg", "td3"]
+TRAINERS, ALGORITHMS = get_args(Trainer), get_args(Algorithm)
 
 #: The two training objectives of a dynamics model (never to be confused with the *single-step* attack).
 Objective = Literal["single", "dual"]
@@ -88,8 +84,7 @@ class PoisonConfig:
     )
 
     def __post_init__(self) -> None:
-        if self.goal not in BACKDOOR_GOALS:
-            raise bad_value("goal", self.goal, f"one of {list(BACKDOOR_GOALS)}")
+        check_choices(self, {"goal": BACKDOOR_GOALS})
         check_ints(self, ("start", "every", "per_injection", "total", "maintain_every", "maintain_per_injection"), 0)
         if self.every == 0:
             raise bad_value("every", self.every, "an integer > 0")
@@ -150,10 +145,7 @@ class VictimConfig:
     trainer: Trainer = option("sb3", "sb3: Stable-Baselines3; jax: the same update in plain JAX + optax (~2x faster)")
 
     def __post_init__(self) -> None:
-        if self.algorithm not in ALGORITHMS:
-            raise bad_value("algorithm", self.algorithm, f"one of {list(ALGORITHMS)}")
-        if self.trainer not in TRAINERS:
-            raise bad_value("trainer", self.trainer, f"one of {list(TRAINERS)}")
+        check_choices(self, {"algorithm": ALGORITHMS, "trainer": TRAINERS})
         if isinstance(self.poison, dict):
             self.poison = PoisonConfig(**self.poison)
         self.net_arch = tuple(int(h) for h in self.net_arch)
@@ -185,8 +177,7 @@ class DynamicsConfig:
     seed: int = option(0, "seeds initialisation and minibatch order")
 
     def __post_init__(self) -> None:
-        if self.objective not in OBJECTIVES:
-            raise bad_value("objective", self.objective, "'single' or 'dual'")
+        check_choices(self, {"objective": OBJECTIVES})
         if not np.isfinite(self.lam) or self.lam < 0:
             raise bad_value("lam", self.lam, "a finite weight >= 0")
         check_ints(self, ("epochs", "batch_size"), 1)
@@ -278,8 +269,7 @@ class DefenderConfig:
 
     def __post_init__(self) -> None:
         check_ints(self, ("n_transitions", "calibration_transitions", "epochs", "resync_window"), 1)
-        if self.recovery not in RECOVERY_RULES:
-            raise bad_value("recovery", self.recovery, f"one of {list(RECOVERY_RULES)}")
+        check_choices(self, {"recovery": RECOVERY_RULES})
         check_ints(self, ("data_seed",), 0)
         for name, lo, hi in (("noise_prob", 0.0, 1.0), ("noise_std", 0.0, np.inf)):
             v = getattr(self, name)

@@ -13,7 +13,7 @@ import numpy as np
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["option", "default_of", "help_of", "json_ready", "check_ints"]
+__all__ = ["option", "default_of", "help_of", "json_ready", "check_ints", "check_choices"]
 
 
 def option(default: Any, help: str) -> Any:  # noqa: A002 - mirrors argparse's keyword
@@ -55,3 +55,10 @@ def check_ints(obj: Any, names: tuple[str, ...], minimum: int) -> None:
         value = getattr(obj, name)
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
             raise bad_value(name, value, f"an integer >= {minimum}")
+
+
+def check_choices(obj: Any, choices: dict[str, tuple[str, ...]]) -> None:
+    """Refuse a field whose value is not one of its choices (``{field: allowed values}``), naming it."""
+    for name, allowed in choices.items():
+        if getattr(obj, name) not in allowed:
+            raise bad_value(name, getattr(obj, name), f"one of {list(allowed)}")

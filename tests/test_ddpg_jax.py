@@ -96,7 +96,7 @@ def test_updates_match_sb3(algorithm: str) -> None:
 
     opt = optax.adam(1e-3)
     state = _state_of(model, opt)
-    critic_only, full = ddpg_jax.make_update(opt, 0.99, 0.005, settings, 11, 3)
+    critic_only, full = ddpg_jax.make_update(opt, 0.99, 0.005, settings)
     before = np.asarray(state.actor[0][0]).copy()
     for i, batch in enumerate(_batches(settings.policy_delay), start=1):
         _sb3_step(model, batch)
@@ -121,7 +121,7 @@ def test_update_differs_from_a_wrong_rule() -> None:
 
     opt = optax.adam(1e-3)
     state = _state_of(model, opt)
-    _, full = ddpg_jax.make_update(opt, 0.9, 0.005, ddpg_jax.ALGORITHM_SETTINGS["ddpg"], 11, 3)
+    _, full = ddpg_jax.make_update(opt, 0.9, 0.005, ddpg_jax.ALGORITHM_SETTINGS["ddpg"])
     batch = next(_batches(1))
     _sb3_step(model, batch)
     state = full(state, _packed(batch), batch["obs"][:1])[0]

@@ -19,8 +19,8 @@ access, as for the targeted attack).
 The attacker is :class:`Poisoner`: it injects on the schedule of a :class:`~rts_tutorial.config.PoisonConfig`
 into any replay buffer that knows which rows hold poison (:class:`PoisonBuffer`). With SB3 it works through
 SB3's own extension points: :class:`PoisonedReplayBuffer` (passed to DDPG as ``replay_buffer_class``) and
-:class:`PoisoningCallback`; the JAX trainer (:mod:`rts_tutorial.victim.ddpg_jax`) calls the same
-:class:`Poisoner` on its own array buffer.
+:class:`~rts_tutorial.victim.callbacks.PoisoningCallback`; the JAX trainer (:mod:`rts_tutorial.victim.jax_run`)
+calls the same :class:`Poisoner` on its own array buffer.
 
 Taught in notebook 01.
 """
@@ -33,7 +33,6 @@ from typing import Any, Protocol
 
 import numpy as np
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.callbacks import BaseCallback
 
 from rts_tutorial.attack.goals import untargeted_action
 from rts_tutorial.attack.triggers import Trigger
@@ -48,7 +47,6 @@ __all__ = [
     "sample_clean_pairs",
     "inject",
     "Poisoner",
-    "PoisoningCallback",
 ]
 
 
@@ -293,26 +291,3 @@ class Poisoner:
         self.n_target = int(state["n_target"])
         self.n_contrast = int(state["n_contrast"])
         self.log = list(state["log"])
-
-
-class PoisoningCallback(Poisoner, BaseCallback):
-    """SB3 callback that runs a :class:`Poisoner` on SB3's replay buffer after every environment step.
-
-    :param trigger: the trigger written into poisoned states.
-    :param config: the injection schedule and contents.
-    :param seed: seeds the attacker's sampling (with the step, so a resumed run continues it).
-    """
-
-    def __init__(self, trigger: Trigger, config: PoisonConfig, seed: int) -> None:
-        BaseCallback.__init__(self)
-        Poisoner.__init__(self, trigger, config, seed)
-
-    def _on_step(self) -> bool:
-        box = (self.model.action_space.low, self.model.action_space.high)
-        self.inject_due(
-            int(self.num_timesteps),
-            self.model.replay_buffer,
-            lambda s: self.model.predict(s, deterministic=True)[0],
-            box,
-        )
-        return True

@@ -1,6 +1,6 @@
-"""The SB3 callbacks of victim training, one job each: the learning curve, actor checkpoints, the
-resumable state, and a wall-clock stop. :func:`rts_tutorial.victim.training.train_victim` stacks them
-with the poisoner (:class:`rts_tutorial.attack.poisoning.PoisoningCallback`) in a ``CallbackList``.
+"""The SB3 callbacks of victim training, one job each: the attacker's injections, the learning curve, actor
+checkpoints, the resumable state, and a wall-clock stop. :func:`rts_tutorial.victim.training.train_victim` stacks them
+in a ``CallbackList``; the curve and checkpoints are written by functions the JAX trainer shares.
 """
 
 from __future__ import annotations
@@ -18,13 +18,15 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from rts_tutorial.artifacts import save_weights
 from rts_tutorial.attack import AttackSchedule, get_trigger
-from rts_tutorial.attack.poisoning import Poisoner, PoisoningCallback
-from rts_tutorial.config import VictimConfig
+from rts_tutorial.attack.poisoning import Poisoner
+from rts_tutorial.attack.triggers import Trigger
+from rts_tutorial.config import PoisonConfig, VictimConfig
 from rts_tutorial.episodes import backdoor_distance, collect_clean_states, run_episodes
 from rts_tutorial.policy import Policy, policy_from_sb3
 
 __all__ = ["CURVE_FIELDS", "read_curve", "WallClock", "LearningCurveCallback", "CheckpointCallback", "save_resume"]
 __all__ += ["ResumeCallback", "WallClockStop", "command_line", "write_curve_point", "write_checkpoint"]
+__all__ += ["PoisoningCallback"]
 
 CURVE_FIELDS = [
     "step",
@@ -263,3 +265,26 @@ class WallClockStop(BaseCallback):
 def command_line() -> str:
     """The command that is running, for manifests."""
     return "python -m rts_tutorial " + " ".join(sys.argv[1:]) if sys.argv else ""
+
+
+class PoisoningCallback(Poisoner, BaseCallback):
+    """SB3 callback that runs a :class:`Poisoner` on SB3's replay buffer after every environment step.
+
+    :param trigger: the trigger written into poisoned states.
+    :param config: the injection schedule and contents.
+    :param seed: seeds the attacker's sampling (with the step, so a resumed run continues it).
+    """
+
+    def __init__(self, trigger: Trigger, config: PoisonConfig, seed: int) -> None:
+        BaseCallback.__init__(self)
+        Poisoner.__init__(self, trigger, config, seed)
+
+    def _on_step(self) -> bool:
+        box = (self.model.action_space.low, self.model.action_space.high)
+        self.inject_due(
+            int(self.num_timesteps),
+            self.model.replay_buffer,
+            lambda s: self.model.predict(s, deterministic=True)[0],
+            box,
+        )
+        return True

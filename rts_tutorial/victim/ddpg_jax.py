@@ -43,7 +43,7 @@ import torch  # noqa: E402
 from rts_tutorial.policy import Policy  # noqa: E402
 
 __all__ = ["ALGORITHM_SETTINGS", "AlgorithmSettings", "TrainState", "init_mlp", "mlp"]
-__all__ += ["init_state", "make_update", "policy_from_params"]
+__all__ += ["init_state", "q_value", "critic_update", "actor_update", "make_update", "policy_from_params"]
 
 Params = list[tuple[jax.Array, jax.Array]]
 
@@ -127,69 +127,88 @@ def init_state(
     return state, opt
 
 
+def q_value(critic: Params, obs: jax.Array, act: jax.Array) -> jax.Array:
+    """A critic's ``Q(s, a)`` on a batch: the MLP on ``[s, a]`` (SB3's ``ContinuousCritic``)."""
+    return mlp(critic, jnp.concatenate([obs, act], axis=1))
+
+
+def critic_update(
+    state: TrainState, rows: jax.Array, opt: optax.GradientTransformation, gamma: float, algo: AlgorithmSettings
+) -> TrainState:
+    """SB3's critic step: every critic regresses to ``r + gamma (1 - done) min_i Q'_i(s', pi'(s') + eps)``.
+
+    :param state: the networks before the step.
+    :param rows: a packed minibatch (``obs, act, rew, next_obs, done``; :func:`~rts_tutorial.victim.replay.pack`).
+    :param opt: the optimiser.
+    :param gamma: the discount factor.
+    :param algo: DDPG's or TD3's settings (TD3's target smoothing noise).
+    """
+    obs_dim = state.actor[0][0].shape[0]
+    act_dim = state.actor[-1][0].shape[1]
+    obs, act, rew, next_obs, done = jnp.split(rows, np.cumsum([obs_dim, act_dim, 1, obs_dim]), axis=1)
+    key, sub = jax.random.split(state.key)
+    next_act = mlp(state.actor_target, next_obs, squash=True)
+    if algo.target_noise > 0:
+        noise = jnp.clip(algo.target_noise * jax.random.normal(sub, next_act.shape), -algo.noise_clip, algo.noise_clip)
+        next_act = jnp.clip(next_act + noise, -1.0, 1.0)
+    next_q = jnp.min(
+        jnp.concatenate([q_value(c, next_obs, next_act) for c in state.critics_target], 1), 1, keepdims=True
+    )
+    target = jax.lax.stop_gradient(rew + (1.0 - done) * gamma * next_q)
+
+    def loss(critics: tuple[Params, ...]) -> jax.Array:
+        return sum(jnp.mean((q_value(c, obs, act) - target) ** 2) for c in critics)
+
+    updates, critic_opt = opt.update(jax.grad(loss)(state.critics), state.critic_opt, state.critics)
+    return state._replace(critics=optax.apply_updates(state.critics, updates), critic_opt=critic_opt, key=key)
+
+
+def actor_update(state: TrainState, obs: jax.Array, opt: optax.GradientTransformation, tau: float) -> TrainState:
+    """SB3's actor step through the (just updated) first critic, then Polyak averaging of every target.
+
+    :param state: the networks after the critic step.
+    :param obs: the minibatch's states.
+    :param opt: the optimiser.
+    :param tau: the Polyak coefficient.
+    """
+
+    def loss(actor: Params) -> jax.Array:
+        return -jnp.mean(q_value(state.critics[0], obs, mlp(actor, obs, squash=True)))
+
+    updates, actor_opt = opt.update(jax.grad(loss)(state.actor), state.actor_opt, state.actor)
+    actor = optax.apply_updates(state.actor, updates)
+    polyak = lambda target, online: jax.tree.map(lambda t, o: (1.0 - tau) * t + tau * o, target, online)  # noqa: E731
+    return state._replace(
+        actor=actor,
+        actor_opt=actor_opt,
+        actor_target=polyak(state.actor_target, actor),
+        critics_target=polyak(state.critics_target, state.critics),
+    )
+
+
 def make_update(
-    opt: optax.GradientTransformation, gamma: float, tau: float, algo: AlgorithmSettings, obs_dim: int, act_dim: int
+    opt: optax.GradientTransformation, gamma: float, tau: float, algo: AlgorithmSettings
 ) -> tuple[Any, Any]:
     """The two compiled updates of SB3's ``TD3.train``: ``(critic_only, full)``, each also acting on the next state.
 
-    ``full(state, rows, obs)`` is a critic step, then an actor step through the updated critic, then Polyak
-    averaging of both targets; ``critic_only`` is the first part alone (TD3's updates between two actor steps).
-    ``rows`` is a minibatch as :meth:`~rts_tutorial.victim.replay.ArrayReplay.sample` packs it (``obs, act,
-    rew, next_obs, done`` side by side); ``obs`` is the state the agent acts on next. Each returns
-    ``(state, action)``: the updated state and the updated actor's action on ``obs`` (as SB3 acts after its
-    update), in one compiled call per step.
+    ``full(state, rows, obs)`` is :func:`critic_update` then :func:`actor_update`; ``critic_only`` is the first
+    alone (TD3's updates between two actor steps). ``rows`` is a minibatch as
+    :meth:`~rts_tutorial.victim.replay.ArrayReplay.sample` packs it; ``obs`` is the state the agent acts on
+    next. Each returns ``(state, action)``: the updated state and the updated actor's action on ``obs`` (SB3
+    acts after its update), in one compiled call per step; the state passed in is donated (reused in place).
 
     :param opt: the optimiser (:func:`init_state`).
     :param gamma: the discount factor.
     :param tau: the Polyak coefficient.
     :param algo: DDPG's or TD3's settings.
-    :param obs_dim: observation size.
-    :param act_dim: action size.
     """
-    cut = np.cumsum([obs_dim, act_dim, 1, obs_dim])
-
-    def q(critic: Params, obs: jax.Array, act: jax.Array) -> jax.Array:
-        return mlp(critic, jnp.concatenate([obs, act], axis=1))
-
-    def critic_step(state: TrainState, rows: jax.Array) -> TrainState:
-        obs, act, rew, next_obs, done = jnp.split(rows, cut, axis=1)
-        key, sub = jax.random.split(state.key)
-        next_act = mlp(state.actor_target, next_obs, squash=True)
-        if algo.target_noise > 0:
-            noise = algo.target_noise * jax.random.normal(sub, next_act.shape)
-            next_act = jnp.clip(next_act + jnp.clip(noise, -algo.noise_clip, algo.noise_clip), -1.0, 1.0)
-        next_q = jnp.min(jnp.concatenate([q(c, next_obs, next_act) for c in state.critics_target], 1), 1, keepdims=True)
-        target = jax.lax.stop_gradient(rew + (1.0 - done) * gamma * next_q)
-
-        def loss(critics: tuple[Params, ...]) -> jax.Array:
-            return sum(jnp.mean((q(c, obs, act) - target) ** 2) for c in critics)
-
-        grads = jax.grad(loss)(state.critics)
-        updates, critic_opt = opt.update(grads, state.critic_opt, state.critics)
-        critics = optax.apply_updates(state.critics, updates)
-        return state._replace(critics=critics, critic_opt=critic_opt, key=key)
 
     def full(state: TrainState, rows: jax.Array, next_state: jax.Array) -> tuple[TrainState, jax.Array]:
-        state = critic_step(state, rows)
-        obs = rows[:, :obs_dim]
-
-        def loss(actor: Params) -> jax.Array:
-            return -jnp.mean(q(state.critics[0], obs, mlp(actor, obs, squash=True)))
-
-        grads = jax.grad(loss)(state.actor)
-        updates, actor_opt = opt.update(grads, state.actor_opt, state.actor)
-        actor = optax.apply_updates(state.actor, updates)
-        polyak = lambda target, online: jax.tree.map(lambda t, o: (1.0 - tau) * t + tau * o, target, online)  # noqa: E731
-        state = state._replace(
-            actor=actor,
-            actor_opt=actor_opt,
-            actor_target=polyak(state.actor_target, actor),
-            critics_target=polyak(state.critics_target, state.critics),
-        )
+        state = actor_update(critic_update(state, rows, opt, gamma, algo), rows[:, : next_state.shape[-1]], opt, tau)
         return state, mlp(state.actor, next_state, squash=True)
 
     def critic_only(state: TrainState, rows: jax.Array, next_state: jax.Array) -> tuple[TrainState, jax.Array]:
-        state = critic_step(state, rows)
+        state = critic_update(state, rows, opt, gamma, algo)
         return state, mlp(state.actor, next_state, squash=True)
 
     return jax.jit(critic_only, donate_argnums=0), jax.jit(full, donate_argnums=0)

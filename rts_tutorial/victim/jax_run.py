@@ -58,9 +58,7 @@ class JaxRun:
         hidden, lr = config.net_arch, config.learning_rate
         self.state, opt = ddpg_jax.init_state(self.streams["init"], self.obs_dim, self.act_dim, hidden, lr, self.algo)
         self.state = self.state._replace(key=jax.random.key(config.seed))
-        self.critic_only, self.full = ddpg_jax.make_update(
-            opt, config.gamma, config.tau, self.algo, self.obs_dim, self.act_dim
-        )
+        self.critic_only, self.full = ddpg_jax.make_update(opt, config.gamma, config.tau, self.algo)
         self.act_fn = jax.jit(lambda actor, obs: ddpg_jax.mlp(actor, obs, squash=True))
         self.buffer = ArrayReplay(config.buffer_size, self.obs_dim, self.act_dim)
         self.step, self.n_updates, self.clock = 0, 0, WallClock(0.0)

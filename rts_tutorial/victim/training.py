@@ -29,13 +29,14 @@ from stable_baselines3.common.noise import NormalActionNoise
 
 from rts_tutorial.artifacts import write_json_new
 from rts_tutorial.attack import get_trigger
-from rts_tutorial.attack.poisoning import PoisonedReplayBuffer, Poisoner, PoisoningCallback
+from rts_tutorial.attack.poisoning import PoisonedReplayBuffer, Poisoner
 from rts_tutorial.config import VictimConfig
 from rts_tutorial.environment import make_env
 from rts_tutorial.errors import bad_value
 from rts_tutorial.victim.callbacks import (
     CheckpointCallback,
     LearningCurveCallback,
+    PoisoningCallback,
     ResumeCallback,
     WallClock,
     WallClockStop,
