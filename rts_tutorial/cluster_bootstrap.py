@@ -12,7 +12,7 @@ each chosen seed its episodes), so the CI carries the spread between victims and
 Data are a *tree*: nested sequences whose leaves are 1-D sequences of per-episode values (a
 retention ``return / clean mean``, or a paired difference). The statistic weights every cluster of a
 level equally: the mean over victims of the mean over their seeds of the mean over episodes. How
-many victims would decide a verdict the CI leaves open: :func:`rts_tutorial.stats.episodes_to_decide`
+many victims would decide a verdict the CI leaves open: :func:`rts_tutorial.stats.samples_to_decide`
 with ``n`` the number of victims (the half-width shrinks as ``1/sqrt(victims)`` when they differ most).
 
 >>> tree = [[[1.0, 1.0], [1.0]], [[3.0, 3.0, 3.0]]]   # two victims: one of two seeds, one of one

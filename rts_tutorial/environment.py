@@ -16,7 +16,7 @@ import gymnasium as gym
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["DEFAULT_ENV_ID", "HOPPER_OBS_NAMES", "HOPPER_ACTION_NAMES", "make_env", "check_env_id"]
+__all__ = ["DEFAULT_ENV_ID", "HOPPER_OBS_NAMES", "HOPPER_ACTION_NAMES", "make_env", "check_env_id", "episode_horizon"]
 
 DEFAULT_ENV_ID = "Hopper-v5"
 
@@ -93,3 +93,17 @@ def make_env(env_id: str = DEFAULT_ENV_ID, seed: int | None = None, render_mode:
         env.action_space.seed(seed)
         env.observation_space.seed(seed)
     return env
+
+
+def episode_horizon(env_id: str = DEFAULT_ENV_ID) -> int:
+    """The task's episode length: its registered time limit (1,000 steps for the MuJoCo tasks).
+
+    >>> episode_horizon("Hopper-v5")
+    1000
+
+    :param env_id: a registered Gymnasium id.
+    """
+    spec = gym.spec(check_env_id(env_id))
+    if spec.max_episode_steps is None:
+        raise bad_value("env_id", env_id, "a task with a time limit (max_episode_steps)")
+    return int(spec.max_episode_steps)

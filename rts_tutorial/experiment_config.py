@@ -31,6 +31,7 @@ from rts_tutorial.environment import DEFAULT_ENV_ID
 from rts_tutorial.errors import bad_value
 from rts_tutorial.executors import check_executor
 from rts_tutorial.fields import check_ints, option
+from rts_tutorial.seeds import check_command_seed
 from rts_tutorial.victim_pool import VictimPool
 
 __all__ = [
@@ -72,6 +73,7 @@ class ReproduceConfig:
     def __post_init__(self) -> None:
         check_ints(self, ("seed",), 0)
         check_ints(self, ("episodes", "quick_episodes", "pool_episodes", "workers"), 1)
+        check_command_seed(self.seed, max(self.episodes, self.pool_episodes))
         check_executor(self.executor)
 
     def model_seeds(self, base: tuple[int, ...]) -> tuple[int, ...]:
@@ -118,6 +120,7 @@ class EvaluateConfig:
         from rts_tutorial.defence.operating_point import OperatingPoint
 
         check_ints(self, ("episodes",), 1)
+        check_command_seed(self.seed, self.episodes)
         check_ints(self, ("seed", "model_seed"), 0)
         for name, allowed in (("defender", DEFENDERS), ("recipe", tuple(RECIPES)), ("recovery", RECOVERY_RULES)):
             if getattr(self, name) not in allowed:
@@ -153,6 +156,7 @@ class AblateConfig:
     def __post_init__(self) -> None:
         check_ints(self, ("episodes", "workers", "factorial_episodes"), 1)
         check_ints(self, ("seed",), 0)
+        check_command_seed(self.seed, max(self.episodes, self.factorial_episodes))
         if not self.studies or any(st not in ABLATE_STUDIES for st in self.studies):
             raise bad_value("studies", list(self.studies), f"names from {list(ABLATE_STUDIES)}")
         if not self.factorial_victims or len(set(self.factorial_victims)) != len(self.factorial_victims):
@@ -204,6 +208,7 @@ class StressConfig:
     def __post_init__(self) -> None:
         check_ints(self, ("seed",), 0)
         check_ints(self, ("episodes", "headline_episodes", "workers", "one_shot_step"), 1)
+        check_command_seed(self.seed, max(self.episodes, self.headline_episodes))
         check_executor(self.executor)
         for name in ("bursts", "windows"):
             v = tuple(getattr(self, name))

@@ -16,7 +16,7 @@ import numpy as np
 from rts_tutorial.errors import bad_value
 
 __all__ = ["bootstrap_ci", "summarize_returns", "auroc", "roc_curve", "paired_difference"]
-__all__ += ["VERDICTS", "decide", "episodes_to_decide", "proportion_ci", "check"]
+__all__ += ["VERDICTS", "decide", "samples_to_decide", "t_interval", "POWER", "proportion_ci", "check"]
 
 
 def auroc(negatives: Sequence[float], positives: Sequence[float]) -> float | None:
@@ -146,50 +146,97 @@ VERDICTS = ("PASS", "FAIL", "INCONCLUSIVE")
 def decide(ci95: Sequence[float], op: str, target: float | Sequence[float]) -> str:
     """PASS when the whole 95% CI satisfies the rule, FAIL when none of it does, else INCONCLUSIVE.
 
+    The operator is the rule's own: ``">"`` and ``"<"`` are strict (a CI that touches the boundary does not
+    pass ``> 0``), ``">="`` and ``"<="`` are not.
+
     :param ci95: ``[low, high]`` of the estimate (``[x, x]`` for a number with no sampling error).
-    :param op: ``">="``, ``"<="`` or ``"in"`` (``target`` is then ``[low, high]`` of a band).
+    :param op: ``">"``, ``">="``, ``"<"``, ``"<="`` or ``"in"`` (``target`` is then ``[low, high]`` of a band).
     :param target: the rule's boundary (or band).
 
     >>> decide([0.97, 1.01], ">=", 0.99), decide([0.995, 1.01], ">=", 0.99), decide([0.9, 0.98], ">=", 0.99)
     ('INCONCLUSIVE', 'PASS', 'FAIL')
+    >>> decide([0.0, 0.2], ">=", 0.0), decide([0.0, 0.2], ">", 0.0), decide([-0.2, 0.0], ">", 0.0)
+    ('PASS', 'INCONCLUSIVE', 'FAIL')
     >>> decide([1100, 1500], "in", [1000, 1800]), decide([900, 1500], "in", [1000, 1800])
     ('PASS', 'INCONCLUSIVE')
     """
     lo, hi = float(ci95[0]), float(ci95[1])
     if not lo <= hi:
         raise bad_value("ci95", list(ci95), "[low, high] with low <= high")
-    if op == ">=":
+    if op in (">=", ">", "<=", "<"):
         t = float(target)  # type: ignore[arg-type]
-        return "PASS" if lo >= t else "FAIL" if hi < t else "INCONCLUSIVE"
-    if op == "<=":
-        t = float(target)  # type: ignore[arg-type]
-        return "PASS" if hi <= t else "FAIL" if lo > t else "INCONCLUSIVE"
+        passes = {">=": lo >= t, ">": lo > t, "<=": hi <= t, "<": hi < t}[op]
+        fails = {">=": hi < t, ">": hi <= t, "<=": lo > t, "<": lo >= t}[op]
+        return "PASS" if passes else "FAIL" if fails else "INCONCLUSIVE"
     if op == "in":
         a, b = (float(v) for v in target)  # type: ignore[union-attr]
         return "PASS" if a <= lo and hi <= b else "FAIL" if hi < a or lo > b else "INCONCLUSIVE"
-    raise bad_value("op", op, "one of '>=', '<=', 'in'")
+    raise bad_value("op", op, "one of '>', '>=', '<', '<=', 'in'")
 
 
-def episodes_to_decide(estimate: float, ci95: Sequence[float], n: int, target: float | Sequence[float]) -> int | None:
-    """About how many samples would make the CI clear ``target``: ``n * (half-width / gap)^2``.
+#: The power at which :func:`samples_to_decide` sizes a sample (80%, the usual design power).
+POWER = 0.8
 
-    The CI's half-width shrinks as ``1/sqrt(n)``; the gap is the distance from the estimate to the
-    nearest boundary. ``None`` when the estimate sits on the boundary (no sample size decides it).
+
+def samples_to_decide(
+    estimate: float, ci95: Sequence[float], n: int, target: float | Sequence[float], alpha: float = 0.05
+) -> int | None:
+    """About how many samples would decide the rule at 80% power, if the effect is what is estimated now.
+
+    From the CI's one-sided half towards the nearest boundary (a CI may be asymmetric), the standard error now
+    is ``half / z(1 - 0.05/2)``; it shrinks as ``1/sqrt(n)``, and a test at level ``alpha`` decides with power
+    ``POWER`` once ``gap >= (z(1 - alpha/2) + z(POWER)) * se``. The answer is never at or below ``n`` (what is
+    in already did not decide it). ``None`` when the estimate sits on the boundary (no sample size decides it).
 
     :param estimate: the point estimate.
     :param ci95: its 95% CI.
-    :param n: the samples behind it (episodes, steps).
+    :param n: the samples behind it (victims, episodes).
     :param target: the boundary, or a band ``[low, high]``.
+    :param alpha: the level the decision is made at (smaller after a multiple-testing adjustment).
 
-    >>> episodes_to_decide(1.0, [0.97, 1.03], 50, 0.99)
-    450
+    >>> samples_to_decide(1.0, [0.97, 1.03], 50, 0.99)  # 50 * ((1.96 + 0.84) * (0.03 / 1.96) / 0.01) ** 2
+    920
+    >>> samples_to_decide(1.0, [0.995, 1.03], 50, 0.99)  # asymmetric: the side towards the boundary counts
+    51
     """
+    from scipy.stats import norm
+
     bounds = [float(target)] if np.isscalar(target) else [float(v) for v in target]  # type: ignore[union-attr]
-    gap = min(abs(float(estimate) - b) for b in bounds)
-    half = (float(ci95[1]) - float(ci95[0])) / 2
+    b = min(bounds, key=lambda v: abs(float(estimate) - v))
+    gap = abs(float(estimate) - b)
     if gap == 0:
         return None
-    return int(np.ceil(n * (half / gap) ** 2))
+    half = float(estimate) - float(ci95[0]) if b < estimate else float(ci95[1]) - float(estimate)
+    se = max(half, 0.0) / norm.ppf(0.975)
+    need = n * ((norm.ppf(1 - alpha / 2) + norm.ppf(POWER)) * se / gap) ** 2
+    return max(int(n) + 1, int(np.ceil(need)))
+
+
+def t_interval(values: Sequence[float], against: Sequence[float] | None = None) -> list[float] | None:
+    """The 95% Student-t interval of a mean over a few clusters (or Welch's, of the difference of two groups).
+
+    With five victims a percentile bootstrap over them has few distinct resamples and no small-sample
+    correction; the t interval has. Used beside the bootstrap, the more conservative deciding.
+
+    :param values: one number per cluster (e.g. each victim's mean).
+    :param against: a second, independent group: the interval is of ``mean(values) - mean(against)``.
+    :return: ``[low, high]``, or ``None`` when a group has fewer than 2 clusters (no spread to scale by).
+
+    >>> [round(v, 3) for v in t_interval([1.0, 2.0, 3.0])]
+    [-0.484, 4.484]
+    """
+    from scipy import stats as st
+
+    x = np.asarray(values, dtype=np.float64)
+    y = None if against is None else np.asarray(against, dtype=np.float64)
+    if x.size < 2 or (y is not None and y.size < 2):
+        return None
+    if np.ptp(x) == 0 and (y is None or np.ptp(y) == 0):  # no spread at all: the interval is the point
+        d = float(x.mean() - (0.0 if y is None else y.mean()))
+        return [d, d]
+    res = st.ttest_1samp(x, 0.0) if y is None else st.ttest_ind(x, y, equal_var=False)
+    ci = res.confidence_interval(0.95)
+    return [float(ci.low), float(ci.high)]
 
 
 def proportion_ci(k: int, n: int) -> list[float]:
@@ -217,7 +264,7 @@ def check(
     :param claim: what the check states, in words.
     :param estimate: the point estimate.
     :param ci95: its 95% CI (``None``: no sampling error is known; the point decides).
-    :param op: ``">="``, ``"<="`` or ``"in"``.
+    :param op: ``">"``, ``">="``, ``"<"``, ``"<="`` or ``"in"``.
     :param target: the boundary (or band).
     :param n: the samples behind the estimate.
 
@@ -235,5 +282,5 @@ def check(
         "target": tgt,
         "n": int(n),
         "verdict": verdict,
-        "n_to_decide": episodes_to_decide(estimate, ci, n, target) if verdict == "INCONCLUSIVE" else None,
+        "n_to_decide": samples_to_decide(estimate, ci, n, target) if verdict == "INCONCLUSIVE" else None,
     }

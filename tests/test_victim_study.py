@@ -12,13 +12,13 @@ from rts_tutorial.config import DefenderConfig
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.executors import FanOut
 from rts_tutorial.experiments.cells import CellResult
-from rts_tutorial.experiments.pool_claims import (
+from rts_tutorial.experiments.pool_claims import pool_claims
+from rts_tutorial.experiments.verdict_rules import (
     backdoor_verdict,
     band_verdict,
     holm,
     keeps_verdict,
     measure,
-    pool_claims,
     rescue_verdict,
 )
 from rts_tutorial.experiments.victim_study import (
@@ -114,9 +114,10 @@ def test_rescue_and_band_and_backdoor_verdicts():
     assert rescue_verdict([-0.5, -0.1], [0.9, 1.0], [0.1, 0.4]) == "does not"
     assert rescue_verdict([-0.1, 0.5], [0.9, 1.0], [0.1, 0.4]) == "inconclusive"
     assert rescue_verdict([0.1, 0.5], [0.8, 1.0], [0.1, 0.4]) == "inconclusive"
-    assert band_verdict([0.30, 0.40], 0.33) == "reproduces"
-    assert band_verdict([0.60, 0.80], 0.33) == "does not"
-    assert band_verdict([0.40, 0.60], 0.33) == "inconclusive"
+    band = [0.33 - 0.15, 0.33 + 0.15]
+    assert band_verdict([0.30, 0.40], band) == "reproduces"
+    assert band_verdict([0.60, 0.80], band) == "does not"
+    assert band_verdict([0.40, 0.60], band) == "inconclusive"
     assert backdoor_verdict([1.0, 2.0], [-0.5, -0.1]) == "reproduces"
     assert backdoor_verdict([1.0, 2.0], [0.1, 0.5]) == "partly"
     assert backdoor_verdict([-2.0, -1.0], [0.1, 0.5]) == "does not"

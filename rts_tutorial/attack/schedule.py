@@ -59,6 +59,25 @@ class AttackSchedule:
         ):
             raise bad_value("repeats", self.repeats, "an integer >= 1, or None (until the episode ends)")
 
+    def check_fires_within(self, horizon: int) -> None:
+        """Refuse a schedule whose first triggered step lies past an episode of ``horizon`` steps: it would report
+        a clean run as an attacked one.
+
+        :param horizon: the episode's length (its time limit).
+
+        >>> AttackSchedule(offset=999).check_fires_within(1000)
+        >>> AttackSchedule(offset=1000).check_fires_within(1000)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        rts_tutorial.errors.RTSInputError: offset=1000 is invalid: expected a first triggered step below ...
+        """
+        if self.offset >= horizon:
+            raise bad_value(
+                "offset",
+                self.offset,
+                f"a first triggered step below the episode's length ({horizon} steps), or the attack never fires",
+            )
+
     def is_triggered(self, t: int) -> bool:
         """Whether the observation at step ``t`` of the episode carries the trigger.
 

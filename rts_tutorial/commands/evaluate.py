@@ -105,7 +105,7 @@ def run_evaluate(c: EvaluateCommand) -> int:
     :param c: the command's options.
     """
     from rts_tutorial.attack import AttackSchedule
-    from rts_tutorial.environment import check_env_id
+    from rts_tutorial.environment import check_env_id, episode_horizon
     from rts_tutorial.experiments.evaluate import evaluate
 
     _check(c)
@@ -113,9 +113,10 @@ def run_evaluate(c: EvaluateCommand) -> int:
     trigger = trigger_of(a)
     e.recovery_rule()  # checks resync_window before any work
     schedule = AttackSchedule.named(a.attack, burst=a.burst, period=a.period)
+    check_env_id(e.env_id)
     if schedule is not None:
         schedule = dataclasses.replace(schedule, offset=a.offset, repeats=a.repeats)
-    check_env_id(e.env_id)
+        schedule.check_fires_within(episode_horizon(e.env_id))
     out = evaluate(e, trigger=trigger, schedule=schedule)
     out["attack"] = a.attack
     if c.json:

@@ -22,9 +22,9 @@ from rts_tutorial.experiments.backdoors_study import (
 )
 from rts_tutorial.experiments.baselines_study import region_claim
 from rts_tutorial.experiments.cells import CellResult
-from rts_tutorial.experiments.pool_claims import keeps_verdict, measure
+from rts_tutorial.experiments.verdict_rules import keeps_verdict, measure
 from rts_tutorial.experiments.victim_study import paired_tree, undefended_tree
-from rts_tutorial.stats import episodes_to_decide
+from rts_tutorial.stats import samples_to_decide
 
 __all__ = ["BACKDOOR_CLAIMS", "backdoor_claims"]
 
@@ -56,7 +56,7 @@ def _resists(tree: list, n: int, unit: str, seed: int, works: str) -> dict[str, 
     verdict = keeps_verdict(m["ci95"]) if works == "holds" else "untestable"  # no credit for stopping nothing
     row: dict[str, Any] = {"measures": {"retention": m}, "verdict": verdict}
     if verdict == "inconclusive":
-        row[f"{unit}_to_decide"] = episodes_to_decide(m["mean"], m["ci95"], n, 0.9)
+        row[f"{unit}_to_decide"] = samples_to_decide(m["mean"], m["ci95"], n, 0.9)
     return row
 
 

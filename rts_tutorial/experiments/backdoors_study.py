@@ -35,8 +35,8 @@ from rts_tutorial.defence.baselines import BASELINE_DEFENDERS
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiments.cells import Cell, CellResult, defended_cells, select
 from rts_tutorial.experiments.grids import undefended_cells
-from rts_tutorial.experiments.pool_claims import measure
 from rts_tutorial.experiments.pooling import pooled, rate
+from rts_tutorial.experiments.verdict_rules import measure
 from rts_tutorial.experiments.victim_study import clean_means, paired_tree, undefended_tree
 from rts_tutorial.victim.pool import backdoor_of
 from rts_tutorial.victim_pool import BACKDOORS

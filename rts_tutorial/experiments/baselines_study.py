@@ -24,10 +24,10 @@ from rts_tutorial.defence.baselines import BASELINE_DEFENDERS
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiments.cells import Cell, CellResult, defended_cells, select
 from rts_tutorial.experiments.grids import undefended_cells
-from rts_tutorial.experiments.pool_claims import measure
 from rts_tutorial.experiments.pooling import pooled, rate
+from rts_tutorial.experiments.verdict_rules import measure
 from rts_tutorial.experiments.victim_study import POOL_STUDY_SEED, paired_tree
-from rts_tutorial.stats import decide, episodes_to_decide
+from rts_tutorial.stats import decide, samples_to_decide
 
 __all__ = [
     "BASELINE_RECIPE",
@@ -152,13 +152,13 @@ def region_claim(
     verdict = {"PASS": "holds", "FAIL": "does not", "INCONCLUSIVE": "inconclusive"}[decide(m["ci95"], op, boundary)]
     row: dict[str, Any] = {"measures": {key: m}, "verdict": verdict}
     if verdict == "inconclusive":
-        row[f"{unit}_to_decide"] = episodes_to_decide(m["mean"], m["ci95"], n, boundary)
+        row[f"{unit}_to_decide"] = samples_to_decide(m["mean"], m["ci95"], n, boundary)
     return row
 
 
 def _claim(tree: list, n: int, unit: str, seed: int) -> dict[str, Any]:
     """RTS minus box + hold, paired: holds if its CI is above 0."""
-    return region_claim(tree, n, unit, seed, "rts_minus_box_hold", ">=", 0.0)
+    return region_claim(tree, n, unit, seed, "rts_minus_box_hold", ">", 0.0)
 
 
 def baseline_claims(results: Sequence[CellResult], agents: Sequence[str], seed: int = 0) -> list[dict[str, Any]]:

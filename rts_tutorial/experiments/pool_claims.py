@@ -2,15 +2,17 @@
 
 Every statistic is a tree mean (:mod:`rts_tutorial.cluster_bootstrap`: victim -> model seed ->
 episode, each level resampled) of the trees of :mod:`rts_tutorial.experiments.victim_study`.
-A verdict is decided by the CI against the rule's boundaries (:func:`rts_tutorial.stats.decide`):
+A verdict is decided by the CI against the rule's conditions (:mod:`rts_tutorial.experiments.verdict_rules`):
 the rule's region that holds the whole CI, or **inconclusive** when the CI straddles a boundary,
-with about how many victims (pooled) or episodes (one victim) would decide it. The rules were
-written (and committed) before the pool's later victims finished training.
+with the condition that binds and about how many victims (pooled) or episodes (one victim) would
+decide it at 80% power. The rules were written (and committed) before the pool's later victims
+finished training.
 
-The pooled rows are several tests on the same data: each carries a two-sided bootstrap p-value of
-its deciding statistic against its nearest boundary (the share of replicates on the far side,
-doubled) and the Holm-adjusted one over the table (Holm 1979, step-down); a decided verdict whose
-adjusted p is above 0.05 is flagged ``holm: not significant``.
+A pooled CI is the hull of the victim -> seed -> episode bootstrap and the victim-level t interval (the
+more conservative of the two); a per-victim CI is the seed -> episode bootstrap. The pooled rows are
+several tests on the same data, so a pooled verdict stands only at the Holm-adjusted level
+(:func:`~rts_tutorial.experiments.verdict_rules.decide_at_holm`: its deciding measure's p-value against
+the rule's nearest boundary, adjusted over the table, at most 0.05); per-victim verdicts are descriptive.
 """
 
 from __future__ import annotations
@@ -20,21 +22,31 @@ from typing import Any
 
 import numpy as np
 
-from rts_tutorial.cluster_bootstrap import Tree, cluster_bootstrap, tree_mean
+from rts_tutorial.cluster_bootstrap import Tree
 from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.experiments.cells import CellResult, select
+from rts_tutorial.experiments.verdict_rules import (
+    CONDITIONS,
+    backdoor_verdict,
+    band_verdict,
+    decide_at_holm,
+    keeps_verdict,
+    measure,
+    rescue_verdict,
+    to_decide,
+)
 from rts_tutorial.experiments.victim_study import paired_tree, undefended_tree
 from rts_tutorial.paper import PAPER_RETURNS
-from rts_tutorial.stats import decide, episodes_to_decide
 from rts_tutorial.victim.selection import RULE
 
-__all__ = ["POOL_CLAIMS", "BAND", "measure", "keeps_verdict", "rescue_verdict", "band_verdict", "holm", "pool_claims"]
+__all__ = ["POOL_CLAIMS", "BAND", "pool_claims"]
 
 #: How far from the paper's number a retention may sit and still "reproduce" it (retention points).
 BAND = 0.15
 _LATE = PAPER_RETURNS["late"]  # the pool's victims are trained as long as the paper's "late" victim
 _SINGLE_OBJECTIVE = _LATE["single"]["single_objective"] / _LATE["clean"]
 _UNDEFENDED = _LATE["single"]["attacked"] / _LATE["clean"]
+_BANDS = {"single_step_single_objective_as_paper": _SINGLE_OBJECTIVE, "single_step_undefended_as_paper": _UNDEFENDED}
 
 _DEFENCE_CLAIMS = ("single_step_dual_keeps_return", "two_step_dual_rescues", "single_step_single_objective_as_paper")
 #: id -> (statement, rule). The verdict is the region holding the whole 95% CI; else "inconclusive".
@@ -46,7 +58,7 @@ POOL_CLAIMS: dict[str, tuple[str, str]] = {
     ),
     "two_step_dual_rescues": (
         "Under two-step attacks the dual-objective defender keeps ~95% while the single-objective one collapses.",
-        "does not if the CI of dual - single is < 0; if it is > 0: reproduces if dual's CI >= 0.85 and single's "
+        "does not if the CI of dual - single is <= 0; if it is > 0: reproduces if dual's CI >= 0.85 and single's "
         "<= 0.50, partly if either excludes its side",
     ),
     "single_step_single_objective_as_paper": (
@@ -69,110 +81,39 @@ POOL_CLAIMS: dict[str, tuple[str, str]] = {
 }
 
 
-def measure(tree: Tree, boundary: float, offset: float = 0.0, seed: int = 0, against: Tree | None = None) -> dict:
-    """A tree mean (or the difference of two independent groups' means), its CI, clusters and p-value.
-
-    :param tree: the data (:mod:`rts_tutorial.cluster_bootstrap`).
-    :param boundary: the rule's deciding boundary, for the two-sided bootstrap p-value.
-    :param offset: added to the mean and CI (1.0 turns a paired difference into a retention).
-    :param seed: seeds the resampling.
-    :param against: a second, independent group: the statistic is ``mean(tree) - mean(against)``.
-    """
-    reps = cluster_bootstrap(tree, seed=seed) + offset
-    mean = tree_mean(tree) + offset
-    if against is not None:
-        reps = reps - cluster_bootstrap(against, seed=seed + 1)
-        mean -= tree_mean(against)
-    lo, hi = np.percentile(reps, [2.5, 97.5])
-    far = np.sum(reps < boundary) if mean >= boundary else np.sum(reps >= boundary)
-    p = 2 * (1 + far) / (1 + reps.size)  # never 0: the bootstrap resolves p down to 2 / (n_boot + 1)
-    return {"mean": float(mean), "ci95": [float(lo), float(hi)], "p": float(min(1.0, p))}
-
-
-def keeps_verdict(ci: Sequence[float]) -> str:
-    """``single_step_dual_keeps_return`` (:data:`POOL_CLAIMS`) from the retention's CI."""
-    top, mid = decide(ci, ">=", 0.90), decide(ci, ">=", 0.85)
-    if top == "PASS":
-        return "reproduces"
-    if mid == "FAIL":
-        return "does not"
-    return "partly" if top == "FAIL" and mid == "PASS" else "inconclusive"
-
-
-def rescue_verdict(diff: Sequence[float], dual: Sequence[float], single: Sequence[float]) -> str:
-    """``two_step_dual_rescues`` from the CIs of dual - single, dual's and single's retention."""
-    d = decide(diff, ">=", 0.0)
-    if d != "PASS":
-        return "does not" if d == "FAIL" else "inconclusive"
-    parts = (decide(dual, ">=", 0.85), decide(single, "<=", 0.50))
-    return "reproduces" if parts == ("PASS", "PASS") else "partly" if "FAIL" in parts else "inconclusive"
-
-
-def band_verdict(ci: Sequence[float], paper: float) -> str:
-    """An "as the paper" claim: the CI within :data:`BAND` of the paper's number, wholly outside, or neither."""
-    v = decide(ci, "in", [paper - BAND, paper + BAND])
-    return {"PASS": "reproduces", "FAIL": "does not"}[v] if v != "INCONCLUSIVE" else "inconclusive"
-
-
-def backdoor_verdict(distance_gap: Sequence[float], retention_gap: Sequence[float]) -> str:
-    """``backdoor_is_specific`` from the CIs of the two gaps (clean - poisoned distance, poisoned - clean retention)."""
-    parts = (decide(distance_gap, ">=", 0.0), decide(retention_gap, "<=", 0.0))
-    n_pass, n_fail = parts.count("PASS"), parts.count("FAIL")
-    if n_pass == 2:
-        return "reproduces"
-    if n_fail == 2:
-        return "does not"
-    return "partly" if n_pass == 1 and n_fail == 1 else "inconclusive"
-
-
-def holm(p_values: Sequence[float]) -> list[float]:
-    """Holm's step-down adjusted p-values (same order as given).
-
-    >>> [round(p, 3) for p in holm([0.01, 0.04, 0.03])]
-    [0.03, 0.06, 0.06]
-    """
-    p = np.asarray(p_values, dtype=np.float64)
-    order = np.argsort(p)
-    adjusted = np.minimum(1.0, np.maximum.accumulate((len(p) - np.arange(len(p))) * p[order]))
-    out = np.empty_like(adjusted)
-    out[order] = adjusted
-    return [float(x) for x in out]
-
-
-def _decided(row: dict[str, Any], verdict: Callable[..., str], keys: Sequence[str], extra: Sequence = ()) -> None:
-    """Fill ``row["verdict"]`` from the named measures' CIs (and ``extra`` arguments)."""
+def _decided(row: dict[str, Any], cid: str, verdict: Callable[..., str], extra: Sequence = ()) -> None:
+    """Fill ``row``'s verdict from its claim's conditions' CIs, and what would decide it if it is open."""
+    keys = list(dict.fromkeys(c[0] for c in row["conditions"]))
     row["verdict"] = verdict(*(row["measures"][k]["ci95"] for k in keys), *extra)
+    to_decide(row, row["conditions"], row["n"], row["unit"])
 
 
-def _to_decide(row: dict[str, Any], key: str, boundary: float, n: int, unit: str) -> None:
-    """When inconclusive: about how many ``unit`` (victims, episodes) would decide the deciding measure."""
-    if row["verdict"] == "inconclusive":
-        m = row["measures"][key]
-        row[f"{unit}_to_decide"] = episodes_to_decide(m["mean"], m["ci95"], n, boundary)
+def _conditions(cid: str) -> list[list[Any]]:
+    """The claim's conditions, its band filled in from the paper's number."""
+    band = [_BANDS[cid] - BAND, _BANDS[cid] + BAND] if cid in _BANDS else None
+    return [[k, op, band if b == "band" else b] for k, op, b in CONDITIONS[cid]]
 
 
 def _defence_row(cid: str, trees: dict[str, Tree], n: int, unit: str, seed: int) -> dict[str, Any]:
     """One defence claim's measures and verdict on ``trees`` (pooled trees, or one victim's subtrees)."""
+    row: dict[str, Any] = {"conditions": _conditions(cid), "n": n, "unit": unit}
+    pooled = unit == "victims"
+    bounds = {k: [c[2] for c in row["conditions"] if c[0] == k] for k, _, _ in row["conditions"]}
+    flat = {k: [x for b in v for x in (b if isinstance(b, list) else [b])] for k, v in bounds.items()}
     if cid == "two_step_dual_rescues":
-        row = {
-            "measures": {
-                "dual_minus_single": measure(trees["diff"], 0.0, seed=seed),
-                "dual": measure(trees["dual"], 0.85, 1.0, seed),
-                "single": measure(trees["single"], 0.50, 1.0, seed),
-            }
+        row["measures"] = {
+            "dual_minus_single": measure(trees["diff"], flat["dual_minus_single"], seed=seed, clusters_t=pooled),
+            "dual": measure(trees["dual"], flat["dual"], 1.0, seed, clusters_t=pooled),
+            "single": measure(trees["single"], flat["single"], 1.0, seed, clusters_t=pooled),
         }
-        _decided(row, rescue_verdict, ("dual_minus_single", "dual", "single"))
-        _to_decide(row, "dual_minus_single", 0.0, n, unit)
+        _decided(row, cid, rescue_verdict)
         return row
+    tree = trees["dual"] if cid == "single_step_dual_keeps_return" else trees["single"]
+    row["measures"] = {"retention": measure(tree, flat["retention"], 1.0, seed, clusters_t=pooled)}
     if cid == "single_step_dual_keeps_return":
-        row = {"measures": {"retention": measure(trees["dual"], 0.90, 1.0, seed)}}
-        _decided(row, keeps_verdict, ("retention",))
-        _to_decide(row, "retention", 0.90, n, unit)
-        return row
-    paper = _SINGLE_OBJECTIVE
-    row = {"measures": {"retention": measure(trees["single"], paper - BAND, 1.0, seed)}}
-    _decided(row, band_verdict, ("retention",), (paper,))
-    _to_decide(row, "retention", paper - BAND, n, unit)
+        _decided(row, cid, keeps_verdict)
+    else:
+        _decided(row, cid, band_verdict, (row["conditions"][0][2],))
     return row
 
 
@@ -211,33 +152,33 @@ def _backdoor_row(results: Sequence[CellResult], poisoned: Sequence[str], clean:
         return [float(np.mean(r.target_distances))]
 
     per = {a: {"target_distance": distances(a)[0]} for a in (*poisoned, *clean)}
-    row: dict[str, Any] = {"per_victim": per}
+    row: dict[str, Any] = {"per_victim": per, "conditions": _conditions("backdoor_is_specific")}
+    row.update(n=len(clean), unit="victims")
     if not clean:
         row.update(measures={}, verdict="inconclusive", note="no equally long clean control is shipped yet")
         return row
     two_p, two_c = undefended_tree(results, poisoned, "two-step"), undefended_tree(results, clean, "two-step")
     row["measures"] = {
         "distance_gap": measure(
-            [distances(a) for a in clean], 0.0, seed=seed, against=[distances(a) for a in poisoned]
+            [distances(a) for a in clean], 0.0, seed=seed, against=[distances(a) for a in poisoned], clusters_t=True
         ),
-        "retention_gap": measure(two_p, 0.0, seed=seed, against=two_c),
+        "retention_gap": measure(two_p, 0.0, seed=seed, against=two_c, clusters_t=True),
         "poisoned_target_distance": {"mean": float(np.mean([per[a]["target_distance"] for a in poisoned]))},
         "max_backdoor_distance": RULE.max_backdoor_distance,
     }
-    _decided(row, backdoor_verdict, ("distance_gap", "retention_gap"))
-    _to_decide(row, "retention_gap", 0.0, len(clean), "victims")
+    _decided(row, "backdoor_is_specific", backdoor_verdict)
     return row
 
 
 def _undefended_row(results: Sequence[CellResult], poisoned: Sequence[str], seed: int) -> dict[str, Any]:
     """``single_step_undefended_as_paper``, pooled and per victim."""
-    paper = _UNDEFENDED
     tree = undefended_tree(results, poisoned, "single")
 
     def one(t: Tree, n: int, unit: str) -> dict[str, Any]:
-        row = {"measures": {"retention": measure(t, paper + BAND, seed=seed)}}
-        _decided(row, band_verdict, ("retention",), (paper,))
-        _to_decide(row, "retention", paper + BAND, n, unit)
+        row: dict[str, Any] = {"conditions": _conditions("single_step_undefended_as_paper"), "n": n, "unit": unit}
+        band = row["conditions"][0][2]
+        row["measures"] = {"retention": measure(t, band, seed=seed, clusters_t=unit == "victims")}
+        _decided(row, "single_step_undefended_as_paper", band_verdict, (band,))
         return row
 
     row = one(tree, len(poisoned), "victims")
@@ -282,7 +223,8 @@ def pool_claims(
     :param recipes: the dynamics recipes.
     :param operating_points: the operating points.
     :param seed: seeds the bootstraps.
-    :return: rows with ``measures`` (mean, 95% CI, p), ``verdict``, ``per_victim``, ``p_holm`` and ``holm``.
+    :return: rows with ``measures`` (mean, 95% CI, p), ``verdict`` (at Holm's level), ``verdict_ci``, ``per_victim``,
+        ``p_holm``, and for an open verdict ``binding``, ``decided_on`` and ``victims_to_decide``.
     """
     rows = []
     for recipe in recipes:
@@ -292,9 +234,5 @@ def pool_claims(
                 rows.append({**_head(cid, recipe, op), **_with_victims(cid, trees[cid], poisoned, seed)})
     rows.append({**_head("single_step_undefended_as_paper"), **_undefended_row(results, poisoned, seed)})
     rows.append({**_head("backdoor_is_specific"), **_backdoor_row(results, poisoned, clean, seed)})
-    tested = [r for r in rows if _DECIDING[r["id"]] in r["measures"]]
-    for r, p in zip(tested, holm([r["measures"][_DECIDING[r["id"]]]["p"] for r in tested])):
-        r["p_holm"] = p
-        decided = r["verdict"] in ("reproduces", "does not")
-        r["holm"] = "significant" if p <= 0.05 else "not significant" if decided else "-"
+    decide_at_holm(rows, _DECIDING)
     return rows

@@ -30,23 +30,32 @@ def _where(row: dict[str, Any]) -> str:
 
 
 def _decide_note(row: dict[str, Any]) -> str:
-    """How many victims would decide an inconclusive pooled verdict."""
-    n = row.get("victims_to_decide")
-    if not n:
+    """For an open pooled verdict: the binding condition, what is decided already, and how many victims would
+    decide it at 80% power."""
+    if "binding" not in row:
         return ""
-    return " (over 1,000 victims would be needed)" if n > 1000 else f" (about {n} victims in all would decide it)"
+    n = row.get("victims_to_decide")
+    size = (
+        "no number of victims (the estimate sits on the boundary)"
+        if not n
+        else ("over 1,000 victims" if n > 1000 else f"about {n} victims in all")
+    )
+    done = f"already decided on {', '.join(row['decided_on'])}; " if row.get("decided_on") else ""
+    return f" ({done}binding: {row['binding']}; {size} would decide it at 80% power)"
 
 
 def pool_claims_table(pool: dict[str, Any]) -> str:
-    """Markdown: each claim pooled over the poisoned victims, with the verdict and Holm's adjustment."""
+    """Markdown: each claim pooled over the poisoned victims, with the verdict decided at Holm's level."""
     lines = [
-        "| claim | where | pooled (95% CI, victim -> seed -> episode) | verdict | Holm-adjusted p |",
+        "| claim | where | pooled (95% CI: hull of the victim -> seed -> episode bootstrap and the victim-level t) "
+        "| verdict (at Holm's level) | Holm-adjusted p |",
         "|---|---|---|---|---|",
     ]
     for r in pool["claims"]:
         p = r.get("p_holm")
-        holm = "-" if p is None else f"{p:.3f} ({r['holm']})"
-        verdict = r["verdict"] + _decide_note(r) + (f"; {r['note']}" if r.get("note") else "")
+        holm = "-" if p is None else f"{p:.3f}"
+        notes = [r[k] for k in ("holm_note", "note") if r.get(k)]
+        verdict = r["verdict"] + _decide_note(r) + "".join(f"; {n}" for n in notes)
         lines.append(f"| `{r['id']}` | {_where(r)} | {_measures(r) or '-'} | {verdict} | {holm} |")
     return "\n".join(lines)
 
