@@ -168,8 +168,16 @@ def test_jax_run_poisons_checkpoints_and_resumes(tmp_path) -> None:
     # stopped at once after its first resumable save, then resumed
     part = train_victim(cfg, tmp_path / "parts", wall_limit_s=1e-9)
     assert not part["finished"]
-    rest = train_victim(cfg, tmp_path / "parts")
+    # what a session wrote after its last resumable save (here: a stale curve point and checkpoint) is dropped
+    parts = tmp_path / "parts"
+    (parts / "curve.csv").write_text("step,clean_return\n0,1.0\n200,5.0\n")
+    (parts / "checkpoints").mkdir(exist_ok=True)
+    (parts / "checkpoints" / "step_0000200.json").write_text("{}")
+    rest = train_victim(cfg, parts)
     assert rest["finished"] and rest["poison"]["n_target"] == out["poison"]["n_target"]
+    steps = [ln.split(",")[0] for ln in (parts / "curve.csv").read_text().splitlines()[1:]]
+    assert steps == ["0", "200", "400"]  # the stale 200 went, the resumed run wrote its own
+    assert json.loads((parts / "checkpoints" / "step_0000200.json").read_text())["step"] == 200
     assert json.loads((tmp_path / "parts" / "config.json").read_text())["config"]["trainer"] == "jax"
 
 

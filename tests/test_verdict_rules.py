@@ -28,7 +28,7 @@ def test_p_value_is_against_the_nearest_boundary_of_a_band() -> None:
     band = [0.589, 0.889]
     far = measure(tree, band[0])  # the old call
     near = measure(tree, band)
-    assert near["p_against"] == pytest.approx(0.889)
+    assert near["p_against"] == pytest.approx(0.889)  # exact: the band's edge given above, chosen, not computed
     assert far["p"] < 0.01 and near["p"] > far["p"]
 
 
@@ -46,7 +46,7 @@ def test_samples_to_decide_is_one_sided_at_80_percent_power_and_never_below_n() 
     assert wide_low > wide_high
     # 80% power needs about (2.80 / 1.96)^2 = 2.04 times the old 50%-power answer
     old = 5 * (0.05 / 0.04) ** 2
-    assert samples_to_decide(1.0, [0.95, 1.05], 5, 0.96) == pytest.approx(old * 2.04, rel=0.05)
+    assert samples_to_decide(1.0, [0.95, 1.05], 5, 0.96) == pytest.approx(old * 2.04, rel=0.05)  # exact: no sampling
     # never at or below what is in already, even where the CI clears the boundary
     assert samples_to_decide(1.0, [0.999, 1.001], 6, 0.9) == 7
 

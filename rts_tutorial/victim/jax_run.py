@@ -109,6 +109,19 @@ class JaxRun:
             generator.bit_generator.state = record["streams"][name]
         if self.poisoner is not None and record["poison"] is not None:
             self.poisoner.load_state(record["poison"])
+        self.forget_after(self.step)
+
+    def forget_after(self, step: int) -> None:
+        """Drop the curve points and checkpoints written after ``step`` (by a session that stopped before its
+        next resumable save): the resumed run writes its own."""
+        for ckpt in (self.run_dir / "checkpoints").glob("step_*"):
+            if int(ckpt.stem.split("_")[1]) > step:
+                ckpt.unlink()
+        curve = self.run_dir / "curve.csv"
+        if curve.exists():
+            lines = curve.read_text().splitlines(keepends=True)
+            kept = [lines[0]] + [ln for ln in lines[1:] if int(float(ln.split(",")[0])) <= step]
+            curve.write_text("".join(kept))
 
     # --- one environment step -----------------------------------------------------------------------------
     def hooks(self) -> None:
