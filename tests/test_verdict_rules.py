@@ -64,8 +64,8 @@ def test_to_decide_names_the_binding_condition_not_the_decided_one() -> None:
     }
     conds = [("dual_minus_single", ">", 0.0), ("dual", ">=", 0.85), ("single", "<=", 0.50)]
     to_decide(row, conds, 5, "victims")
-    assert row["binding"].startswith("single <=")
-    assert row["decided_on"] == ["dual_minus_single > 0.0", "dual >= 0.85"]
+    assert row["binding"] == "single <= 0.5"
+    assert row["decided_on"] == ["dual_minus_single > 0: holds", "dual >= 0.85: holds"]
     assert row["victims_to_decide"] > 5
 
 

@@ -159,7 +159,8 @@ def to_decide(
     """For an inconclusive row: the binding condition and about how many ``unit`` would decide it.
 
     Sets ``binding`` (the undecided condition needing the most samples), ``decided_on`` (the conditions the CIs
-    decide already) and ``<unit>_to_decide`` (at 80% power and level ``alpha``; never at or below ``n``).
+    decide already, each with whether it holds or fails) and ``<unit>_to_decide`` (at 80% power and level
+    ``alpha``; never at or below ``n``).
 
     :param row: a claim row with ``measures`` and ``verdict``.
     :param conditions: the claim's conditions (band filled in).
@@ -173,11 +174,12 @@ def to_decide(
     open_, done = [], []
     for key, op, boundary in conditions:
         m = row["measures"][key]
-        label = f"{key} {op} {boundary if np.isscalar(boundary) else list(boundary)}"
-        if decide(m["ci95"], op, boundary) == "INCONCLUSIVE" or holm:
+        label = f"{key} {op} " + (f"{boundary:.3g}" if np.isscalar(boundary) else "[{:.3g}, {:.3g}]".format(*boundary))
+        outcome = decide(m["ci95"], op, boundary)
+        if outcome == "INCONCLUSIVE" or holm:
             open_.append((samples_to_decide(m["mean"], m["ci95"], n, boundary, alpha), label))
         else:
-            done.append(label)
+            done.append(f"{label}: {'holds' if outcome == 'PASS' else 'fails'}")
     if not open_:  # every condition decided, yet the verdict is open: the deciding level is the reason
         return
     need = [k for k, _ in open_ if k is not None]
