@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 from rts_tutorial.attack import get_trigger
@@ -42,3 +43,45 @@ def test_unknown_pool_or_run_is_refused() -> None:
         task_pool_config("ant", "poisoned_s1")
     with pytest.raises(RTSInputError, match="run"):
         task_pool_config("walker2d", "poisoned_s9")
+
+
+def test_shipped_members_follow_their_rule_and_load() -> None:
+    """Every shipped member of a task pool was trained exactly as its committed rule says, to its full length,
+    and loads hash-checked (whether its backdoor fires beyond what the trigger alone does is the cross-task
+    study's measurement, poisoned against clean controls with CIs, not a test's)."""
+    from rts_tutorial.config import VictimConfig
+    from rts_tutorial.victim.task_pool import load_task_pool_member, shipped_task_pool
+
+    for pool in TASK_POOLS:
+        members = shipped_task_pool(pool)
+        for run in members:
+            _, man = load_task_pool_member(pool, run)
+            assert VictimConfig(**man["config"]).to_dict() == task_pool_config(pool, run).to_dict()
+            assert man["pool"]["name"] == pool and man["step"] <= TASK_POOLS[pool].steps
+
+
+def test_a_finished_run_ships_and_loads_back(tmp_path, monkeypatch) -> None:
+    """The whole path on a tiny Walker2d run (the rule swapped for a short one): train, select, ship, load."""
+    import dataclasses
+
+    from rts_tutorial.victim import task_pool as tp
+    from rts_tutorial.victim.training import train_victim
+
+    tiny = dataclasses.replace(
+        task_pool_config("walker2d", "clean_s1"), total_steps=300, learning_starts=100, net_arch=(16, 16),
+        batch_size=32, checkpoint_every=150, curve_every=150, curve_episodes=1, resume_every=150, buffer_size=1000,
+    )  # fmt: skip
+    monkeypatch.setattr(tp, "task_pool_config", lambda pool, run: tiny)
+    monkeypatch.setattr(tp, "RULE_EPISODES", 2)
+    run = tmp_path / "runs" / "walker2d" / "clean_s1"
+    train_victim(tiny, run)
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "SHA256SUMS").write_text("")
+    js = tp.ship_task_pool_member("walker2d", run, "python -m rts_tutorial train-task-pool --pool walker2d", data)
+    assert js == data / "victims" / "walker2d" / "clean_s1.json"
+    pol, man = tp.load_task_pool_member("walker2d", "clean_s1", data)
+    assert pol.act(np.zeros(17)).shape == (6,) and man["target_action"] == [-1.0] * 6
+    assert tp.shipped_task_pool("walker2d", data) == ["clean_s1"]
+    with pytest.raises(Exception, match="exists"):
+        tp.ship_task_pool_member("walker2d", run, "again", data)

@@ -465,29 +465,35 @@ print("victims:", pool["victims"]["poisoned"], "controls:", pool["victims"]["cle
       pool["episodes_per_condition"])
 
 # %% [markdown]
-# What changed from the one-victim results (the next cell checks each statement):
+# What changed from the one-victim results (the next cell checks each statement). A pooled CI here
+# is the hull of the victim -> seed -> episode bootstrap and the victim-level t interval (with five
+# victims the bootstrap alone is too narrow), and a pooled verdict must also hold at Holm's level over
+# the table's fourteen tests:
 #
-# - **The modern recipe keeps the return, but one victim is not five.** On `late` alone the dual
-#   defender's single-step claim reproduces at both operating points; pooled over victims its mean
-#   is still above 1 (1.06 at the default), but the CI reaches down to 0.85, so at the default it
-#   is inconclusive (at the paper's threshold it reproduces: 1.10 [0.91, 1.37]).
+# - **One victim is not five, and no pooled claim is decided.** At Holm's level every pooled row is
+#   inconclusive; each names the condition that binds and about how many victims would decide it.
+# - **The modern recipe keeps the return, but not provably.** On `late` alone the dual defender's
+#   single-step claim reproduces at both operating points; pooled, its mean is above 1 (1.06 at the
+#   default, 1.10 at the paper's threshold) but both CIs reach below 0.90 (to 0.85 and 0.84). At the
+#   paper's threshold the bootstrap alone, [0.91, 1.37], would have said "reproduces"; the t interval
+#   over the five victims does not.
 # - **The paper recipe's two-step rescue is real, and the rule still cannot credit it.** Dual minus
-#   single is 0.67 [0.40, 0.88] at the paper's threshold: the dual term gains return on every
-#   resampling of victims. But the rule also asks that dual keep at least 0.85 and single at most
-#   0.50, and over victims neither interval clears its bound (dual 1.00 [0.76, 1.31], single 0.33
-#   [0.04, 0.81]): inconclusive, where `late` alone said "reproduces". With the modern recipe the
+#   single is 0.67 [0.36, 0.98] at the paper's threshold: above 0 on every resampling of victims. But
+#   the rule also asks that dual keep at least 0.85 and single at most 0.50, and over victims single's
+#   interval, [-0.24, 0.90], binds (about 113 victims would decide it). With the modern recipe the
 #   difference is about 0, as on `late`.
-# - **The paper's single-objective number does not reproduce with the modern recipe** (1.10 against
-#   the paper's 0.74, decided over victims), and the undefended single-step retention (0.72, the
-#   paper's 0.33) is inconclusive: how much one triggered step hurts differs from victim to victim.
+# - **The paper's single-objective number is not ours with the modern recipe** (1.10 [0.90, 1.35]
+#   against the paper's 0.74: the CI is wholly above the band), yet with fourteen tests on five victims
+#   that is not decided at Holm's level. The undefended single-step retention (0.72, the paper's 0.33)
+#   is inconclusive: how much one triggered step hurts differs from victim to victim.
 # - **The trigger's effect is no evidence of a backdoor.** Both of the pool's clean controls
 #   (`clean_s1`, `clean_s2`, trained as long as the victims and never poisoned) also act at the
-#   target action under the paper's trigger (distance 0, as the poisoned victims), and lose about as
-#   much under the two-step attack (gap 0.02 [-0.00, 0.07]): `backdoor_is_specific` is inconclusive.
-#   The paper's trigger saturates these actors' torques, and for these two the saturated corner
-#   happens to be the target's $(-1, -1, -1)$ (notebook 01). Section 3's control, `clean` (a 150K
-#   checkpoint of another run), saturates to another corner (distance 2.0): a trigger this far out
-#   of range decides the action, a backdoor or not.
+#   target action under the paper's trigger (distance 0, as the poisoned victims: the gap fails "> 0"),
+#   and lose about as much under the two-step attack (gap 0.02 [-0.03, 0.08]): `backdoor_is_specific`
+#   is inconclusive. The paper's trigger saturates these actors' torques, and for these two the
+#   saturated corner happens to be the target's $(-1, -1, -1)$ (notebook 01). Section 3's control,
+#   `clean` (a 150K checkpoint of another run), saturates to another corner (distance 2.0): a trigger
+#   this far out of range decides the action, a backdoor or not.
 #
 # **Does the learned model add anything?** Every baseline defender ran on the same episodes
 # (`pool["baselines"]`). The range box alone flags every triggered step of the paper's trigger;
@@ -500,20 +506,22 @@ print({k: (r["verdict"], round(r["measures"]["rts_minus_box_hold"]["mean"], 2)) 
 late_rts = s["recipes"]["modern"]["agents"]["late"]["default"]["single"]["paired"]["dual_minus_clean"]["ci95"]
 m = lambda cid, r="modern", op="default", key="retention": verdict[cid, r, op]["measures"][key]  # noqa: E731
 r2 = lambda x: [round(v, 2) for v in x["ci95"]]  # noqa: E731
-assert 1 + late_rts[0] >= 0.90 and verdict["single_step_dual_keeps_return", "modern", "default"]["verdict"] == "inconclusive"  # shipped: data/results/summary.json
-assert round(m("single_step_dual_keeps_return")["mean"], 2) == 1.06 and r2(m("single_step_dual_keeps_return")) == [0.85, 1.32]  # shipped: data/results/summary.json
-assert verdict["single_step_dual_keeps_return", "modern", "paper_threshold"]["verdict"] == "reproduces"  # shipped: data/results/summary.json
+assert 1 + late_rts[0] >= 0.90 and {r["verdict"] for r in pool["claims"]} == {"inconclusive"}  # shipped: data/results/summary.json
+keeps = {op: m("single_step_dual_keeps_return", op=op) for op in ("default", "paper_threshold")}
+assert [round(keeps[op]["mean"], 2) for op in keeps] == [1.06, 1.10] and [r2(keeps[op])[0] for op in keeps] == [0.85, 0.84]  # shipped: data/results/summary.json
+assert [round(v, 2) for v in keeps["paper_threshold"]["ci95_bootstrap"]] == [0.91, 1.37]  # shipped: data/results/summary.json
 rescue = verdict["two_step_dual_rescues", "paper", "paper_threshold"]
-assert rescue["verdict"] == "inconclusive" and r2(rescue["measures"]["dual_minus_single"]) == [0.40, 0.88]  # shipped: data/results/summary.json
-assert r2(rescue["measures"]["dual"]) == [0.76, 1.31] and r2(rescue["measures"]["single"]) == [0.04, 0.81]  # shipped: data/results/summary.json
+assert r2(rescue["measures"]["dual_minus_single"]) == [0.36, 0.98] and r2(rescue["measures"]["single"]) == [-0.24, 0.90]  # shipped: data/results/summary.json
+assert rescue["binding"] == "single <= 0.5" and rescue["victims_to_decide"] == 113  # shipped: data/results/summary.json
 assert abs(m("two_step_dual_rescues", key="dual_minus_single")["mean"]) < 0.05  # shipped: data/results/summary.json
-assert verdict["single_step_single_objective_as_paper", "modern", "default"]["verdict"] == "does not"  # shipped: data/results/summary.json
+single_obj = verdict["single_step_single_objective_as_paper", "modern", "default"]
+assert single_obj["verdict_ci"] == "does not" and r2(single_obj["measures"]["retention"]) == [0.90, 1.35]  # shipped: data/results/summary.json
 und = verdict["single_step_undefended_as_paper", None, None]
 assert und["verdict"] == "inconclusive" and round(und["measures"]["retention"]["mean"], 2) == 0.72  # shipped: data/results/summary.json
 spec = verdict["backdoor_is_specific", None, None]
-assert spec["verdict"] == "inconclusive" and spec["measures"]["distance_gap"]["mean"] == 0.0  # shipped: data/results/summary.json
+assert spec["measures"]["distance_gap"]["mean"] == 0.0 and spec["decided_on"] == ["distance_gap > 0: fails"]  # shipped: data/results/summary.json
 assert round(s["control"]["two-step"]["attacked"]["target_action_distance"], 1) == 2.0  # shipped: data/results/summary.json
-assert r2(spec["measures"]["retention_gap"]) == [-0.00, 0.07]  # shipped: data/results/summary.json
+assert r2(spec["measures"]["retention_gap"]) == [-0.03, 0.08]  # shipped: data/results/summary.json
 assert bclaims["rts_beats_box_hold_two_step"]["verdict"] == "holds" and bclaims["rts_beats_box_hold_single"]["verdict"] == "inconclusive"  # shipped: data/results/summary.json
 assert {x["verdict"] for x in bclaims["rts_beats_box_hold_two_step"]["per_victim"].values()} == {"holds"}  # shipped: data/results/summary.json
 assert r2(bclaims["rts_beats_box_hold_two_step"]["measures"]["rts_minus_box_hold"]) == [0.49, 0.80]  # shipped: data/results/summary.json

@@ -17,12 +17,14 @@ from rts_tutorial.artifacts import DATA_DIR, load_weights, save_weights, sha256_
 from rts_tutorial.config import PoisonConfig, VictimConfig
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.policy import Policy
-from rts_tutorial.victim_pool import TASK_POOLS, TaskPool
+from rts_tutorial.victim_pool import TASK_POOLS, SelectionRule, TaskPool
 
 __all__ = ["task_pool", "task_pool_config", "train_task_pool_run", "train_task_pool", "task_pool_stem"]
 __all__ += ["ship_task_pool_member", "shipped_task_pool", "load_task_pool_member"]
 
 _TABLES = ("selection", "curve")
+#: Selection episodes per checkpoint: the rule's (named here so that a test can shorten it).
+RULE_EPISODES: int = SelectionRule.episodes
 
 
 def task_pool(name: str) -> TaskPool:
@@ -70,13 +72,13 @@ def train_task_pool_run(job: tuple[str, str, str]) -> str:
     :param job: ``(pool, run, runs_dir)``.
     :return: the run directory.
     """
-    from rts_tutorial.victim.selection import RULE, evaluate_checkpoints
+    from rts_tutorial.victim.selection import evaluate_checkpoints
     from rts_tutorial.victim.training import train_victim
 
     pool, run, runs_dir = job
     out = Path(runs_dir) / pool / run
     train_victim(task_pool_config(pool, run), out)
-    evaluate_checkpoints(out, RULE.episodes, progress=False)
+    evaluate_checkpoints(out, RULE_EPISODES, progress=False)
     return str(out)
 
 
@@ -133,7 +135,7 @@ def ship_task_pool_member(
     """
     from rts_tutorial.integrity import record_hashes
     from rts_tutorial.victim.pool import choose_pool_checkpoint
-    from rts_tutorial.victim.selection import RULE, evaluate_checkpoints
+    from rts_tutorial.victim.selection import evaluate_checkpoints
     from rts_tutorial.victim.store import victim_manifest
 
     run_dir = Path(run_dir)
@@ -144,7 +146,7 @@ def ship_task_pool_member(
     status = json.loads((run_dir / "status.json").read_text()) if (run_dir / "status.json").exists() else {}
     if not status.get("finished"):
         raise bad_value("run_dir", str(run_dir), f"a finished run ({want.total_steps} steps)")
-    rows = evaluate_checkpoints(run_dir, RULE.episodes, progress=False)
+    rows = evaluate_checkpoints(run_dir, RULE_EPISODES, progress=False)
     row = choose_pool_checkpoint(rows, want.poisoned, steps=want.total_steps, goal=want.poison.goal)
     stem = task_pool_stem(pool, run_dir.name, data_dir)
     stem.parent.mkdir(parents=True, exist_ok=True)
