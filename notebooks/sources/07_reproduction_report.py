@@ -320,13 +320,14 @@ verdicts = {k: v["verdict"] for k, v in s["checks"].items()}
 undecided = s["checks"]["default_op_modern_dual_clean_retention>=0.99_early"]
 assert [k for k, v in verdicts.items() if v != "PASS"] == ["default_op_modern_dual_clean_retention>=0.99_early"]  # shipped: data/results/summary.json
 assert undecided["verdict"] == "INCONCLUSIVE" and round(undecided["estimate"], 2) == 0.98 and undecided["ci95"][0] < 0.99 <= undecided["ci95"][1]  # shipped: data/results/summary.json
+assert round(undecided["n_to_decide"], -1) == 790  # shipped: data/results/summary.json
 assert {"victim_late_clean>=2500", "victim_early_clean_in_[1000,1800]", "default_op_modern_dual_tpr>=0.99_late",  # shipped: data/results/summary.json
         "default_op_modern_dual_fpr<=0.001_late", "default_op_modern_dual_clean_retention>=0.99_late"} <= set(s["checks"])
 
 # %% [markdown]
 # All pass but one, and none fails. The exception is INCONCLUSIVE: the modern dual defender's
-# clean retention on `early` is 0.98, with a CI of [0.95, 1.00] that straddles 0.99 (about 870
-# episodes would decide it; `early`'s returns are noisy, section 3.2). A failed check would not
+# clean retention on `early` is 0.98, with a CI of [0.95, 1.00] that straddles 0.99 (about 790
+# episodes would decide it at 80% power; `early`'s returns are noisy, section 3.2). A failed check would not
 # change a verdict; it would say the experiment did not set up what it meant to (for instance, a
 # victim outside its band), and `reproduce --strict` would exit 1. An INCONCLUSIVE one does not
 # make it exit: it says the run is too small to tell.
@@ -507,6 +508,7 @@ late_rts = s["recipes"]["modern"]["agents"]["late"]["default"]["single"]["paired
 m = lambda cid, r="modern", op="default", key="retention": verdict[cid, r, op]["measures"][key]  # noqa: E731
 r2 = lambda x: [round(v, 2) for v in x["ci95"]]  # noqa: E731
 assert 1 + late_rts[0] >= 0.90 and {r["verdict"] for r in pool["claims"]} == {"inconclusive"}  # shipped: data/results/summary.json
+assert sum("p_holm" in r for r in pool["claims"]) == 14  # shipped: data/results/summary.json (the tests Holm adjusts over)
 keeps = {op: m("single_step_dual_keeps_return", op=op) for op in ("default", "paper_threshold")}
 assert [round(keeps[op]["mean"], 2) for op in keeps] == [1.06, 1.10] and [r2(keeps[op])[0] for op in keeps] == [0.85, 0.84]  # shipped: data/results/summary.json
 assert [round(v, 2) for v in keeps["paper_threshold"]["ci95_bootstrap"]] == [0.91, 1.37]  # shipped: data/results/summary.json
@@ -558,6 +560,7 @@ assert bc["untargeted_backdoor_works_two_step"]["verdict"] == "holds" and bc["un
 assert {bc[f"rts_resists_untargeted_{a}"]["verdict"] for a in ("single", "two_step")} == {"inconclusive"}  # shipped: data/results/summary.json
 resists = bc["rts_resists_untargeted_two_step"]
 assert round(resists["measures"]["retention"]["mean"], 2) == 1.09 and r2(resists["measures"]["retention"]) == [0.81, 1.30]  # shipped: data/results/summary.json
+assert resists["victims_to_decide"] == 9  # shipped: data/results/summary.json
 assert {a: x["verdict"] for a, x in resists["per_victim"].items()} == {"untargeted_s1": "inconclusive", "untargeted_s2": "reproduces"}  # shipped: data/results/summary.json
 assert [f"{bd['effects'][a]['two-step']['retention']['mean']:.0%}" for a in bd["victims"]["untargeted"]] == ["3%", "5%"]  # shipped: data/results/summary.json
 assert round(bc["untargeted_backdoor_works_single"]["measures"]["retention"]["mean"], 2) == 0.32  # shipped: data/results/summary.json
@@ -574,7 +577,7 @@ assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd[
 # retention is 1.09 (CI 0.81 to 1.30): on `untargeted_s2` alone the claim reproduces, on
 # `untargeted_s1` its CI is too wide, and pooled over two victims with 6 episodes a condition the CI
 # still reaches below the rule's 0.90, so the paper's "RTS resists the untargeted attack" is
-# **inconclusive**, as found (about four victims in all would decide it). Its trigger is the paper's,
+# **inconclusive**, as found (about nine victims in all would decide it at 80% power). Its trigger is the paper's,
 # out of range, so the box flags every step; what is tested is the recovery, as for the targeted
 # backdoor. (And, as for that backdoor, the unpoisoned controls also lose much of their return to
 # this trigger: the trigger, not the backdoor, does much of the damage.)
