@@ -196,7 +196,7 @@ def seal_data(data_dir: Path | None = None) -> Path:
     files: list[Path] = []
     for pattern, kind in (
         ("victims/*.json", "victim"),
-        ("victims/pool/*.json", "victim"),
+        ("victims/*/*.json", "victim"),  # the Hopper pool (victims/pool) and the task pools (victims/<pool>)
         ("defenders/*/*.json", "rts_defender"),
     ):
         for js in sorted(root.glob(pattern)):
