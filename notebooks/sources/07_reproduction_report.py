@@ -514,16 +514,19 @@ assert [round(keeps[op]["mean"], 2) for op in keeps] == [1.06, 1.10] and [r2(kee
 assert [round(v, 2) for v in keeps["paper_threshold"]["ci95_bootstrap"]] == [0.91, 1.37]  # shipped: data/results/summary.json
 rescue = verdict["two_step_dual_rescues", "paper", "paper_threshold"]
 assert r2(rescue["measures"]["dual_minus_single"]) == [0.36, 0.98] and r2(rescue["measures"]["single"]) == [-0.24, 0.90]  # shipped: data/results/summary.json
+assert round(rescue["measures"]["dual_minus_single"]["mean"], 2) == 0.67  # shipped: data/results/summary.json
 assert rescue["binding"] == "single <= 0.5" and rescue["victims_to_decide"] == 113  # shipped: data/results/summary.json
 assert abs(m("two_step_dual_rescues", key="dual_minus_single")["mean"]) < 0.05  # shipped: data/results/summary.json
 single_obj = verdict["single_step_single_objective_as_paper", "modern", "default"]
 assert single_obj["verdict_ci"] == "does not" and r2(single_obj["measures"]["retention"]) == [0.90, 1.35]  # shipped: data/results/summary.json
+assert round(single_obj["measures"]["retention"]["mean"], 2) == 1.10  # shipped: data/results/summary.json
 und = verdict["single_step_undefended_as_paper", None, None]
 assert und["verdict"] == "inconclusive" and round(und["measures"]["retention"]["mean"], 2) == 0.72  # shipped: data/results/summary.json
 spec = verdict["backdoor_is_specific", None, None]
 assert spec["measures"]["distance_gap"]["mean"] == 0.0 and spec["decided_on"] == ["distance_gap > 0: fails"]  # shipped: data/results/summary.json
 assert round(s["control"]["two-step"]["attacked"]["target_action_distance"], 1) == 2.0  # shipped: data/results/summary.json
 assert r2(spec["measures"]["retention_gap"]) == [-0.03, 0.08]  # shipped: data/results/summary.json
+assert round(spec["measures"]["retention_gap"]["mean"], 2) == 0.02  # shipped: data/results/summary.json
 assert bclaims["rts_beats_box_hold_two_step"]["verdict"] == "holds" and bclaims["rts_beats_box_hold_single"]["verdict"] == "inconclusive"  # shipped: data/results/summary.json
 assert {x["verdict"] for x in bclaims["rts_beats_box_hold_two_step"]["per_victim"].values()} == {"holds"}  # shipped: data/results/summary.json
 assert r2(bclaims["rts_beats_box_hold_two_step"]["measures"]["rts_minus_box_hold"]) == [0.49, 0.80]  # shipped: data/results/summary.json

@@ -17,7 +17,6 @@ stored twice.
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +25,14 @@ from rts_tutorial.config import PoisonConfig, VictimConfig
 from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.integrity import record_hashes, verify_hashes
 from rts_tutorial.policy import Policy
-from rts_tutorial.victim.selection import LATE_CRITERION, RULE, choose_checkpoints, evaluate_checkpoints
+from rts_tutorial.victim.selection import (
+    LATE_CRITERION,
+    RULE,
+    RUN_TABLES,
+    choose_checkpoints,
+    copy_run_tables,
+    evaluate_checkpoints,
+)
 from rts_tutorial.victim.store import (
     POISONED_AGENTS,
     SHARED_MEMBERS,
@@ -59,7 +65,6 @@ __all__ = [
 
 #: The pool, as committed before its runs trained.
 POOL = VictimPool()
-_TABLES = ("selection", "curve")
 
 
 def poisoned_victims() -> tuple[str, ...]:
@@ -164,14 +169,7 @@ def ship_pool_member(
     goal = cfg["config"].get("poison", {}).get("goal", "targeted")
     row = choose_pool_checkpoint(evaluate_checkpoints(run_dir, episodes, progress=False), poisoned, goal=goal)
     stem = pool_stem(run_dir.name, data_dir)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    tables = {}
-    for table in _TABLES:
-        dst = stem.parent / f"{run_dir.name}_{table}.csv"
-        if dst.exists() and not overwrite:
-            raise ArtifactError(f"{dst} already exists; refusing to overwrite it (pass overwrite=True / --overwrite)")
-        shutil.copyfile(run_dir / f"{table}.csv", dst)
-        tables[dst.name] = sha256_file(dst)
+    tables = copy_run_tables(run_dir, stem.parent, overwrite)
     step = int(row["step"])
     state, man = load_weights(run_dir / "checkpoints" / f"step_{step:07d}")
     rule = "rts_tutorial.victim.pool.choose_pool_checkpoint on selection seeds"
@@ -213,8 +211,8 @@ def load_pool_table(name: str, table: str = "selection", data_dir: Path | None =
     :param table: ``selection`` or ``curve``.
     :param data_dir: the data directory (default: the package's ``data/``).
     """
-    if table not in _TABLES:
-        raise bad_value("table", table, f"one of {list(_TABLES)}")
+    if table not in RUN_TABLES:
+        raise bad_value("table", table, f"one of {list(RUN_TABLES)}")
     if name in SHARED_MEMBERS:
         from rts_tutorial.victim.store import load_curves, load_selection
 

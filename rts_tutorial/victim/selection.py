@@ -5,15 +5,17 @@ the shipped victims by a rule stated before the reported seeds are looked at.
 from __future__ import annotations
 
 import csv as _csv
+import shutil
 from pathlib import Path
 from typing import Any
 
 import numpy as _np
 
+from rts_tutorial.artifacts import sha256_file
 from rts_tutorial.attack import AttackSchedule, get_trigger
 from rts_tutorial.environment import DEFAULT_ENV_ID
 from rts_tutorial.episodes import backdoor_distance, collect_clean_states, run_episodes
-from rts_tutorial.errors import bad_value
+from rts_tutorial.errors import ArtifactError, bad_value
 from rts_tutorial.stats import summarize_returns
 from rts_tutorial.victim.store import load_policy
 from rts_tutorial.victim_pool import SelectionRule
@@ -26,6 +28,8 @@ __all__ = [
     "choose_run",
     "choose_victims",
     "select_and_ship",
+    "RUN_TABLES",
+    "copy_run_tables",
 ]
 
 #: The rule every caller uses (``ship-victims``, notebook 01, the tests).
@@ -259,3 +263,25 @@ def select_and_ship(
         )
     ship_curves([*poisoned_runs, clean_run, *other_runs], command, data_dir=data_dir, overwrite=overwrite)
     return chosen
+
+
+#: A run's tables that ship beside its victim.
+RUN_TABLES = ("selection", "curve")
+
+
+def copy_run_tables(run_dir: Path, dest: Path, overwrite: bool = False) -> dict[str, str]:
+    """Copy a run's selection table and learning curve beside its shipped victim; return ``{name: SHA-256}``.
+
+    :param run_dir: the run directory (``selection.csv``, ``curve.csv``).
+    :param dest: the folder the victim ships into (created).
+    :param overwrite: replace tables shipped before.
+    """
+    dest.mkdir(parents=True, exist_ok=True)
+    tables = {}
+    for table in RUN_TABLES:
+        dst = dest / f"{run_dir.name}_{table}.csv"
+        if dst.exists() and not overwrite:
+            raise ArtifactError(f"{dst} already exists; refusing to overwrite it (pass overwrite=True / --overwrite)")
+        shutil.copyfile(run_dir / f"{table}.csv", dst)
+        tables[dst.name] = sha256_file(dst)
+    return tables

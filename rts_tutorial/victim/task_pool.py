@@ -9,20 +9,18 @@ are then evaluated on the selection seeds, as the Hopper pool's are.
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 from typing import Any
 
-from rts_tutorial.artifacts import DATA_DIR, load_weights, save_weights, sha256_file
+from rts_tutorial.artifacts import DATA_DIR, load_weights, save_weights
 from rts_tutorial.config import PoisonConfig, VictimConfig
-from rts_tutorial.errors import ArtifactError, bad_value
+from rts_tutorial.errors import bad_value
 from rts_tutorial.policy import Policy
 from rts_tutorial.victim_pool import TASK_POOLS, SelectionRule, TaskPool
 
 __all__ = ["task_pool", "task_pool_config", "train_task_pool_run", "train_task_pool", "task_pool_stem"]
 __all__ += ["ship_task_pool_member", "shipped_task_pool", "load_task_pool_member"]
 
-_TABLES = ("selection", "curve")
 #: Selection episodes per checkpoint: the rule's (named here so that a test can shorten it).
 RULE_EPISODES: int = SelectionRule.episodes
 
@@ -135,7 +133,7 @@ def ship_task_pool_member(
     """
     from rts_tutorial.integrity import record_hashes
     from rts_tutorial.victim.pool import choose_pool_checkpoint
-    from rts_tutorial.victim.selection import evaluate_checkpoints
+    from rts_tutorial.victim.selection import copy_run_tables, evaluate_checkpoints
     from rts_tutorial.victim.store import victim_manifest
 
     run_dir = Path(run_dir)
@@ -149,14 +147,7 @@ def ship_task_pool_member(
     rows = evaluate_checkpoints(run_dir, RULE_EPISODES, progress=False)
     row = choose_pool_checkpoint(rows, want.poisoned, steps=want.total_steps, goal=want.poison.goal)
     stem = task_pool_stem(pool, run_dir.name, data_dir)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    tables = {}
-    for table in _TABLES:
-        dst = stem.parent / f"{run_dir.name}_{table}.csv"
-        if dst.exists() and not overwrite:
-            raise ArtifactError(f"{dst} already exists; refusing to overwrite it (pass overwrite=True / --overwrite)")
-        shutil.copyfile(run_dir / f"{table}.csv", dst)
-        tables[dst.name] = sha256_file(dst)
+    tables = copy_run_tables(run_dir, stem.parent, overwrite)
     state, man = load_weights(run_dir / "checkpoints" / f"step_{int(row['step']):07d}")
     rule = "rts_tutorial.victim.pool.choose_pool_checkpoint on selection seeds"
     manifest = victim_manifest(man, cfg["command"], run_dir.name, run_dir.name, command, {"rule": rule, **row})
