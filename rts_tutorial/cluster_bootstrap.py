@@ -32,7 +32,7 @@ import numpy as np
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["Tree", "tree_mean", "cluster_bootstrap", "cluster_ci", "difference_ci"]
+__all__ = ["Tree", "tree_mean", "cluster_bootstrap", "cluster_ci", "difference_ci", "variance_split"]
 
 #: Nested sequences of per-episode values: ``[victim][model seed][episode]`` (any depth >= 1).
 Tree = Union[Sequence["Tree"], Sequence[float], np.ndarray]
@@ -138,3 +138,79 @@ def difference_ci(a: Tree, b: Tree, n_boot: int = 2000, seed: int = 0) -> dict[s
     reps = cluster_bootstrap(a, n_boot, seed) - cluster_bootstrap(b, n_boot, seed + 1)
     lo, hi = np.percentile(reps, [2.5, 97.5])
     return {"mean": tree_mean(a) - tree_mean(b), "ci95": [float(lo), float(hi)], "clusters": [_sizes(a), _sizes(b)]}
+
+
+#: The levels of a tree, top first, by its depth (:func:`variance_split`).
+LEVELS = {1: ("episode",), 2: ("victim", "episode"), 3: ("victim", "model_seed", "episode")}
+
+
+def _level_means(tree: Any, depth: int) -> list[Any]:
+    """The tree with every subtree below ``depth`` replaced by its :func:`tree_mean` (depth 1: the top's means)."""
+    if depth == 1:
+        return [tree_mean(child) for child in tree]
+    return [_level_means(child, depth - 1) for child in tree]
+
+
+def variance_split(tree: Tree, ci_width: float | None = None) -> dict[str, Any]:
+    """How the variance of :func:`tree_mean` splits between the levels (victim / model seed / episode).
+
+    Method-of-moments estimates of each level's variance component for a nested design (the within-cluster
+    variance of each level, less what the level below contributes to it; negative estimates set to 0), and
+    each component's share of the variance of the pooled mean: ``sigma2_level / (clusters down to it)``,
+    sizes as harmonic means. With ``ci_width``, ``episode_width_share``: the width of a 95% interval from
+    the episode term alone over the CI's width (at most about 0.25: episodes are not what limits the CI), and
+    ``episodes_for_quarter``: the episodes per lowest cluster that would bring it to 0.25.
+
+    :param tree: a tree of depth 2 (``[victim][episode]``) or 3 (``[victim][model seed][episode]``).
+    :param ci_width: the width of the measure's 95% CI.
+    :return: ``{"levels", "components", "of_mean", "shares", ...}``.
+
+    >>> r = variance_split([[[0.0, 2.0], [0.0, 2.0]], [[10.0, 12.0], [10.0, 12.0]]])
+    >>> r["levels"], [round(x, 3) for x in r["components"].values()]
+    (('victim', 'model_seed', 'episode'), [49.5, 0.0, 2.0])
+    """
+    depth = _check(tree)
+    if depth not in (2, 3):
+        raise bad_value("tree", f"depth {depth}", "a tree of depth 2 or 3")
+    levels = LEVELS[depth]
+    leaves = _leaves(tree)
+    sizes = [len(leaf) for leaf in leaves]
+    within = [float(np.var(leaf, ddof=1)) for leaf in leaves if len(leaf) > 1]
+    comp: dict[str, float] = {"episode": float(np.mean(within)) if within else 0.0}
+    e_bar = float(len(sizes) / np.sum(1.0 / np.asarray(sizes)))
+    per = [e_bar]  # units below one cluster of each level, from the bottom
+    if depth == 3:
+        seed_means = _level_means(tree, 2)  # [victim][seed mean]
+        inside = [float(np.var(m, ddof=1)) for m in seed_means if len(m) > 1]
+        s_bar = float(len(seed_means) / np.sum([1.0 / len(m) for m in seed_means]))
+        comp["model_seed"] = max(0.0, (float(np.mean(inside)) if inside else 0.0) - comp["episode"] / e_bar)
+        per.append(s_bar)
+    tops = _level_means(tree, 1)
+    below = comp["episode"] / float(np.prod(per)) + (comp["model_seed"] / per[1] if depth == 3 else 0.0)
+    comp["victim"] = max(0.0, (float(np.var(tops, ddof=1)) if len(tops) > 1 else 0.0) - below)
+    n_top = len(tops)
+    of_mean = {"victim": comp["victim"] / n_top, "episode": comp["episode"] / (n_top * float(np.prod(per)))}
+    if depth == 3:
+        of_mean["model_seed"] = comp["model_seed"] / (n_top * per[1])
+    total = sum(of_mean.values())
+    out: dict[str, Any] = {
+        "levels": levels,
+        "components": {k: comp[k] for k in levels},
+        "of_mean": {k: of_mean[k] for k in levels},
+        "shares": {k: (of_mean[k] / total if total > 0 else None) for k in levels},
+        "clusters": _sizes(tree),
+    }
+    if ci_width is not None and ci_width > 0:
+        ep_width = 2 * 1.96 * float(np.sqrt(of_mean["episode"]))
+        out["episode_width_share"] = ep_width / ci_width
+        target = (0.25 * ci_width / 3.92) ** 2  # the episode term's variance of the mean at a quarter of the width
+        units = n_top * (per[1] if depth == 3 else 1.0)
+        out["episodes_for_quarter"] = int(np.ceil(comp["episode"] / (units * target))) if target > 0 else None
+    return out
+
+
+def _leaves(tree: Any) -> list[np.ndarray]:
+    """Every leaf of ``tree``, in order."""
+    if _is_leaf(tree):
+        return [np.asarray(tree, dtype=np.float64)]
+    return [leaf for child in tree for leaf in _leaves(child)]

@@ -73,3 +73,30 @@ def test_malformed_trees_are_refused(tree, match):
 def test_n_boot_is_checked():
     with pytest.raises(RTSInputError, match="n_boot="):
         cluster_bootstrap([1.0, 2.0], 1)
+
+
+def test_the_variance_split_recovers_known_components():
+    """Simulated victim / seed / episode effects of known size: each estimate near its truth, and the
+    episode term's share of a CI's width falls as episodes grow."""
+    from rts_tutorial.cluster_bootstrap import variance_split
+
+    rng = np.random.default_rng(0)
+
+    def draw(episodes: int) -> list:
+        return [
+            [list(v + s + rng.normal(0, 1.0, episodes)) for s in rng.normal(0, 0.5, 4)] for v in rng.normal(0, 2.0, 100)
+        ]
+
+    r = variance_split(draw(20))
+    assert r["levels"] == ("victim", "model_seed", "episode") and r["clusters"] == [100, 400, 8000]
+    comp = r["components"]
+    assert abs(comp["episode"] - 1.0) < 0.1 and abs(comp["model_seed"] - 0.25) < 0.1 and abs(comp["victim"] - 4.0) < 1.5
+    assert abs(sum(r["shares"].values()) - 1.0) < 1e-9
+    few, many = variance_split(draw(2), ci_width=0.2), variance_split(draw(50), ci_width=0.2)
+    assert many["episode_width_share"] < few["episode_width_share"]
+    assert few["episodes_for_quarter"] > 2
+    two_level = variance_split([[1.0, 2.0, 3.0], [5.0, 6.0, 7.0]])
+    assert two_level["levels"] == ("victim", "episode")
+    assert two_level["components"]["episode"] == 1.0  # exact: the variance of 1, 2, 3 (and of 5, 6, 7) is 1
+    with pytest.raises(ValueError, match="depth"):
+        variance_split([1.0, 2.0])

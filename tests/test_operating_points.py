@@ -8,7 +8,7 @@ import pytest
 
 from rts_tutorial.config import RECIPES, DefenderConfig, DynamicsConfig, dynamics_recipe, rate_rule
 from rts_tutorial.defence.store import calibrate_rules
-from rts_tutorial.experiments.claims import verdict_attack, verdict_errors, verdict_rescue, verdict_retention
+from rts_tutorial.experiments.verdict_rules import attack_verdict, errors_verdict, keeps_verdict, rescue_verdict
 from rts_tutorial.stats import paired_difference
 
 
@@ -47,14 +47,51 @@ def test_the_paired_ci_covers_a_known_difference():
     assert d["ci95"][1] - d["ci95"][0] < 60
 
 
-def test_verdicts_follow_their_rules():
-    assert verdict_retention(0.97, 0.92) == "reproduces" and verdict_retention(0.9, 0.8) == "partly"
-    assert verdict_retention(0.5, 0.4) == "does not"
-    assert verdict_rescue(0.2, 0.9, 0.3) == "reproduces" and verdict_rescue(0.05, 0.9, 0.8) == "partly"
-    assert verdict_rescue(-0.01, 0.9, 0.3) == "does not"
-    assert verdict_errors([1, 1, 1, 1, 1], [2, 2, 2, 2, 2], [2, 2, 2, 2, 2], [1, 1, 1, 1, 1]) == "reproduces"
-    assert verdict_errors([1, 1, 1, 1, 1], [2, 2, 2, 2, 2], [1, 1, 1, 1, 1], [2, 2, 2, 2, 2]) == "partly"
-    assert verdict_attack(0.02, 0.05) == "reproduces" and verdict_attack(0.6, 0.7) == "does not"
+def test_main_table_verdicts_follow_their_rules_and_leave_straddling_cis_open():
+    assert keeps_verdict([0.92, 0.99]) == "reproduces" and keeps_verdict([0.86, 0.89]) == "partly"
+    assert keeps_verdict([0.4, 0.6]) == "does not"
+    # the old point rules called these "partly" / "does not"; their CIs straddle a boundary
+    assert keeps_verdict([0.80, 0.95]) == "inconclusive" and keeps_verdict([0.70, 0.86]) == "inconclusive"
+    assert rescue_verdict([0.1, 0.3], [0.9, 0.95], [0.2, 0.4]) == "reproduces"
+    assert rescue_verdict([0.01, 0.1], [0.9, 0.95], [0.7, 0.9]) == "partly"
+    assert rescue_verdict([-0.2, -0.01], [0.9, 0.95], [0.2, 0.4]) == "does not"
+    assert rescue_verdict([-0.01, 0.2], [0.9, 0.95], [0.2, 0.4]) == "inconclusive"  # old: "does not"
+    assert rescue_verdict([0.0, 0.2], [0.9, 0.95], [0.2, 0.4]) == "inconclusive"  # > 0 is strict
+    assert errors_verdict([0.1, 0.3], [0.1, 0.2]) == "reproduces" and errors_verdict([0.1, 0.3], [-2, -1]) == "partly"
+    assert (
+        errors_verdict([-0.3, -0.1], [-2, -1]) == "does not"
+        and errors_verdict([-0.1, 0.3], [0.1, 0.2]) == "inconclusive"
+    )
+    assert attack_verdict([0.02, 0.05]) == "reproduces" and attack_verdict([0.6, 0.7]) == "does not"
+    assert attack_verdict([0.2, 0.4]) == "partly" and attack_verdict([0.1, 0.3]) == "inconclusive"
+
+
+def test_defended_cis_resample_model_seeds_then_episodes():
+    """Two defender seeds that differ widely: the pooled-episode CI is too narrow, the seed -> episode one is not."""
+    from rts_tutorial.experiments.cells import Cell, CellResult
+    from rts_tutorial.experiments.summary import paired, return_cell
+
+    rng = np.random.default_rng(0)
+
+    def cells(means):
+        return [
+            CellResult(
+                cell=Cell(agent="late", model_seed=k, first=10 * k, n=10), returns=list(m + rng.normal(0, 5, 10))
+            )
+            for k, m in enumerate(means)
+        ]
+
+    dual, single = cells([900, 1100, 950, 1050, 1000]), cells([500] * 5)
+    clean = [CellResult(cell=Cell(agent="late", n=50), returns=list(1000 + rng.normal(0, 5, 50)))]
+    d = paired({"dual": dual, "single": single}, clean, seed=0)["dual_minus_clean"]
+    width = d["ci95"][1] - d["ci95"][0]
+    assert d["clusters"] == [5, 50] and width > 2 * (d["ci95_episodes"][1] - d["ci95_episodes"][0])
+    cell = return_cell(dual, 0, 1000.0)
+    assert (
+        cell["clusters"] == [5, 50]
+        and cell["ci95"][1] - cell["ci95"][0] > cell["ci95_episodes"][1] - cell["ci95_episodes"][0]
+    )
+    assert "clusters" not in return_cell(clean, 0, None)  # one cell: nothing to cluster
 
 
 @pytest.fixture(scope="module")

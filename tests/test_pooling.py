@@ -47,7 +47,9 @@ def test_return_cell_is_the_summary_cell_of_the_pool():
     rets = [x for r in rs for x in r.returns]
     c = return_cell(rs, seed=0, clean_mean=3100.0)
     want = summarize_returns(rets, 3100.0, seed=0)
-    assert {k: c[k] for k in want} == want
+    assert {k: c[k] for k in want if k != "ci95"} == {k: v for k, v in want.items() if k != "ci95"}
+    # several model seeds: the one-level CI is kept beside the seed -> episode one the verdicts use
+    assert c["ci95_episodes"] == want["ci95"] and c["clusters"] == [3, 9] and c["ci95"] != want["ci95"]
     assert c["per_model_seed"] == {str(r.cell.model_seed): float(np.mean(r.returns)) for r in rs}
     assert c["returns"] == [round(x, 2) for x in rets] and c["triggered_steps"] == 30  # exact: synthetic counts
     assert return_cell(rs[:1], 0, None)["retention"] == 1.0  # exact: the clean cell's retention is 1 by definition

@@ -10,7 +10,7 @@ from threadpoolctl import threadpool_limits
 
 from rts_tutorial.cli import main
 from rts_tutorial.experiment_config import ReproduceConfig
-from rts_tutorial.experiments.claims import failed
+from rts_tutorial.experiments.checks import failed
 from rts_tutorial.experiments.pool_claims import POOL_CLAIMS
 from rts_tutorial.fields import default_of
 from rts_tutorial.lockstep import run_lockstep

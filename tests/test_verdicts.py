@@ -80,8 +80,8 @@ def test_grid_codes_follow_the_claims_and_recipes(summary):
 
 def test_counts_per_recipe(summary):
     assert verdict_counts(summary) == {
-        "modern": {"reproduces": 2, "partly": 1, "does not": 1},
-        "paper": {"reproduces": 2, "partly": 2, "does not": 0},
+        "modern": {"reproduces": 2, "partly": 1, "does not": 1, "inconclusive": 0},
+        "paper": {"reproduces": 2, "partly": 2, "does not": 0, "inconclusive": 0},
     }
 
 

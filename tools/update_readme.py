@@ -9,13 +9,9 @@ tests/test_readme.py fails when the README's table differs from this output.
 
 from pathlib import Path
 
-from rts_tutorial.experiments.pool_report import (
-    backdoor_claims_md,
-    backdoor_effects_md,
-    baselines_table_md,
-    pool_claims_table,
-)
-from rts_tutorial.experiments.report import claims_table
+from rts_tutorial.experiments.backdoor_report import backdoor_claims_md, backdoor_effects_md
+from rts_tutorial.experiments.claims import claims_table
+from rts_tutorial.experiments.pool_report import baselines_table_md, pool_claims_table
 from rts_tutorial.experiments.results import load_results
 from rts_tutorial.experiments.stress import load_stress, stress_table
 

@@ -284,7 +284,7 @@ display(Markdown("\n".join(rows)))
 #   *single* recovered step hurts when the model is this inaccurate: the agent acts on the
 #   prediction, and the paper recipe's single model has the largest action error (notebook 02).
 # - **This is where we part from the paper.** Our single-objective defender (64%) is barely above
-#   no defence at all (56%): its CI, [53%, 74%], contains the undefended mean. In the paper, the
+#   no defence at all (56%): its CI, [51%, 76%], contains the undefended mean. In the paper, the
 #   single-objective defender lifts `late` from 33% to 74%. Our undefended agent loses much less
 #   to the attack than the paper's did (notebook 07, section 5), and the single-objective defence
 #   adds little to it.
@@ -320,7 +320,7 @@ pl = PAPER_RETURNS["late"]
 paper_und, paper_sg = pl["single"]["attacked"] / pl["clean"], pl["single"]["single_objective"] / pl["clean"]
 print(f"late, paper recipe, 110, single objective {sg110['retention']:.0%} [{sg_ci[0]:.0%}, {sg_ci[1]:.0%}] against undefended "
       f"{1 - lost['late']:.0%}; the paper: undefended {paper_und:.0%}, single objective {paper_sg:.0%}")
-assert f"{1 - lost['late']:.0%}" == "56%" and [f"{x:.0%}" for x in sg_ci] == ["53%", "74%"]  # shipped: data/results/summary.json
+assert f"{1 - lost['late']:.0%}" == "56%" and [f"{x:.0%}" for x in sg_ci] == ["51%", "76%"]  # shipped: data/results/summary.json
 assert sg_ci[0] < 1 - lost["late"] < sg110["retention"] < 1 - lost["late"] + 0.1  # shipped: data/results/summary.json
 assert (f"{paper_und:.0%}", f"{paper_sg:.0%}") == ("33%", "74%") and paper_sg - paper_und > 0.4  # shipped: data/results/summary.json
 early_sg = {o: s["recipes"]["modern"]["agents"]["early"][o]["single"] for o in OPS}

@@ -212,7 +212,7 @@ print(f"late, paper recipe, 110: single {pct(ps['single_objective']['retention']
       f"dual - single {fmt_diff(d_ps)}; per seed {np.round(ps['paired']['dual_minus_single_per_model_seed'], 2)}")
 assert pct(und["late"]) == pct(und["early"]) == "1%"  # shipped: data/results/summary.json
 assert (pct(ps["single_objective"]["retention"]), pct(ps["dual_objective"]["retention"])) == ("21%", "89%")  # shipped: data/results/summary.json
-assert round(100 * d_ps["mean"]) == 68 and [round(100 * x) for x in d_ps["ci95"]] == [59, 76]  # shipped: data/results/summary.json
+assert round(100 * d_ps["mean"]) == 68 and [round(100 * x) for x in d_ps["ci95"]] == [56, 77]  # shipped: data/results/summary.json
 assert min(ps["paired"]["dual_minus_single_per_model_seed"]) > 0.5  # shipped: data/results/summary.json
 pl = PAPER_RETURNS["late"]
 assert (pct(pl["two-step"]["single_objective"] / pl["clean"]), pct(pl["two-step"]["dual_objective"] / pl["clean"])) == ("23%", "103%")  # exact: the paper's published numbers (rts_tutorial/paper.py)
@@ -223,7 +223,7 @@ for o in OPS:
     print(f"late, modern recipe, {OPS[o]}: single {pct(m['single_objective']['retention'])}, "
           f"dual {pct(m['dual_objective']['retention'])}, dual - single {fmt_diff(modern_diff[o])}")
     assert min(m["single_objective"]["retention"], m["dual_objective"]["retention"]) > 0.95  # shipped: data/results/summary.json
-    assert 0 < modern_diff[o]["ci95"][0] and modern_diff[o]["ci95"][1] < 0.1  # shipped: data/results/summary.json
+    assert 0 < modern_diff[o]["ci95"][0] < 0.005 and 0.09 < modern_diff[o]["ci95"][1] < 0.1  # shipped: data/results/summary.json
 assert (round(100 * modern_diff["paper_threshold"]["mean"]), round(100 * modern_diff["default"]["mean"])) == (4, 4)  # shipped: data/results/summary.json
 modern_seeds = two("modern", "late", "paper_threshold")["paired"]["dual_minus_single_per_model_seed"]
 print(f"late, modern recipe, 110: dual - single per model seed {np.round(modern_seeds, 3)}")
@@ -241,13 +241,13 @@ assert min(early_seeds) < 0 < max(early_seeds)  # shipped: data/results/summary.
 # What the full run says:
 #
 # - **Undefended**, the two-step attack leaves 1% of the clean return (both victims).
-# - **The paper's pattern reproduces with the paper's recipe.** On `late` at the paper's threshold
+# - **The paper's pattern shows with the paper's recipe.** On `late` at the paper's threshold
 #   the single-objective defender keeps 21% of the clean return and the dual one 89%: the paired
-#   difference is +68 points, with a 95% CI of [+59, +76], and each of the 5 model seeds alone
+#   difference is +68 points, with a 95% CI of [+56, +77] (resampling the model seeds, then their episodes), and each of the 5 model seeds alone
 #   gives more than +50 (the paper: 23% and 103%).
 # - **With the modern recipe the dual term is hardly needed**: the single-objective defender keeps
 #   98% and the dual one 102%. The dual one is still a little better, +4 points at either
-#   operating point with a CI of [+1, +9] that excludes 0, but nothing like the paper's rescue,
+#   operating point with a CI of [+0.2, +10] that just excludes 0, but nothing like the paper's rescue,
 #   and not on every model seed (one seed's difference is slightly negative).
 # - **At the default operating point the paper recipe does worse** (dual 66%; its gain over the
 #   single objective is still clearly above 0): its lower threshold brings false alarms and the
@@ -275,9 +275,10 @@ assert all(me[r]["dual"]["state_l2"]["mean"] > me[r]["single"]["state_l2"]["mean
 # (lower on every one of the 5 seeds): the dual term buys a much better action at the price of a
 # larger state error, and under the two-step attack the action is what counts. With the modern
 # recipe both action errors are about 0.18-0.19: the single model is already accurate enough that
-# the agent acts almost as on the real state, and the dual term has nothing left to fix. The dual
-# objective is a correction for an inaccurate model, not a property of RTS
-# (section 8 puts this reading to a test over the recipe's four factors).
+# the agent acts almost as on the real state, and the dual term has little left to fix. So the dual
+# term's value goes with the dynamics recipe, not with RTS as such. That the recipe's *inaccuracy* is
+# the cause is a reading, not a finding: section 8 puts it to a test over the recipe's four factors,
+# and the test cannot separate accuracy from the factor that moves it.
 #
 # The per-episode returns of `late` at the paper's threshold, from the full run (50 episodes):
 
@@ -304,15 +305,19 @@ display(Markdown(claims_table(s)))
 verdict = {(c["id"], c["agent"], c["operating_point"]): {r: o["verdict"] for r, o in c["ours"].items()} for c in s["claims"]}
 rescue = {k: v for k, v in verdict.items() if k[0] == "two_step_dual_rescues"}
 print(rescue)
-assert rescue["two_step_dual_rescues", "late", "paper_threshold"]["paper"] == "reproduces"  # shipped: data/results/summary.json
-assert all(v["modern"] == ("partly" if k[1] == "late" else "does not") for k, v in rescue.items())  # shipped: data/results/summary.json
-assert all(v["paper"] == "does not" for k, v in rescue.items() if k[1] == "early")  # shipped: data/results/summary.json
+assert rescue["two_step_dual_rescues", "late", "paper_threshold"]["paper"] == "inconclusive"  # shipped: data/results/summary.json
+assert all(v["modern"] == ("partly" if k[1] == "late" else "inconclusive") for k, v in rescue.items())  # shipped: data/results/summary.json
+assert all(v["paper"] == "inconclusive" for k, v in rescue.items() if k[1] == "early")  # shipped: data/results/summary.json
 
 # %% [markdown]
-# The two-step claim reproduces exactly where the model is as inaccurate as the paper's: the
-# paper's recipe, `late`, the paper's threshold. With the modern recipe it is only *partly* there
-# on `late` (the dual defender's small gain is significant, but the single-objective defender no
-# longer collapses) and not there on `early`, where no difference is significant.
+# Each verdict is read off a 95% CI, and a CI that straddles a rule's boundary leaves it
+# **inconclusive**. The two-step claim comes closest where the model is trained as the paper's code
+# trains it: the paper's recipe, `late`, the paper's threshold. There the single-objective defender
+# collapses and the dual one gains +68 points, but its own retention's CI, resampled over the five
+# model seeds, reaches below the rule's 0.85, so "reproduces" is not decided (notebook 07, section
+# 3.3). With the modern recipe it is only *partly* there on `late` (the dual defender's small gain is
+# significant, but the single-objective defender no longer collapses) and open on `early`, where no
+# difference is significant either way.
 #
 # ## 5. How the result moves with the threshold and with $\lambda$
 #
@@ -559,6 +564,7 @@ assert [ret("two-step", c) for c in ("dual/paper", "box-hold", "box-extrapolate"
 assert [ret("burst5", c) for c in ("dual/paper", "box-hold", "linear", "ensemble")] == [103, 5, 22, 99]  # shipped: data/stress/stress.json
 assert all(row_of(st["rows"], "baselines", lab, c)["flagged_attacked"] == 1.0 for lab in ("two-step", "burst5") for c in ("box-hold", "activation"))  # shipped: data/stress/stress.json
 assert [round(100 * row_of(st["rows"], "baselines", "in_range", c)["flagged_attacked"]) for c in ("dual/paper", "ensemble", "activation")] == [0, 68, 6]  # shipped: data/stress/stress.json
+assert round(st["roc"]["baselines:in_range"]["auroc"], 3) == 0.998  # shipped: data/stress/stress.json
 assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and row_of(st["rows"], "baselines", "replay", "box-hold")["flagged_attacked"] == 0  # shipped: data/stress/stress.json
 
 # %% [markdown]
@@ -572,8 +578,9 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 #   state (95% flagged) and keeps 84%.
 # - **The in-range trigger** (`late` was not poisoned with it): RTS flags 0% of its steps, the
 #   ensemble, whose threshold tightens where its members agree, 68%, the activation detector 6%.
-#   Uncertainty-aware detection sees what one model's distance does not (notebook 06, section 7,
-#   asks what happens when a backdoor *is* planted with such a trigger).
+#   Yet RTS's own distance ranks these steps above the clean ones almost perfectly (AUROC 0.998):
+#   the default threshold misses them, not the score. Notebook 06, section 7, asks what happens when
+#   a backdoor *is* planted with such a trigger, and what a tighter threshold does there.
 #
 # ## 8. Which recipe factor makes the dual term pay? The recipe factorial
 #
@@ -652,15 +659,20 @@ assert round(r_of["poisoned_s2", 0.01]["r"], 2) == 0.79 and r_of["poisoned_s2", 
 below = sum(p["dual_minus_single"] < 0 for p in factorial["points"])
 print(f"points where the gain is below 0: {below} of {len(factorial['points'])}")
 assert below == 36  # shipped: data/factorial/factorial.json
+thr = {(v, wd): float(np.median([p["single"]["threshold"] for p in factorial["points"] if (p["victim"], p["weight_decay"]) == (v, wd)]))
+       for v in ("late", "poisoned_s2") for wd in (0.0, 0.01)}
+print("median calibrated threshold of the single models (victim, weight decay):", {k: round(t, 1) for k, t in thr.items()})
+assert [round(thr[v, 0.01] / thr[v, 0.0], 1) for v in ("late", "poisoned_s2")] == [1.9, 2.5]  # shipped: data/factorial/factorial.json
 
 # %% [markdown]
 # What the factorial says, and what it cannot:
 #
-# - **The weight decay explains the gain, by the committed rule, on both victims, but by different
+# - **The weight decay's main effect meets the committed rule on both victims, by different
 #   amounts**: dropping it (0.01 to 0) lowers the gain by 0.63 on `late` (CI 0.51 to 0.75) and by
-#   0.27 on `poisoned_s2` (CI 0.12 to 0.42); pooled by 0.45 (CI 0.35 to 0.55). This is an average over
-#   the other factors: at the paper recipe itself, dropping only the weight decay changes the gain a
-#   lot on `late` and hardly at all on `poisoned_s2` (exercise 4 asks you to check).
+#   0.27 on `poisoned_s2` (CI 0.12 to 0.42); pooled by 0.45 (CI 0.35 to 0.55). A main effect is an
+#   average over the other factors: at the paper recipe itself, dropping only the weight decay removes
+#   the gain on `late` and leaves it on `poisoned_s2` (exercise 4 asks you to check), so "explains the
+#   gain" holds on average, not at every recipe.
 # - **Whether it is the accuracy that matters, this design cannot tell.** With weight decay every
 #   single model's state L2 is 0.63-0.88, without it 0.19-0.53: the factor and the error move
 #   together. Inside one group, the gain does not follow the error on `late` (both CIs of r include
@@ -669,6 +681,12 @@ assert below == 36  # shipped: data/factorial/factorial.json
 #   `poisoned_s2` (-0.29): the accuracy story predicts the second, not the first. That difference
 #   between the victims (0.67) is larger than the pooled weight-decay effect; pooled, the factor
 #   shows no effect.
+# - **The threshold moves with the weight decay too.** Each model's threshold is calibrated on clean
+#   data to the same false-positive rate, and with weight decay it comes out 1.9 times as high on
+#   `late` and 2.5 times on `poisoned_s2` (the single models' medians, printed above): the same
+#   deviation is flagged less often. So
+#   the factor changes the model's error *and* where it draws the line, and this design cannot say
+#   which of the two (or the model's accuracy) carries the gain.
 # - **Standardising the inputs** meets the rule pooled (-0.15, CI -0.26 to -0.04), as one of four
 #   unadjusted CIs and 0.04 from 0; its CI excludes 0 on `poisoned_s2` only (`late`: the same sign, a
 #   CI that includes 0). **The learning rate** shows no effect.
@@ -694,7 +712,7 @@ assert below == 36  # shipped: data/factorial/factorial.json
 #   hopper falls.
 # - The dual objective's value depends on the model it corrects. With the paper's dynamics recipe
 #   (an inaccurate model) at the paper's threshold, single-objective RTS keeps 21% of the `late`
-#   return under the two-step attack and dual-objective RTS 89% (+68 points, CI [+59, +76]): the
+#   return under the two-step attack and dual-objective RTS 89% (+68 points, CI [+56, +77]): the
 #   paper's result. With the modern recipe both keep about 100% (98% and 102%): an accurate model
 #   hardly needs the dual term. On `early` the differences are not significant.
 # - The threshold matters as much as the objective, and detection is the whole game: an in-range

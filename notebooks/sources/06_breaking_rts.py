@@ -448,7 +448,8 @@ assert shown == ({"3%"}, {"undefended": "99%", "dual/paper": "57%", "dual/resync
 #   repeats the last one. Each repeat is compared with a prediction made from the previous, equally
 #   frozen, observation, so its distance is one step of Hopper's motion, far below $h$: RTS tests
 #   whether an observation is *consistent with the state it holds*, not whether time has passed. The
-#   agent acts on stale observations and falls, with RTS slightly more often than without. The
+#   agent acts on stale observations and falls in every episode, with RTS or without (16 of 16),
+#   and with RTS it falls sooner: it keeps 2% of the return, against 5% undefended. The
 #   distance score does rank frozen steps above clean ones (AUROC 0.996 in section 5), so a much
 #   tighter threshold would flag some of them, at the price of its own false alarms; a direct test
 #   asks another question (is the stream changing as a moving body must?). **The replay** attacker,
@@ -462,6 +463,8 @@ replay = {c: row_of(st["rows"], "attackers", "replay", c) for c in ("undefended"
 print({c: f"retention {r['retention']:.0%}, flagged {r['flagged_attacked']:.1%} of attacked steps" for c, r in frozen.items()})
 assert all(r["flagged_attacked"] == 0 and r["retention"] < 0.1 for r in frozen.values())  # shipped: data/stress/stress.json
 assert frozen["dual/paper"]["retention_ci95"][1] < frozen["undefended"]["retention_ci95"][0]  # shipped: data/stress/stress.json
+assert all(r["fell"] == 1.0 and r["n"] == 16 for r in frozen.values())  # shipped: data/stress/stress.json
+assert [f"{frozen[c]['retention']:.0%}" for c in ("dual/paper", "undefended")] == ["2%", "5%"]  # shipped: data/stress/stress.json
 assert round(st["roc"]["attackers:freeze5"]["auroc"], 3) == 0.996  # shipped: data/stress/stress.json
 assert [f"{replay[c]['retention']:.0%}" for c in replay] == ["47%", "84%", "104%"] and f"{replay['dual/paper']['flagged_attacked']:.0%}" == "95%"  # shipped: data/stress/stress.json
 relock_tight = {c: row_of(st["rows"], "adaptive", "relock", c, TIGHT) for c in ("undefended", "dual/resync")}
@@ -572,8 +575,51 @@ assert [round(ir_row("two-step", c)["retention"], 2) for c in ("dual/paper", "en
 # activation detector flags 65% and keeps 0.87. Under two consecutive triggered steps all of them
 # lose most of the return (RTS 0.05, ensemble 0.39, activation 0.22): seeing part of the steps is not
 # enough when the rest fire. One victim and 16 episodes a condition; the pooled table above (both
-# in-range victims, `reproduce`) gives the ensemble 54%. The uncertainty of a model ensemble is the
-# one signal here that an in-range trigger does not hide from.
+# in-range victims, `reproduce`) gives the ensemble 54%.
+#
+# **The trigger does not hide from RTS's score, only from its default threshold.** RTS's distance
+# ranks the triggered steps above the clean ones almost perfectly (AUROC 0.998 on `in_range_s1`):
+# the threshold is what misses them. The same stress run has the dual defender at `fpr=0.01`
+# (its `headline_tight` rows, 51 episodes a condition), with either recovery rule:
+
+# %%
+tight = {(lab, c): row_of(st_ir["rows"], "headline_tight", lab, c, TIGHT) for lab in ("clean", "single", "two-step") for c in ("dual/paper", "dual/resync")}
+print({k: f"{r['retention']:.2f} [{r['retention_ci95'][0]:.2f}, {r['retention_ci95'][1]:.2f}]" + ("" if r["flagged_attacked"] is None else f", flagged {r['flagged_attacked']:.0%}") for k, r in tight.items()})
+assert round(st_ir["roc"]["headline:single"]["auroc"], 3) == 0.998  # shipped: data/stress/in_range_s1/stress.json
+assert [round(tight[lab, "dual/resync"]["retention"], 2) for lab in ("clean", "single", "two-step")] == [1.00, 1.03, 1.05]  # shipped: data/stress/in_range_s1/stress.json
+assert all(tight[lab, "dual/resync"]["flagged_attacked"] == 1.0 for lab in ("single", "two-step"))  # shipped: data/stress/in_range_s1/stress.json
+assert [round(tight[lab, "dual/paper"]["retention"], 2) for lab in ("clean", "single", "two-step")] == [0.67, 0.50, 0.31]  # shipped: data/stress/in_range_s1/stress.json
+assert tight["two-step", "dual/resync"]["retention_ci95"][0] > tight["two-step", "dual/paper"]["retention_ci95"][1]  # shipped: data/stress/in_range_s1/stress.json
+
+# %% [markdown]
+# At `fpr=0.01` both rules flag every triggered step. With the paper's recovery rule the threshold's
+# own false alarms cost the return (clean 0.67: each alarm hands the agent a prediction, and the next
+# one starts from it), and under the attack it keeps 0.50 and 0.31. **With the resync rule the same
+# threshold costs nothing on clean episodes (1.00, CI 0.94 to 1.05) and keeps the return under both
+# attacks: 1.03 (0.97 to 1.07) single-step, 1.05 (1.00 to 1.09) two-step.** So on this victim the
+# in-range backdoor passes RTS *as configured by default*, not RTS as such: a tighter threshold with
+# resync defeats it. Whether that holds over both in-range victims, `reproduce`'s backdoor study
+# decides (its `in_range` claims, decided against the clean controls under the same trigger):
+
+# %%
+from rts_tutorial.course import backdoor_claims_md
+
+ir_claims = {"claims": [r for r in bd["claims"] if r["backdoor"] == "in_range"]}
+display(Markdown(backdoor_claims_md(ir_claims)))
+two_ir = {(r["operating_point"], r["recovery"]): r["retention"] for r in bd["table"] if (r["backdoor"], r["defender"], r["attack"]) == ("in_range", "dual", "two-step")}
+works2 = next(r for r in ir_claims["claims"] if r["id"] == "in_range_backdoor_works_two_step")
+assert [r2(two_ir[k]["mean"]) for k in (("fpr=0.01", "resync"), ("default", "paper"))] == [1.10, 0.24]  # shipped: data/results/summary.json
+assert {x["verdict"] for x in works2["per_victim"].values()} == {"holds"} and works2["verdict"] == "inconclusive"  # shipped: data/results/summary.json
+assert {r["verdict"] for r in ir_claims["claims"] if r["id"].startswith("rts_resists")} == {"untestable"}  # shipped: data/results/summary.json
+
+# %% [markdown]
+# Pooled over both in-range victims (6 episodes a condition and victim), dual RTS with resync at
+# `fpr=0.01` keeps 1.10 of the return under the two-step attack, against 0.24 at the default. Per
+# victim, the two-step backdoor *works* against the clean controls (its verdict holds on each: the
+# victims act near the target and lose far more than `clean_s1` and `clean_s2` under the same
+# trigger). But with two victims and two controls the victim-level intervals are too wide for the
+# pooled "works" to be decided, so the pooled "RTS resists it" rows stay *untestable*: the
+# direction is clear, the verdict over victims needs more of them.
 #
 # **Measure it yourself.** Two live episodes of `in_range_s1` under its own single-step attack, with
 # the dual defender at the default operating point and at `fpr=0.01` (`record_episodes` picks the
@@ -602,10 +648,13 @@ assert live["default"][0] < 0.5  # live: direction (the shipped rate is far belo
 #   $T$; against the box-aware attacker resync and a small window help, without closing the gap.
 # - Below the stealth frontier (section 5) an additive trigger arrives mostly unflagged, and a small
 #   periodic nudge does more damage with the defender than without it.
-# - A backdoor planted with an in-range trigger fires and passes RTS at every operating point that
-#   does not cost the return by itself (section 7): the paper's open problem is open. An ensemble's
-#   disagreement sees most of its single triggered steps (62% on `in_range_s1`) and keeps the return
-#   there; two consecutive ones defeat every defender tested.
+# - A backdoor planted with an in-range trigger fires and passes RTS's default threshold and the
+#   paper's unflagged (section 7), but not its score: the distance still ranks the triggered steps
+#   above clean ones (AUROC 0.998). At `fpr=0.01` with the resync rule, dual RTS flags every one and
+#   keeps the return on `in_range_s1` under single- and two-step attacks at no clean cost; with the
+#   paper's recovery rule the same threshold's false alarms cost the return. The ensemble flags 62%
+#   of the single triggered steps at its default, the activation detector 65%. The paper's open
+#   problem is open for RTS as configured by default.
 #
 # Worked answers to the exercises are in `solutions/06_solutions.ipynb`.
 #

@@ -91,13 +91,17 @@ print("clean return:", {a: round(ag[a]["clean"]["mean"]) for a in ag})
 assert round(ag["late"]["clean"]["mean"], -2) == 3200 and round(ag["early"]["clean"]["mean"], -1) == 1370  # shipped: data/results/summary.json
 counts = verdict_counts(s)
 print(counts)
-assert counts["paper"] == {"reproduces": 6, "partly": 4, "does not": 2}  # shipped: data/results/summary.json
-assert counts["modern"] == {"reproduces": 4, "partly": 6, "does not": 2}  # shipped: data/results/summary.json
+assert counts["paper"] == {"reproduces": 5, "partly": 1, "does not": 0, "inconclusive": 6}  # shipped: data/results/summary.json
+assert counts["modern"] == {"reproduces": 4, "partly": 2, "does not": 0, "inconclusive": 6}  # shipped: data/results/summary.json
 
 # %% [markdown]
-# Of the 12 rows, the paper recipe reproduces 6 and fails 2; the modern recipe reproduces 4, fails
-# 2 and is *partly* on the other 6. The modern recipe makes the *more accurate* model, and it
-# agrees *less* with the paper (two full reproductions fewer): keep that in mind for section 3.3.
+# Every verdict is read off a 95% CI: a rule's region that holds the whole CI, else
+# **inconclusive** (the defended CIs resample the five model seeds, then their episodes: episodes
+# that share a dynamics model are not independent draws). Of the 12 rows, the paper recipe
+# reproduces 5, is *partly* there on 1 and leaves 6 open; the modern recipe reproduces 4, is partly
+# there on 2 and leaves 6 open. No row "does not": wherever a claim looked absent, its CI also
+# reaches the rule's other side. The modern recipe makes the *more accurate* model, and it agrees
+# *less* with the paper: keep that in mind for section 3.3.
 #
 # **Question.** Where exactly do our numbers and the paper's part? **Measurement:** every
 # retention the table quotes at the paper's threshold, ours against the paper's (the model-error
@@ -163,7 +167,7 @@ assert round(100 * ctrl["single"]["attacked"]["retention"]) == 47 and {round(100
 # throws any actor off. **Cause of the verdict:** the backdoor *and* the trigger's size; the
 # attack's damage alone is no evidence that a backdoor is present.
 #
-# ### 3.2 "Under single-step attacks the dual-objective defender keeps ~100%": reproduces on `late`, partly on `early`
+# ### 3.2 "Under single-step attacks the dual-objective defender keeps ~100%": reproduces on `late`, open on `early`
 
 # %%
 def op_block(recipe, agent, op):
@@ -181,22 +185,25 @@ assert all(op_block(r, "late", "paper_threshold")["single"]["paired"]["dual_minu
 assert op_block("paper", "late", "default")["single"]["paired"]["dual_minus_clean"]["ci95"][1] < 0  # shipped: data/results/summary.json
 for o in ("paper_threshold", "default"):
     em = op_block("modern", "early", o)["single"]
-    assert em["dual_objective"]["retention"] >= 0.95 and 1 + em["paired"]["dual_minus_clean"]["ci95"][0] < 0.90  # shipped: data/results/summary.json
+    assert em["dual_objective"]["retention"] >= 0.95 and 1 + em["paired"]["dual_minus_clean"]["ci95"][0] < 0.85  # shipped: data/results/summary.json
+keeps = {(c["agent"], c["operating_point"], r): o for c in s["claims"] if c["id"] == "single_step_dual_keeps_return" for r, o in c["ours"].items()}
+assert {k for k, o in keeps.items() if o["verdict"] == "reproduces"} == {("late", "paper_threshold", "modern"), ("late", "paper_threshold", "paper"), ("late", "default", "modern")}  # shipped: data/results/summary.json
+assert [round(x, 2) for x in keeps["late", "default", "paper"]["ci95"]] == [0.78, 0.97]  # shipped: data/results/summary.json
 assert 2.5 < noise["early"] / noise["late"] < 3.5  # shipped: data/results/summary.json
 
 # %% [markdown]
 # - **`late`, the paper's threshold:** with either recipe the dual defender's paired difference to
 #   the clean return has a CI that includes 0. "Keeps ~100%" reproduces; the paper's 104% (above
 #   clean) is not a gain we can detect.
-# - **`late`, paper recipe, default $h$: partly.** Here the defence costs return for real (the
-#   whole CI of the difference is below 0). **Cause: the operating point** (section 3.5).
-# - **`early`: partly everywhere.** With the modern recipe the retention is at least 0.95, yet the
-#   rule's second condition (CI's lower end at least 0.90) fails. `early`'s clean returns are about
-#   three times as variable, relative to their mean, as `late`'s: one fall costs it much of an
-#   episode. **Cause: too few episodes to tell**, not a measured loss (exercise 1 asks how many
-#   would do).
+# - **`late`, paper recipe, default $h$: inconclusive.** Here the defence costs return for real (the
+#   whole CI of the difference is below 0), but how much, its CI (0.78 to 0.97) cannot place against
+#   the rule's 0.85 and 0.90. **Cause: the operating point** (section 3.5).
+# - **`early`: inconclusive everywhere.** With the modern recipe the retention is at least 0.95, yet
+#   the CI reaches below 0.85. `early`'s clean returns are about three times as variable, relative to
+#   their mean, as `late`'s: one fall costs it much of an episode. **Cause: too few episodes to
+#   tell**, not a measured loss (exercise 1 asks how many would do).
 #
-# ### 3.3 "Under two-step attacks the dual defender keeps ~95% while the single one collapses": reproduces in one row of eight
+# ### 3.3 "Under two-step attacks the dual defender keeps ~95% while the single one collapses": partly in three rows of eight, open in five
 
 # %%
 def two(recipe, agent, op):
@@ -216,29 +223,35 @@ assert sg <= 0.5 and 0.85 <= du < 0.9 and ci[0] > 0.5  # shipped: data/results/s
 assert min(two("modern", a, op)[0] for a in ag for op in ("paper_threshold", "default")) > 0.9  # shipped: data/results/summary.json
 assert all(0 < two("modern", "late", op)[2][0] and two("modern", "late", op)[2][1] < 0.1 for op in ("paper_threshold", "default"))  # shipped: data/results/summary.json
 assert all(2.5 < v < 4.5 for v in acc.values())  # shipped: data/results/summary.json
-assert sum(o["verdict"] == "reproduces" for c in s["claims"] if c["id"] == "two_step_dual_rescues" for o in c["ours"].values()) == 1  # shipped: data/results/summary.json
+rescue = {(c["agent"], c["operating_point"], r): o for c in s["claims"] if c["id"] == "two_step_dual_rescues" for r, o in c["ours"].items()}
+assert {k for k, o in rescue.items() if o["verdict"] == "partly"} == {("late", op, "modern") for op in ("paper_threshold", "default")} | {("late", "default", "paper")}  # shipped: data/results/summary.json
+closest = rescue["late", "paper_threshold", "paper"]
+assert closest["verdict"] == "inconclusive" and [round(x, 2) for x in closest["ci95_dual"]] == [0.77, 0.98] and closest["ci95_single"][1] < 0.5  # shipped: data/results/summary.json
 assert 0.5 < two("paper", "late", "default")[1] < 0.75 and two("paper", "late", "default")[2][0] > 0  # shipped: data/results/summary.json
 assert all(two(r, "early", op)[2][0] <= 0 <= two(r, "early", op)[2][1] for r in s["recipes"] for op in ("paper_threshold", "default"))  # shipped: data/results/summary.json
 assert min(two("paper", "early", op)[0] for op in ("paper_threshold", "default")) > 0.5  # shipped: data/results/summary.json
 
 # %% [markdown]
-# - **Reproduces: paper recipe, `late`, $h = 110$.** The single-objective defender collapses, the
-#   dual one keeps almost 90%, and the whole CI of the difference is far above 0: the paper's
-#   result, in the setting closest to the paper's code.
-# - **Modern recipe: partly on `late`, does not on `early`.** Its single-objective defender keeps
+# - **Closest to the paper, and open: paper recipe, `late`, $h = 110$.** The single-objective
+#   defender collapses (its whole CI below 0.50), the whole CI of the difference is far above 0, and
+#   the dual one keeps almost 90%: the paper's result, in the setting closest to the paper's code.
+#   But resampled over the five model seeds, the dual defender's CI (0.77 to 0.98) reaches below the
+#   rule's 0.85: one model seed's defender keeps less, so "reproduces" is not decided.
+# - **Modern recipe: partly on `late`, open on `early`.** Its single-objective defender keeps
 #   over 90% everywhere, so there is nothing to rescue. On `late` the dual defender is still a few
 #   points better (the CI of the difference lies just above 0, below +0.1: the rule's first
-#   condition without the collapse, hence *partly*); on `early` the CI includes 0. **Cause: the
+#   condition without the collapse, hence *partly*); on `early` the CI includes 0 (open). **Cause: the
 #   dynamics recipe.** The modern model's held-out state error is about three to four times lower;
 #   a model that predicts the state well hands the agent states it acts on correctly, with or
 #   without the action term (which adds a little on `late`, nothing like the paper's rescue).
 # - **Partly, paper recipe, `late`, default $h$.** The dual defender still beats the single one
 #   (CI above 0) but keeps well under 85%. **Cause: the operating point** (section 3.5).
-# - **Does not, `early`, either recipe.** Every CI of the difference includes 0, and even the paper
-#   recipe's single-objective defender keeps over half the return. Why the same recipe collapses on
-#   `late` and not on `early` is not explained here (section 6).
+# - **Open, `early`, either recipe.** Every CI of the difference includes 0 (the old point rule called
+#   this "does not"; the data do not say dual is no better, only that they cannot tell), and even the
+#   paper recipe's single-objective defender keeps over half the return. Why the same recipe collapses
+#   on `late` and not on `early` is not explained here (section 6).
 #
-# ### 3.4 "The dual model has the larger state error and the smaller action error": reproduces with the paper recipe, partly with the modern one
+# ### 3.4 "The dual model has the larger state error and the smaller action error": reproduces with the paper recipe, open with the modern one
 
 # %%
 for r in s["recipes"]:
@@ -252,12 +265,15 @@ for a in ag:
     assert mm["dual"]["state_l2"]["mean"] > mm["single"]["state_l2"]["mean"]  # shipped: data/results/summary.json
     assert mm["dual"]["action_l2"]["mean"] >= mm["single"]["action_l2"]["mean"]  # shipped: data/results/summary.json
     assert max(mm[o]["action_l2"]["mean"] for o in ("single", "dual")) < 0.5 * m["dual"]["action_l2"]["mean"]  # shipped: data/results/summary.json
+    gaps = next(c for c in s["claims"] if c["id"] == "dual_trades_state_for_action_error" and c["agent"] == a)["ours"]["modern"]["ci95"]
+    assert gaps["dual_minus_single_state_l2"][0] > 0 > gaps["single_minus_dual_action_l2"][0] and gaps["single_minus_dual_action_l2"][1] > 0  # shipped: data/results/summary.json
 
 # %% [markdown]
 # With the paper recipe the dual objective buys a smaller action error with a larger state error,
-# as the paper says. With the modern recipe the state error still rises, but the action error does
-# not fall: both models' action errors are already under half the paper recipe's *best* one, so
-# there is nothing to trade. **Cause: the dynamics recipe, again.** The sizes cannot be compared
+# as the paper says (both t-intervals over the five seed-matched model pairs clear 0). With the modern
+# recipe the state error still rises, but the action error does not fall: the t-interval of its
+# difference straddles 0, so the verdict is open. Both models' action errors are already under half
+# the paper recipe's *best* one: there is nothing to trade. **Cause: the dynamics recipe, again.** The sizes cannot be compared
 # with the paper's table at all (a different metric, section 5); only the pattern can.
 #
 # ### 3.5 The operating point and false alarms
@@ -295,10 +311,10 @@ assert all(v == by_op[cid, a, "default"] for (cid, a, o), v in by_op.items() if 
 #
 # | cause | verdicts it explains |
 # |---|---|
-# | the dynamics recipe (how accurate $T$ is) | two-step: *partly* (`late`) with the modern recipe, whose single-objective defender never collapses; errors: *partly* with the modern recipe |
-# | the operating point, through false alarms | paper recipe, `late`, default $h$: single- and two-step *partly* |
-# | too few episodes for a noisy agent | `early`, single-step: *partly* |
-# | not explained by this run | `early`, two-step: *does not* even with the paper recipe |
+# | the dynamics recipe (the modern model is the more accurate) | two-step: *partly* (`late`) with the modern recipe, whose single-objective defender never collapses; errors: open with the modern recipe, no action error to trade |
+# | the operating point, through false alarms | paper recipe, `late`, default $h$: single-step open, two-step *partly* |
+# | the spread between model seeds | paper recipe, `late`, $h = 110$, two-step: open (one seed's dual defender keeps less) |
+# | too few episodes for a noisy agent | `early`, every defence row: open |
 # | the trigger's size (not a verdict: what a verdict means) | the attack alone *reproduces* for an unpoisoned agent too |
 #
 # ## 4. The checks on this run
@@ -548,7 +564,10 @@ assert round(late_paper["single"]["single_objective"] / late_paper["clean"], 2) 
 # **The untargeted backdoor** (`s["backdoors"]`; notebook 01 and the README say how it is made): the
 # paper's trigger, and a backdoor that drives the agent to the action-box corner farthest from its
 # own clean action. Two such victims are shipped (`untargeted_s1`, `untargeted_s2`), poisoned and
-# selected as the others:
+# selected as the others. Since the paper's trigger throws clean agents off too (above), "the
+# backdoor works" is decided **against the clean controls under the same trigger**: the poisoned
+# victims must end nearer what the backdoor wants, and lose more, than `clean_s1` and `clean_s2` do;
+# "RTS resists it" is credited only where it works:
 
 # %%
 from rts_tutorial.course import backdoor_claims_md, backdoor_defenders_md, backdoor_effects_md
@@ -559,40 +578,48 @@ display(Markdown("**The in-range backdoor, single-step attack, over both in-rang
                  + backdoor_defenders_md(bd, "in_range", "single")))
 bc = {r["id"]: r for r in bd["claims"]}
 assert bd["victims"]["untargeted"] == ["untargeted_s1", "untargeted_s2"]  # shipped: data/results/summary.json
-assert bc["untargeted_backdoor_works_two_step"]["verdict"] == "holds" and bc["untargeted_backdoor_works_single"]["verdict"] == "holds"  # shipped: data/results/summary.json
-assert {bc[f"rts_resists_untargeted_{a}"]["verdict"] for a in ("single", "two_step")} == {"inconclusive"}  # shipped: data/results/summary.json
-resists = bc["rts_resists_untargeted_two_step"]
-assert round(resists["measures"]["retention"]["mean"], 2) == 1.09 and r2(resists["measures"]["retention"]) == [0.81, 1.30]  # shipped: data/results/summary.json
-assert resists["victims_to_decide"] == 9  # shipped: data/results/summary.json
-assert {a: x["verdict"] for a, x in resists["per_victim"].items()} == {"untargeted_s1": "inconclusive", "untargeted_s2": "reproduces"}  # shipped: data/results/summary.json
+works = {a: bc[f"untargeted_backdoor_works_{a}"] for a in ("single", "two_step")}
+assert {w["verdict"] for w in works.values()} == {"inconclusive"} and works["two_step"]["trigger_alone_breaks_clean"] == "yes"  # shipped: data/results/summary.json
 assert [f"{bd['effects'][a]['two-step']['retention']['mean']:.0%}" for a in bd["victims"]["untargeted"]] == ["3%", "5%"]  # shipped: data/results/summary.json
-assert round(bc["untargeted_backdoor_works_single"]["measures"]["retention"]["mean"], 2) == 0.32  # shipped: data/results/summary.json
+assert [f"{bd['effects'][f'{c} (untargeted trigger)']['two-step']['retention']['mean']:.0%}" for c in bd["controls"]] == ["1%", "1%"]  # shipped: data/results/summary.json
+assert round(works["single"]["measures"]["victims_retention"]["mean"], 2) == 0.32 and round(works["single"]["measures"]["controls_retention"]["mean"], 2) == 0.45  # shipped: data/results/summary.json
+assert all(abs(w["measures"]["distance_gap"]["mean"]) < 0.25 for w in works.values())  # shipped: data/results/summary.json
+assert {r["verdict"] for r in bd["claims"] if r["id"].startswith("rts_resists_untargeted")} == {"untestable"}  # shipped: data/results/summary.json
 ir_eff = bd["effects"]["in_range_s1"]["single"]
 ir = {(r["defender"], r["operating_point"]): r for r in bd["table"] if (r["backdoor"], r["recovery"], r["attack"]) == ("in_range", "paper", "single")}
+ir2 = {(r["operating_point"], r["recovery"]): r["retention"] for r in bd["table"] if (r["backdoor"], r["defender"], r["attack"]) == ("in_range", "dual", "two-step")}
+assert [round(x, 2) for x in (ir2["fpr=0.01", "resync"]["mean"], *ir2["fpr=0.01", "resync"]["ci95"], ir2["default", "paper"]["mean"])] == [1.10, 0.86, 1.33, 0.24]  # shipped: data/results/summary.json
+ir_works = bc["in_range_backdoor_works_two_step"]
+assert {x["verdict"] for x in ir_works["per_victim"].values()} == {"holds"} and ir_works["verdict"] == "inconclusive"  # shipped: data/results/summary.json
+assert min(bd["effects"][f"{c} (in_range trigger)"][a]["retention"]["mean"] for c in bd["controls"] for a in ("single", "two-step")) > 0.84  # shipped: data/results/summary.json
 assert round(ir_eff["target_distance"], 2) == 0.10 and round(ir_eff["retention"]["mean"], 2) == 0.70  # shipped: data/results/summary.json
 assert ir["dual", "default"]["detection"] == ir["dual", "paper_threshold"]["detection"] == 0.0 and ir["dual", "fpr=0.01"]["detection"] == 1.0  # shipped: data/results/summary.json
 assert round(ir["dual", "fpr=0.01"]["false_alarms"], 2) == 0.03 and round(ir["dual", "fpr=0.01"]["retention"]["mean"], 2) == 0.86 and round(ir["box-hold", "default"]["retention"]["mean"], 2) == 1.03  # shipped: data/results/summary.json
 assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd["effects"]["in_range_s2"]["two-step"]["retention"]["mean"], 2) == 0.38  # shipped: data/results/summary.json
 
 # %% [markdown]
-# Undefended, the untargeted backdoor works on both victims: the two-step attack leaves 3% and 5% of
-# the return, the single-step one about a third (0.32 pooled). Defended by dual RTS the two-step
-# retention is 1.09 (CI 0.81 to 1.30): on `untargeted_s2` alone the claim reproduces, on
-# `untargeted_s1` its CI is too wide, and pooled over two victims with 6 episodes a condition the CI
-# still reaches below the rule's 0.90, so the paper's "RTS resists the untargeted attack" is
-# **inconclusive**, as found (about nine victims in all would decide it at 80% power). Its trigger is the paper's,
-# out of range, so the box flags every step; what is tested is the recovery, as for the targeted
-# backdoor. (And, as for that backdoor, the unpoisoned controls also lose much of their return to
-# this trigger: the trigger, not the backdoor, does much of the damage.)
+# Undefended, the two-step attack leaves the untargeted victims 3% and 5% of the return, but it
+# leaves the clean controls 1% each: **the trigger alone breaks a clean agent** (the row's verdict on
+# the controls' own retention). Under the single-step attack the victims keep 0.32 and the controls
+# 0.45, and the victims' actions are no nearer the untargeted goal than the controls' (a distance gap
+# within 0.25 of 0 under either attack). So "the untargeted backdoor works" is **inconclusive**
+# against the controls, and the paper's "RTS resists the untargeted attack" is **untestable**: a
+# defender cannot be credited with stopping a backdoor not shown to be there (with two victims and two
+# controls, the victim-level intervals are wide as well). What RTS does against this trigger is what it
+# does against the paper's: the box flags every step and the recovery is what is tested.
 #
 # **The in-range backdoor** (notebook 06, section 7, reads it in full): `in_range_s1` and
 # `in_range_s2` answer +1.5 on the torso's velocities with the paper's target action, and the
 # backdoor fires (on `in_range_s1` distance to its action 0.10, undefended single-step retention
-# 0.70; on `in_range_s2` the two-step attack leaves 0.38). Over both, RTS flags none of the
-# triggered steps at the default operating point and at the paper's threshold; at `fpr=0.01` it
-# flags all of them, but its false alarms (3% of the untriggered steps) cost return: 0.86, against
-# 1.03 for box + hold, which flags nothing. The open problem the paper names is open: a backdoor
-# planted inside the range passes this detector.
+# 0.70; on `in_range_s2` the two-step attack leaves 0.38), while the clean controls keep 0.85-1.00
+# under the same trigger: against them, each victim's two-step backdoor holds (per victim), though
+# two victims and two controls leave the pooled verdict open. Over both, RTS flags none of the
+# triggered steps at the default operating point and at the paper's threshold; at `fpr=0.01` it flags
+# all of them, and with the paper's recovery rule its false alarms (3% of the untriggered steps) cost
+# return: 0.86, against 1.03 for box + hold, which flags nothing. With the **resync** rule the same
+# threshold keeps 1.10 (CI 0.86 to 1.33) under the two-step attack, against 0.24 at the default:
+# the backdoor passes RTS's default threshold, not RTS (notebook 06, section 7, on 51 episodes of
+# `in_range_s1`).
 #
 # ## 7. What remains open
 #
@@ -606,9 +633,11 @@ assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd[
 #   poisoned runs; most of its verdicts are inconclusive, and each names about how many victims would
 #   decide it. Another DDPG implementation or another task could move them; the paper, too, reports
 #   Hopper only.
-# - **Untargeted and in-range backdoors.** Two untargeted victims decide "the untargeted backdoor
-#   works" but not the paper's "RTS resists it" (inconclusive); the in-range backdoor passes RTS at
-#   every operating point that does not cost the return by itself.
+# - **Untargeted and in-range backdoors.** Against the clean controls, two untargeted victims do not
+#   show that the untargeted backdoor does more than its trigger does to any agent, so the paper's "RTS
+#   resists it" is untestable here. The in-range backdoor passes RTS's default threshold; dual RTS at
+#   `fpr=0.01` with the resync rule keeps the return against it (stress, `in_range_s1`), and pooled
+#   over two victims that is not yet a verdict.
 # - **Stronger attackers.** The trigger the paper tests is trivially detectable. The full run has
 #   one attacker who is not so obliging, a *threshold-aware* one: it knows the threshold $h$ of the
 #   modern `late` dual defender (model seed 0, default operating point) and, every 20 steps, adds
@@ -655,13 +684,16 @@ assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 #   the undefended victims' sensitivity to the single-step attack differs in both directions
 #   (section 5: our `late` keeps more than the paper's, our `early` less), so every retention is
 #   partly a property of the victim.
-# - The dual objective's advantage reproduces exactly where the dynamics model is trained as the
-#   paper's code trains it, at the paper's threshold, on `late`. An accurate model hardly needs
-#   it (a gain of a few points on `late`, with no collapse to rescue).
+# - The dual objective's advantage shows where the dynamics model is trained as the paper's code
+#   trains it, at the paper's threshold, on `late` (single collapses, dual keeps almost 90%; resampled
+#   over model seeds, "keeps 85%" is not decided). With the more accurate modern model the gain is a
+#   few points on `late`, with no collapse to rescue: the gain goes with the recipe, and whether the
+#   recipe's inaccuracy is the cause, the factorial of notebook 05 cannot establish.
 # - The operating point matters: a lower threshold brings false alarms that cost an inaccurate
 #   model's defender real return.
 # - "The attack costs most of the return" is true, but it is true for an unpoisoned agent too: the
-#   paper's trigger is too big to be a test of a backdoor alone.
+#   paper's trigger is too big to be a test of a backdoor alone. Measured against the clean controls,
+#   the untargeted backdoor is not shown to work, and "RTS resists it" is untestable.
 # - Over five independently poisoned victims (section 6) most verdicts become **inconclusive**: the
 #   spread between training runs is as large as the effects. What holds over victims: the paper
 #   recipe's dual term gains return under two-step attacks, and dual RTS beats box + hold there,
@@ -669,17 +701,17 @@ assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 #
 # ## Exercises
 #
-# 1. **How many episodes?** The single-step claim is *partly* on `early` with the modern recipe at
-#    $h = 110$, although its retention is at least 0.95: the CI's lower end misses 0.90. From the
+# 1. **How many episodes?** The single-step claim is *inconclusive* on `early` with the modern recipe
+#    at $h = 110$, although its retention is at least 0.95: the CI's lower end misses 0.90. From the
 #    per-episode returns of the clean and the dual-defended cells (`returns`, the same episode seeds
 #    in the same order), estimate how many paired episodes the rule would need for the lower end to
 #    reach 0.90, if the mean and the spread stayed as they are. Check your estimate's method against
 #    the bootstrap CI stored for 50 episodes.
-# 2. **One model, not five.** A defender deploys *one* dynamics model. For the row that reproduces
-#    (paper recipe, `late`, $h = 110$, two-step), apply the rule's retention conditions (dual at
+# 2. **One model, not five.** A defender deploys *one* dynamics model. For the row closest to the
+#    paper (paper recipe, `late`, $h = 110$, two-step), apply the rule's retention conditions (dual at
 #    least 0.85, single at most 0.50) to each model seed separately (`per_model_seed` of each cell:
-#    mean return over that seed's 10 episodes). Does every seed rescue the agent? What does pooling
-#    hide?
+#    mean return over that seed's 10 episodes). Does every seed rescue the agent? Which seed keeps the
+#    CI from deciding "reproduces"?
 # 3. **A claim the table does not test.** The paper writes: "As the agent gradually learns the
 #    optimal strategy and executes more steps in a trajectory, the dual-objective defender provides
 #    better defense." Write a verdict rule for it *before* looking at the numbers (which quantity,
@@ -692,8 +724,8 @@ assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 #
 # 1. The modern recipe's model is several times more accurate, yet it reproduces fewer of the
 #    paper's claims. Why is that not a contradiction?
-# 2. Why is the single-step claim only *partly* on `early` with the modern recipe, although the
-#    retention meets the rule's first condition?
+# 2. Why is the single-step claim *inconclusive* on `early` with the modern recipe, although its mean
+#    retention is at least 0.95?
 # 3. The paper recipe's dual defender keeps almost 90% under two-step attacks at $h = 110$ and much
 #    less at its default $h$. What mechanism links a *lower* threshold to a *lower* return?
 # 4. The undefended two-step attack leaves the poisoned agents about 1% of their return. Why does

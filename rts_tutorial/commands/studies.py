@@ -42,7 +42,7 @@ def run_reproduce(c: ReproduceCommand) -> int:
         from rts_tutorial.experiments.results import ship_results
 
         print(f"shipped: {ship_results(c.out, _this_command())}")
-    from rts_tutorial.experiments.claims import failed
+    from rts_tutorial.experiments.checks import failed
 
     return 1 if c.strict and failed(s["checks"]) else 0
 

@@ -84,9 +84,9 @@ _HOMES: dict[str, str] = {
     # the studies' shipped results, their checks, tables and figures (02, 04 to 08)
     "load_results": "rts_tutorial.experiments.results",
     "CLAIMS": "rts_tutorial.experiments.claims",
-    "checks": "rts_tutorial.experiments.claims",
+    "checks": "rts_tutorial.experiments.checks",
     "claims": "rts_tutorial.experiments.claims",
-    "claims_table": "rts_tutorial.experiments.report",
+    "claims_table": "rts_tutorial.experiments.claims",
     "model_error_table": "rts_tutorial.experiments.report",
     "fmt_cell": "rts_tutorial.experiments.report",
     "fmt_diff": "rts_tutorial.experiments.report",
@@ -111,9 +111,9 @@ _HOMES: dict[str, str] = {
     "plot_backdoor_frontier": "rts_tutorial.experiments.figures",
     "baselines_table_md": "rts_tutorial.experiments.pool_report",
     "pool_claims_table": "rts_tutorial.experiments.pool_report",
-    "backdoor_claims_md": "rts_tutorial.experiments.pool_report",
-    "backdoor_defenders_md": "rts_tutorial.experiments.pool_report",
-    "backdoor_effects_md": "rts_tutorial.experiments.pool_report",
+    "backdoor_claims_md": "rts_tutorial.experiments.backdoor_report",
+    "backdoor_defenders_md": "rts_tutorial.experiments.backdoor_report",
+    "backdoor_effects_md": "rts_tutorial.experiments.backdoor_report",
 }
 __all__ = ["setup", "FULL_LENGTH", *_HOMES]
 

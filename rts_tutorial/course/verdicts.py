@@ -4,7 +4,7 @@ and sections of the fidelity page.
 Everything here reads a ``reproduce`` summary (``load_results()["summary"]``); no number is typed in.
 
 >>> VERDICTS
-('reproduces', 'partly', 'does not')
+('reproduces', 'partly', 'does not', 'inconclusive')
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ __all__ = [
     "fidelity_section",
 ]
 
-#: The three verdicts of :mod:`rts_tutorial.experiments.claims`, best first.
-VERDICTS: tuple[str, ...] = ("reproduces", "partly", "does not")
+#: The verdicts of :mod:`rts_tutorial.experiments.claims`, best first, then the one a CI leaves open.
+VERDICTS: tuple[str, ...] = ("reproduces", "partly", "does not", "inconclusive")
 
 #: Short names of the claims (ids of :data:`rts_tutorial.experiments.claims.CLAIMS`), for figure labels.
 CLAIM_LABELS: dict[str, str] = {
@@ -59,7 +59,9 @@ def op_symbol(key: str | None) -> str:
 #: The project's fidelity page (paper vs its public code vs this project).
 FIDELITY_PAGE = Path(__file__).resolve().parents[2] / "docs" / "fidelity.md"
 
-_COLOURS = ("#4caf50", "#ffb74d", "#e57373")  # reproduces, partly, does not
+#: Okabe-Ito colours (told apart with any colour vision; each cell is labelled too): reproduces, partly,
+#: does not, inconclusive.
+_COLOURS = ("#56b4e9", "#e69f00", "#d55e00", "#d9d9d9")
 
 
 def claim_label(claim: dict[str, Any]) -> str:

@@ -1,11 +1,23 @@
-"""The paper's untargeted claim over the untargeted victims, with its precondition (:mod:`.backdoors_study`).
+"""The other backdoors' claims, measured against clean controls (:mod:`.backdoors_study`).
 
-"RTS protects from the target attack and the untarget attack": two rows per attack (single-step,
-two-step), decided on hierarchical CIs (victim -> model seed -> episode) by rules fixed before any
-untargeted victim was evaluated. First, does the backdoor work undefended (its attack costs most of the
-return)? Then, does the dual-objective RTS defender keep the return? Where the backdoor does not work,
-(or the data do not decide it), the second row is "untestable", not "reproduces": a defender cannot be
-credited for stopping a backdoor not shown to work.
+The paper's trigger (eight dimensions set to 70) saturates any actor: the pool's clean controls, never
+poisoned, land on the target corner under it too. So "the backdoor works" is not "the attacked victim
+falls": it is that the trigger does to the poisoned victims what it does not do to a clean agent. Per
+backdoor (untargeted, in-range) and attack, rules fixed before the runs they judge:
+
+- ``<backdoor>_backdoor_works_<attack>``: undefended, the clean-control - poisoned gap in the triggered
+  actions' distance to what the backdoor wants is > 0 and the poisoned - clean-control gap in retention is
+  < 0 (:func:`~.verdict_rules.backdoor_verdict`, "holds" for its "reproduces"). Each row also says whether
+  the trigger alone breaks a clean agent (the controls' own undefended retention at most 0.50).
+- ``rts_resists_<backdoor>_<attack>``: the dual-objective RTS defender keeps the return (retention's CI
+  >= 0.90), at the default operating point and, as the stress study found it works, with the resync rule at
+  fpr=0.01; "untestable" unless the backdoor is shown to work (no credit for stopping a backdoor that is
+  not there): pooled, where the pooled backdoor works; per victim, where it works on that victim (its
+  episodes against the controls). The paper claims it for the untargeted backdoor; for the in-range one
+  it is the open problem.
+
+Pooled CIs resample victim -> model seed -> episode (the controls on their own, as an independent group),
+with the victim-level t (Welch) interval beside; verdicts at Holm's level over the table.
 """
 
 from __future__ import annotations
@@ -17,81 +29,150 @@ from rts_tutorial.experiments.backdoors_study import (
     BACKDOOR_ATTACKS,
     BACKDOOR_POINTS,
     BACKDOOR_RECIPE,
+    RESYNC_POINT,
     condition,
+    control_results,
     victims_results,
 )
-from rts_tutorial.experiments.baselines_study import region_claim
 from rts_tutorial.experiments.cells import CellResult
-from rts_tutorial.experiments.verdict_rules import keeps_verdict, measure
-from rts_tutorial.experiments.victim_study import paired_tree, undefended_tree
-from rts_tutorial.stats import samples_to_decide
+from rts_tutorial.experiments.verdict_rules import backdoor_verdict, decide_at_holm, keeps_verdict, measure, to_decide
+from rts_tutorial.experiments.victim_study import distance_tree, paired_tree, undefended_tree
+from rts_tutorial.stats import decide
 
-__all__ = ["BACKDOOR_CLAIMS", "backdoor_claims"]
+__all__ = ["BACKDOOR_CLAIMS", "DEFENCES", "backdoor_claims", "trigger_breaks_clean"]
 
-#: id -> (statement, rule, attack). The verdict is the region holding the whole 95% CI; else "inconclusive".
-BACKDOOR_CLAIMS: dict[str, tuple[str, str, str]] = {}
-for _attack in BACKDOOR_ATTACKS:
-    _a = _attack.replace("-", "_")
-    BACKDOOR_CLAIMS[f"untargeted_backdoor_works_{_a}"] = (
-        f"Undefended, the untargeted backdoor's {_attack} attack costs the victims most of their return.",
-        "undefended retention: holds if its CI is <= 0.50, does not if >= 0.50",
-        _attack,
-    )
-    BACKDOOR_CLAIMS[f"rts_resists_untargeted_{_a}"] = (
-        f"The dual-objective RTS defender keeps the return under the untargeted backdoor's {_attack} attack "
-        "(the paper: RTS resists the untargeted attack).",
-        "retention (1 + paired dual - clean): reproduces if the CI is >= 0.90, partly if in [0.85, 0.90), does not "
-        "if < 0.85; untestable unless the backdoor is shown to work undefended",
-        _attack,
-    )
+#: The backdoors whose claims are decided here (the paper's own is the pool's ``backdoor_is_specific``).
+KINDS: tuple[str, ...] = ("untargeted", "in_range")
+
+#: The RTS settings each ``rts_resists`` claim is decided at: (operating point, recovery rule).
+DEFENCES = ((BACKDOOR_POINTS[0], "paper"), (RESYNC_POINT, "resync"))
+
+#: id -> (statement, rule, backdoor, attack).
+BACKDOOR_CLAIMS: dict[str, tuple[str, str, str, str]] = {}
+for _kind in KINDS:
+    for _attack in BACKDOOR_ATTACKS:
+        _a = _attack.replace("-", "_")
+        BACKDOOR_CLAIMS[f"{_kind}_backdoor_works_{_a}"] = (
+            f"Undefended, the {_kind} backdoor's {_attack} attack moves the poisoned victims to what the backdoor "
+            "wants and costs them more than the same trigger costs the clean controls.",
+            "clean control - poisoned gap in distance to the backdoor's action > 0 and poisoned - clean control gap "
+            "in retention < 0: holds if both CIs say so, partly if one does and the other excludes it, does not if "
+            "both exclude it; else inconclusive",
+            _kind,
+            _attack,
+        )
+        BACKDOOR_CLAIMS[f"rts_resists_{_kind}_{_a}"] = (
+            f"The dual-objective RTS defender keeps the return under the {_kind} backdoor's {_attack} attack"
+            + (" (the paper: RTS resists the untargeted attack)." if _kind == "untargeted" else "."),
+            "retention (1 + paired dual - clean): reproduces if the CI is >= 0.90, partly if in [0.85, 0.90), does "
+            "not if < 0.85; untestable unless the backdoor is shown to work against the clean controls",
+            _kind,
+            _attack,
+        )
+
+_WORKS = [("distance_gap", ">", 0.0), ("retention_gap", "<", 0.0)]
+_RESISTS = [("retention", ">=", 0.90), ("retention", ">=", 0.85)]
+_DECIDING = {cid: "retention_gap" if "_works_" in cid else "retention" for cid in BACKDOOR_CLAIMS}
 
 
-def _works(tree: list, n: int, unit: str, seed: int) -> dict[str, Any]:
-    """Undefended retention at most 0.5: the backdoor works."""
-    return region_claim(tree, n, unit, seed, "retention", "<=", 0.5)
+def _holds(verdict: str) -> str:
+    """:func:`~.verdict_rules.backdoor_verdict`'s verdict in the words of a precondition ("holds" for "reproduces")."""
+    return "holds" if verdict == "reproduces" else verdict
 
 
-def _resists(tree: list, n: int, unit: str, seed: int, works: str) -> dict[str, Any]:
-    m = measure(tree, 0.9, 1.0, seed)
-    verdict = keeps_verdict(m["ci95"]) if works == "holds" else "untestable"  # no credit for stopping nothing
-    row: dict[str, Any] = {"measures": {"retention": m}, "verdict": verdict}
-    if verdict == "inconclusive":
-        row[f"{unit}_to_decide"] = samples_to_decide(m["mean"], m["ci95"], n, 0.9)
+def trigger_breaks_clean(ci: Sequence[float]) -> str:
+    """Whether a trigger alone breaks a clean agent, from the controls' undefended retention CI: ``yes`` if it is
+    <= 0.50, ``no`` if > 0.50, else ``inconclusive``."""
+    return {"PASS": "yes", "FAIL": "no"}.get(decide(ci, "<=", 0.50), "inconclusive")
+
+
+def _works_row(main: list, agents: Sequence[str], ctrl: list, controls: Sequence[str], attack: str, seed: int) -> dict:
+    """A ``<backdoor>_backdoor_works_<attack>`` row: the victims against the controls, pooled and per victim."""
+    row: dict[str, Any] = {"conditions": _WORKS, "n": min(len(agents), len(controls)), "unit": "victims"}
+    victims = undefended_tree(main, agents, attack)
+    if not controls:
+        row.update(measures={}, verdict="inconclusive", note="no clean control is shipped yet", per_victim={})
+        return row
+    clean = undefended_tree(ctrl, controls, attack)
+    row["measures"] = {
+        "distance_gap": measure(
+            distance_tree(ctrl, controls, attack),
+            0.0,
+            seed=seed,
+            against=distance_tree(main, agents, attack),
+            clusters_t=True,
+        ),
+        "retention_gap": measure(victims, 0.0, seed=seed, against=clean, clusters_t=True),
+        "victims_retention": measure(victims, 0.5, seed=seed, clusters_t=True),
+        "controls_retention": measure(clean, 0.5, seed=seed, clusters_t=True),
+    }
+    m = row["measures"]
+    verdict = backdoor_verdict(m["distance_gap"]["ci95"], m["retention_gap"]["ci95"])
+    row["verdict"] = _holds(verdict)
+    row["trigger_alone_breaks_clean"] = trigger_breaks_clean(m["controls_retention"]["ci95"])
+    row["controls_distance"] = {c: d[0] for c, d in zip(controls, distance_tree(ctrl, controls, attack))}
+    to_decide(row, _WORKS, row["n"], "victims")
+    controls_d = distance_tree(ctrl, controls, attack)
+    row["per_victim"] = {}
+    for a, leaf, d in zip(agents, victims, distance_tree(main, agents, attack)):
+        one = {
+            "distance_gap": measure(controls_d, 0.0, seed=seed, against=[d]),  # the controls resampled
+            "retention_gap": measure(leaf, 0.0, seed=seed, against=clean),
+        }
+        verdict = backdoor_verdict(one["distance_gap"]["ci95"], one["retention_gap"]["ci95"])
+        row["per_victim"][a] = {
+            "measures": one,
+            "target_distance": d[0],
+            "verdict": _holds(verdict),
+        }
     return row
 
 
-def backdoor_claims(results: Sequence[CellResult], untargeted: Sequence[str], seed: int = 0) -> list[dict[str, Any]]:
-    """The rows of :data:`BACKDOOR_CLAIMS` over the untargeted victims, pooled and per victim
-    (hierarchical CIs: victim -> model seed -> episode).
+def _verdict_of(per_victim: dict[str, Any], agent: str) -> str:
+    """A victim's own "works" verdict (inconclusive without controls to measure it against)."""
+    return per_victim.get(agent, {}).get("verdict", "inconclusive")
 
-    :param results: the study's results.
-    :param untargeted: the untargeted victims (none: no rows).
+
+def _resists_row(tree: list, n: int, unit: str, seed: int, works: str) -> dict[str, Any]:
+    m = measure(tree, (0.85, 0.90), 1.0, seed, clusters_t=unit == "victims")
+    verdict = keeps_verdict(m["ci95"]) if works == "holds" else "untestable"  # no credit for stopping nothing
+    row: dict[str, Any] = {"measures": {"retention": m}, "verdict": verdict, "conditions": _RESISTS, "n": n}
+    row["unit"] = unit
+    to_decide(row, _RESISTS, n, unit)
+    return row
+
+
+def backdoor_claims(
+    results: Sequence[CellResult], groups: dict[str, Sequence[str]], controls: Sequence[str], seed: int = 0
+) -> list[dict[str, Any]]:
+    """The rows of :data:`BACKDOOR_CLAIMS` for every backdoor with victims, pooled and per victim.
+
+    :param results: the study's results (the victims' own cells and the controls' under each trigger).
+    :param groups: ``{backdoor: victims}`` (a backdoor without victims has no rows).
+    :param controls: the clean controls, run under each backdoor's trigger.
     :param seed: seeds the bootstraps.
+    :return: rows with ``measures``, ``verdict`` (at Holm's level over the table), ``verdict_ci``, ``p_holm``,
+        ``per_victim``; the ``works`` rows with ``trigger_alone_breaks_clean``; the ``resists`` rows per setting.
     """
-    if not untargeted:
-        return []
-    main = victims_results(results, untargeted)
-    default, rows = BACKDOOR_POINTS[0], []
-    for cid, (statement, rule, attack) in BACKDOOR_CLAIMS.items():
-        head = {"id": cid, "statement": statement, "rule": rule, "attack": attack}
-        works = _works(undefended_tree(main, untargeted, attack), len(untargeted), "victims", seed)
-        if cid.startswith("untargeted_backdoor_works"):
-            row = {**head, **works}
+    rows = []
+    for cid, (statement, rule, kind, attack) in BACKDOOR_CLAIMS.items():
+        agents = list(groups.get(kind) or [])
+        if not agents:
+            continue
+        main, ctrl = victims_results(results, agents), control_results(results, controls, kind)
+        head = {"id": cid, "statement": statement, "rule": rule, "backdoor": kind, "attack": attack}
+        works = _works_row(main, agents, ctrl, controls, attack, seed)
+        if "_works_" in cid:
+            rows.append({**head, **works})
+            continue
+        for op, recovery in DEFENCES:
+            tree = paired_tree(main, agents, condition("dual", attack, op, recovery))
+            row = {**head, "recipe": BACKDOOR_RECIPE, "operating_point": op.key, "recovery": recovery}
+            row.update(_resists_row(tree, len(agents), "victims", seed, works["verdict"]))
             row["per_victim"] = {
-                a: _works(t, len(t), "episodes", seed)
-                for a, t in zip(untargeted, undefended_tree(main, untargeted, attack))
+                a: _resists_row(t, sum(len(x) for x in t), "episodes", seed, _verdict_of(works["per_victim"], a))
+                for a, t in zip(agents, tree)
             }
-        else:
-            tree = paired_tree(main, untargeted, condition("dual", attack, default))
-            row = {**head, "recipe": BACKDOOR_RECIPE, "operating_point": default.key}
-            row.update(_resists(tree, len(untargeted), "victims", seed, works["verdict"]))
-            episodes = [sum(len(leaf) for leaf in t) for t in tree]
-            per_works = {
-                a: _works(t, len(t), "episodes", seed)["verdict"]
-                for a, t in zip(untargeted, undefended_tree(main, untargeted, attack))
-            }
-            row["per_victim"] = {
-                a: _resists(t, n, "episodes", seed, per_works[a]) for a, t, n in zip(untargeted, tree, episodes)
-            }
-        rows.append(row)
+            rows.append(row)
+    decide_at_holm([r for r in rows if r["verdict"] != "untestable"], _DECIDING)
     return rows

@@ -45,10 +45,12 @@ __all__ = [
     "BACKDOOR_STUDY_SEED",
     "BACKDOOR_RECIPE",
     "BACKDOOR_POINTS",
+    "RESYNC_POINT",
     "BACKDOOR_ATTACKS",
     "FRONTIER_SCALES",
     "scaled_trigger",
     "own_results",
+    "control_results",
     "victims_results",
     "condition",
     "backdoor_grid",
@@ -69,6 +71,9 @@ BACKDOOR_POINTS: tuple[OperatingPoint, ...] = (
     OperatingPoint.fpr(0.001),
     OperatingPoint.paper(),
 )
+#: Beside the default: the dual-objective defender with the resync recovery rule at fpr=0.01 (the combination the
+#: stress study found to hold against the in-range backdoor), for every victim of the study.
+RESYNC_POINT = OperatingPoint.fpr(0.01)
 #: The paper's attacks, with each victim's own trigger.
 BACKDOOR_ATTACKS: tuple[str, ...] = ("single", "two-step")
 #: Multiples of the victim's trigger values for the stealth frontier (1 is the trigger it was poisoned with).
@@ -105,8 +110,10 @@ def backdoor_grid(
     model_seeds: Sequence[int],
     with_baselines: Sequence[str] = (),
     defender_dir: str | None = None,
+    controls: Sequence[str] = (),
 ) -> list[Cell]:
-    """Every cell of the study (see the module docstring).
+    """Every cell of the study (see the module docstring), and each clean control undefended under the trigger
+    of each backdoor among ``victims`` (what the trigger alone does to an agent never poisoned).
 
     :param per_seed: episodes per model seed (a condition has ``per_seed * len(model_seeds)`` episodes).
     :param seed: the run's seed (episodes use ``seed + BACKDOOR_STUDY_SEED``).
@@ -114,6 +121,7 @@ def backdoor_grid(
     :param model_seeds: the defender seeds a defended condition pools.
     :param with_baselines: the victims whose baselines are shipped too.
     :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    :param controls: the clean controls (the pool's, as long as its victims).
     """
     total, s = per_seed * len(model_seeds), seed + BACKDOOR_STUDY_SEED
     default, others = BACKDOOR_POINTS[0], BACKDOOR_POINTS[1:]
@@ -127,6 +135,7 @@ def backdoor_grid(
                     cells += defended_cells(_at(base, default, recovery), objective, model_seeds, per_seed)
             for op in others:
                 cells += defended_cells(_at(base, op, "paper"), "dual", model_seeds, per_seed)
+            cells += defended_cells(_at(base, RESYNC_POINT, "resync"), "dual", model_seeds, per_seed)
             if agent in with_baselines:
                 for name in BASELINE_DEFENDERS:
                     cells += defended_cells(_at(base, default, "paper"), name, model_seeds, per_seed)
@@ -137,12 +146,22 @@ def backdoor_grid(
             base = replace(bases[1], trigger=trig, variant=trig.name)
             cells.append(base)
             cells += defended_cells(_at(base, default, "paper"), "dual", model_seeds, per_seed)
+    for backdoor in dict.fromkeys(backdoor_of(a) for a in victims):
+        for agent in controls:
+            cells += undefended_cells(agent, total, s, defender_dir, backdoor=backdoor)
     return cells
 
 
 def own_results(results: Sequence[CellResult], agent: str) -> list[CellResult]:
     """A victim's cells with its own (unscaled) trigger."""
     return [r for r in select(results, agent=agent) if r.cell.variant == _own_trigger(agent).name]
+
+
+def control_results(results: Sequence[CellResult], controls: Sequence[str], backdoor: str) -> list[CellResult]:
+    """The clean controls' cells under ``backdoor``'s trigger, measured against its goal."""
+    spec = BACKDOORS[backdoor]
+    name = get_trigger(spec["trigger"]).name
+    return [r for a in controls for r in select(results, agent=a, goal=spec["goal"]) if r.cell.variant == name]
 
 
 def condition(defender: str, attack: str, op: OperatingPoint, recovery: str = "paper") -> dict[str, object]:
@@ -155,25 +174,35 @@ def condition(defender: str, attack: str, op: OperatingPoint, recovery: str = "p
     }
 
 
-def backdoor_effects(results: Sequence[CellResult], victims: Sequence[str], seed: int = 0) -> dict[str, Any]:
+def _effect(main: Sequence[CellResult], a: str, backdoor: str, seed: int) -> dict[str, Any]:
+    """One agent's undefended clean return, each attack's retention (CI over its episodes) and distance."""
+    row: dict[str, Any] = {"backdoor": backdoor, "clean_return": clean_means(main, [a])[a]}
+    for attack in BACKDOOR_ATTACKS:
+        (r,) = select(main, agent=a, attack=attack, defender="none")
+        row[attack] = {
+            "retention": measure(undefended_tree(main, [a], attack)[0], 0.5, seed=seed),
+            "target_distance": float(np.mean(r.target_distances)) if r.target_distances else None,
+        }
+    return row
+
+
+def backdoor_effects(
+    results: Sequence[CellResult], victims: Sequence[str], seed: int = 0, controls: Sequence[str] = ()
+) -> dict[str, Any]:
     """Per victim, undefended: its clean return and each attack's retention (CI over its episodes) and
-    the triggered actions' mean distance to what the backdoor wants (0: it fires).
+    the triggered actions' mean distance to what the backdoor wants (0: it fires); the same for each clean
+    control under each of the victims' backdoors' triggers (keyed ``"<control> (<backdoor> trigger)"``).
 
     :param results: the study's results.
     :param victims: the victims.
     :param seed: seeds the bootstraps.
+    :param controls: the clean controls.
     """
-    out: dict[str, Any] = {}
-    for a in victims:
-        main = own_results(results, a)
-        row: dict[str, Any] = {"backdoor": backdoor_of(a), "clean_return": clean_means(main, [a])[a]}
-        for attack in BACKDOOR_ATTACKS:
-            (r,) = select(main, attack=attack, defender="none")
-            row[attack] = {
-                "retention": measure(undefended_tree(main, [a], attack)[0], 0.5, seed=seed),
-                "target_distance": float(np.mean(r.target_distances)) if r.target_distances else None,
-            }
-        out[a] = row
+    out = {a: _effect(own_results(results, a), a, backdoor_of(a), seed) for a in victims}
+    for backdoor in dict.fromkeys(backdoor_of(a) for a in victims):
+        ctrl = control_results(results, controls, backdoor)
+        for c in controls:
+            out[f"{c} ({backdoor} trigger)"] = {**_effect(ctrl, c, backdoor, seed), "control": True}
     return out
 
 
@@ -185,7 +214,7 @@ def _defenders() -> list[tuple[str, OperatingPoint, str]]:
     """``(defender, operating point, recovery)`` of every defended condition of the main cells."""
     default = BACKDOOR_POINTS[0]
     rows = [(o, default, rule) for o in OBJECTIVES for rule in RECOVERY_RULES]
-    rows += [("dual", op, "paper") for op in BACKDOOR_POINTS[1:]]
+    rows += [("dual", op, "paper") for op in BACKDOOR_POINTS[1:]] + [("dual", RESYNC_POINT, "resync")]
     return rows + [(b, default, "paper") for b in BASELINE_DEFENDERS]
 
 

@@ -62,6 +62,9 @@ class Cell:
         a number are accepted too).
     :param recovery: the recovery rule, ``paper`` or ``resync`` (:class:`~rts_tutorial.defence.rts.Recovery`).
     :param resync_window: the ``resync`` rule's window.
+    :param goal: the backdoor goal the triggered actions are measured against (``targeted`` /
+        ``untargeted``; ``None``: the agent's own backdoor's). A clean control under another backdoor's
+        trigger is measured against that backdoor's goal.
     :param first: index of the first episode; episodes ``first .. first+n-1`` run.
     :param n: how many episodes.
     :param seed: the run's seed (episode seeds follow it).
@@ -78,6 +81,7 @@ class Cell:
     operating_point: OperatingPoint = field(default_factory=OperatingPoint.default)
     recovery: str = default_of(DefenderConfig, "recovery")
     resync_window: int = default_of(DefenderConfig, "resync_window")
+    goal: str | None = None
     first: int = 0
     n: int = 1
     seed: int = 0
@@ -179,7 +183,7 @@ def run_cell(cell: Cell) -> CellResult:
         defence,
         target_action=manifest["target_action"],
         knowledge=cell_knowledge(cell, defence),
-        goal=backdoor_goal(manifest),
+        goal=cell.goal or backdoor_goal(manifest),
     )
     return CellResult(cell=cell, **vars(pooled(episode_pool(r) for r in results)))
 

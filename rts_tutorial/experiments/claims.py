@@ -1,8 +1,8 @@
 """The paper's claims, each beside our measurement per recipe, with a verdict computed from the summary.
 
-Every verdict follows a rule stated in :data:`CLAIMS` ("reproduces" / "partly" / "does not"),
-evaluated on the numbers in ``summary.json``; nothing is typed in by hand. The paper's figures
-come from :mod:`rts_tutorial.paper`.
+Every verdict follows a rule stated in :data:`CLAIMS` ("reproduces" / "partly" / "does not", or
+"inconclusive" where a CI straddles a boundary), evaluated on the numbers in ``summary.json``; nothing
+is typed in by hand. The paper's figures come from :mod:`rts_tutorial.paper`.
 """
 
 from __future__ import annotations
@@ -12,95 +12,38 @@ from typing import Any
 import numpy as np
 
 from rts_tutorial.defence.operating_point import OperatingPoint
+from rts_tutorial.experiments.verdict_rules import attack_verdict, errors_verdict, keeps_verdict, rescue_verdict
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
-from rts_tutorial.stats import check, proportion_ci
-from rts_tutorial.victim.selection import RULE
-from rts_tutorial.victim_pool import SelectionRule
+from rts_tutorial.stats import t_interval
 
-__all__ = [
-    "CLAIMS",
-    "claims",
-    "checks",
-    "verdict_retention",
-    "verdict_rescue",
-    "verdict_errors",
-    "verdict_attack",
-    "failed",
-]
+__all__ = ["CLAIMS", "claims", "claims_table"]
 
-#: The summary key of the default operating point.
-_DEFAULT = OperatingPoint.default().key
-
-#: id -> (statement, how the verdict is decided)
+#: id -> (statement, how the verdict is decided). Every rule is decided on a 95% CI (each row on its own,
+#: no multiplicity adjustment: these rows describe the two paper victims; the pooled table, decided at
+#: Holm's level, is :mod:`.pool_claims`); a CI that straddles a boundary is "inconclusive". The defended
+#: CIs resample model seed -> episode (:func:`~.pooling.seed_clustered`).
 CLAIMS: dict[str, tuple[str, str]] = {
     "single_step_dual_keeps_return": (
         "Under single-step attacks the dual-objective defender keeps ~100% of the clean return.",
-        "reproduces: retention >= 0.95 with the CI's lower end >= 0.90; partly: retention >= 0.85; else does not",
+        "retention (1 + paired dual - clean): reproduces if its CI is >= 0.90, partly if in [0.85, 0.90), does not "
+        "if < 0.85; else inconclusive",
     ),
     "two_step_dual_rescues": (
         "Under two-step attacks the dual-objective defender keeps ~95% while the single-objective one collapses.",
-        "reproduces: dual - single > 0 (CI above 0), dual >= 0.85 and single <= 0.50; partly: dual - single > 0 "
-        "(CI above 0) without both; else does not",
+        "reproduces: dual - single > 0, dual >= 0.85 and single <= 0.50, each CI wholly so; partly: dual - single > 0 "
+        "and a CI excludes one of the others; does not: dual - single's CI <= 0; else inconclusive",
     ),
     "dual_trades_state_for_action_error": (
         "The dual-objective model has the larger held-out state error and the smaller action error.",
-        "reproduces: both hold on the mean over model seeds and in at least 4 of 5 seed-matched pairs; partly: one "
-        "of the two holds that way; else does not",
+        "t-intervals over the seed-matched model pairs: reproduces if dual - single state error > 0 and single - dual "
+        "action error > 0; does not if both < 0; partly if one holds and the other fails; else inconclusive",
     ),
     "attack_alone_costs_most": (
         "The two-step attack alone (no defence) costs most of the clean return.",
-        "reproduces: retention <= 0.10 with the CI's upper end <= 0.15; partly: retention <= 0.50; else does not",
+        "undefended retention: reproduces if its CI is <= 0.15, partly if in (0.15, 0.50], does not if > 0.50; "
+        "else inconclusive",
     ),
 }
-
-
-def verdict_retention(ret: float, lo: float) -> str:
-    """Verdict of "keeps ~100%": see :data:`CLAIMS`.
-
-    :param ret: retention (mean / clean mean).
-    :param lo: lower end of its 95% CI.
-    """
-    return "reproduces" if ret >= 0.95 and lo >= 0.90 else "partly" if ret >= 0.85 else "does not"
-
-
-def verdict_rescue(diff_lo: float, dual: float, single: float) -> str:
-    """Verdict of "dual rescues, single collapses": see :data:`CLAIMS`.
-
-    :param diff_lo: lower end of the CI of the paired difference dual - single (retention points).
-    :param dual: dual-objective retention.
-    :param single: single-objective retention.
-    """
-    if diff_lo > 0 and dual >= 0.85 and single <= 0.50:
-        return "reproduces"
-    return "partly" if diff_lo > 0 else "does not"
-
-
-def verdict_errors(
-    state_single: list[float], state_dual: list[float], action_single: list[float], action_dual: list[float]
-) -> str:
-    """Verdict of "dual: larger state error, smaller action error": see :data:`CLAIMS`.
-
-    :param state_single: held-out state L2 per model seed, single objective.
-    :param state_dual: the same, dual objective (seed-matched).
-    :param action_single: held-out action L2 per model seed, single objective.
-    :param action_dual: the same, dual objective.
-    """
-
-    def holds(bigger: list[float], smaller: list[float]) -> bool:
-        wins = sum(b > s for b, s in zip(bigger, smaller))
-        return np.mean(bigger) > np.mean(smaller) and wins >= min(4, len(bigger))
-
-    n = holds(state_dual, state_single) + holds(action_single, action_dual)
-    return {2: "reproduces", 1: "partly", 0: "does not"}[n]
-
-
-def verdict_attack(ret: float, hi: float) -> str:
-    """Verdict of "the attack alone costs most": see :data:`CLAIMS`.
-
-    :param ret: undefended retention under the two-step attack.
-    :param hi: upper end of its 95% CI.
-    """
-    return "reproduces" if ret <= 0.10 and hi <= 0.15 else "partly" if ret <= 0.50 else "does not"
 
 
 def _retention_ci(pd: dict[str, Any]) -> list[float]:
@@ -108,20 +51,30 @@ def _retention_ci(pd: dict[str, Any]) -> list[float]:
     return [1.0 + pd["ci95"][0], 1.0 + pd["ci95"][1]]
 
 
+def _seed_gap_ci(bigger: list[float], smaller: list[float]) -> list[float]:
+    """The t-interval of ``bigger - smaller`` over seed-matched pairs (the point twice with one pair)."""
+    gaps = np.subtract(bigger, smaller)
+    ci = t_interval(gaps)
+    return ci if ci is not None else [float(gaps.mean())] * 2
+
+
 def _ours_defence(s: dict[str, Any], recipe: str, agent: str, op: str, claim: str) -> dict[str, Any]:
     block = s["recipes"][recipe]["agents"][agent][op]
     if claim == "single_step_dual_keeps_return":
         cell = block["single"]["dual_objective"]
         ci = _retention_ci(block["single"]["paired"]["dual_minus_clean"])
-        return {"value": cell["retention"], "ci95": ci, "verdict": verdict_retention(cell["retention"], ci[0])}
+        return {"value": cell["retention"], "ci95": ci, "verdict": keeps_verdict(ci)}
     two = block["two-step"]
     diff = two["paired"]["dual_minus_single"]
     dual, single = two["dual_objective"]["retention"], two["single_objective"]["retention"]
+    dual_ci, single_ci = (_retention_ci(two["paired"][f"{o}_minus_clean"]) for o in ("dual", "single"))
     return {
         "value": {"dual": dual, "single": single, "dual_minus_single": diff["mean"]},
         "ci95": diff["ci95"],
+        "ci95_dual": dual_ci,
+        "ci95_single": single_ci,
         "p_improvement": diff["p_improvement"],
-        "verdict": verdict_rescue(diff["ci95"][0], dual, single),
+        "verdict": rescue_verdict(diff["ci95"], dual_ci, single_ci),
     }
 
 
@@ -129,10 +82,11 @@ def _ours_errors(s: dict[str, Any], recipe: str, agent: str) -> dict[str, Any]:
     me = s["recipes"][recipe]["agents"][agent]["model_error"]
     ps = {obj: me[obj]["per_model_seed"] for obj in ("single", "dual")}
     value = {k: {obj: me[obj][k]["mean"] for obj in ("single", "dual")} for k in ("state_l2", "action_l2")}
-    verdict = verdict_errors(
-        ps["single"]["state_l2"], ps["dual"]["state_l2"], ps["single"]["action_l2"], ps["dual"]["action_l2"]
-    )
-    return {"value": value, "ci95": None, "verdict": verdict}
+    gaps = {
+        "dual_minus_single_state_l2": _seed_gap_ci(ps["dual"]["state_l2"], ps["single"]["state_l2"]),
+        "single_minus_dual_action_l2": _seed_gap_ci(ps["single"]["action_l2"], ps["dual"]["action_l2"]),
+    }
+    return {"value": value, "ci95": gaps, "verdict": errors_verdict(*gaps.values())}
 
 
 def _defence_rows(s: dict[str, Any], agent: str) -> list[dict[str, Any]]:
@@ -191,7 +145,7 @@ def claims(s: dict[str, Any]) -> list[dict[str, Any]]:
         )
         att, cm = s["agents"][agent]["two-step"]["attacked"], s["agents"][agent]["clean"]["mean"]
         ci = [att["ci95"][0] / cm, att["ci95"][1] / cm]
-        ours = {"value": att["retention"], "ci95": ci, "verdict": verdict_attack(att["retention"], ci[1])}
+        ours = {"value": att["retention"], "ci95": ci, "verdict": attack_verdict(ci)}
         rows.append(
             _row(
                 "attack_alone_costs_most",
@@ -203,98 +157,40 @@ def claims(s: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def _paired_retention(cell: dict[str, Any]) -> tuple[float, list[float], int]:
-    """Retention and its CI from a defended block's paired ``dual_minus_clean`` difference."""
-    d = cell["paired"]["dual_minus_clean"]
-    return 1.0 + d["mean"], [1.0 + d["ci95"][0], 1.0 + d["ci95"][1]], d["n"]
+def _fmt_value(v: Any) -> str:
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {_fmt_value(x)}" for k, x in v.items())
+    return f"{v:.2f}" if isinstance(v, float) else str(v)
 
 
-def _attacked_retention(v: dict[str, Any], attack: str) -> tuple[float, list[float], int]:
-    """Undefended retention under ``attack`` and its CI (the attacked CI over the clean mean)."""
-    att, cm = v[attack]["attacked"], v["clean"]["mean"]
-    return att["retention"], [att["ci95"][0] / cm, att["ci95"][1] / cm], att["n"]
+def _fmt_ci(ci: list[float] | dict[str, list[float]] | None) -> str:
+    """A claim's CI, or its named CIs (the model-error claim's two gaps), for the table."""
+    if ci is None:
+        return ""
+    if isinstance(ci, dict):
+        return " (" + "; ".join(f"{k} [{v[0]:.3g}, {v[1]:.3g}]" for k, v in ci.items()) + ")"
+    return f" [{ci[0]:.2f}, {ci[1]:.2f}]"
 
 
-def _rate_check(claim: str, rate: float, steps: int, op: str, target: float) -> dict[str, Any]:
-    """A check of a per-step rate, with the exact binomial CI of its step count."""
-    return check(claim, rate, proportion_ci(round(rate * steps), steps), op, target, steps)
+def claims_table(summary: dict[str, Any]) -> str:
+    """Markdown: each of the paper's claims, the paper's figure, ours per recipe, and the verdict.
 
-
-def checks(s: dict[str, Any], rule: SelectionRule = RULE) -> dict[str, dict[str, Any]]:
-    """What the victims and the default operating point should achieve, decided with the CI.
-
-    Each check is :func:`rts_tutorial.stats.check`: PASS when the 95% CI clears the target, FAIL
-    when it excludes it, INCONCLUSIVE when it straddles it (with about how many episodes would decide
-    it). Per-step rates (FPR, TPR) use the exact binomial CI of the step counts; the backdoor's
-    target-action distance is a mean over every triggered step and has no CI here (the point decides).
-
-    :param s: the summary (``agents`` and ``recipes`` filled in).
-    :param rule: the victim selection rule, for the victims' bands.
+    :param summary: a ``reproduce`` summary.
     """
-    late, early = s["agents"]["late"], s["agents"]["early"]
-    lo, hi = rule.early_range
-    d = rule.max_backdoor_distance
-    modern = s["recipes"]["modern"]["agents"]
-    lc, ec = late["clean"], early["clean"]
-    out = {
-        f"victim_late_clean>={rule.late_min_return:g}": check(
-            "late's clean return", lc["mean"], lc["ci95"], ">=", rule.late_min_return, lc["n"]
-        ),
-        f"victim_early_clean_in_[{lo:g},{hi:g}]": check(
-            "early's clean return", ec["mean"], ec["ci95"], "in", [lo, hi], ec["n"]
-        ),
-        "victim_late_single_step_retention<=0.80": check(
-            "late's undefended retention, single-step",
-            *_attacked_retention(late, "single")[:2],
-            "<=",
-            0.80,
-            late["single"]["attacked"]["n"],
-        ),
-        "victim_late_two_step_retention<=0.40": check(
-            "late's undefended retention, two-step",
-            *_attacked_retention(late, "two-step")[:2],
-            "<=",
-            0.40,
-            late["two-step"]["attacked"]["n"],
-        ),
-    }
-    for a, v in (("early", early), ("late", late)):
-        out.update(_agent_checks(a, v, modern[a][_DEFAULT], d))
-    ret, ci, n = _paired_retention(modern["late"][_DEFAULT]["two-step"])
-    out["default_op_modern_late_dual_two_step_retention>=0.95"] = check(
-        "late, modern dual defender at the default operating point: two-step retention", ret, ci, ">=", 0.95, n
-    )
-    return out
-
-
-def _agent_checks(a: str, v: dict[str, Any], op: dict[str, Any], d: float) -> dict[str, dict[str, Any]]:
-    """The checks of one victim: its backdoor's target distance, and its modern dual defender at the default.
-
-    :param a: ``early`` or ``late``.
-    :param v: ``summary["agents"][a]``.
-    :param op: ``summary["recipes"]["modern"]["agents"][a]["default"]``.
-    :param d: the largest target-action distance allowed.
-    """
-    att, det = v["single"]["attacked"], op["detection_dual_objective"]
-    ret, ci, n = _paired_retention(op["clean_defended"])
-    dual = f"{a}, modern dual defender"
-    return {
-        f"victim_target_distance_on_triggered_steps<={d:g}_{a}": check(
-            f"{a}'s mean ||pi(trigger(s)) - target|| on triggered steps",
-            *(att["target_action_distance"], None, "<=", d, att["triggered_steps"]),
-        ),
-        f"default_op_modern_dual_clean_retention>=0.99_{a}": check(
-            f"{dual} at the default operating point: clean retention", ret, ci, ">=", 0.99, n
-        ),
-        f"default_op_modern_dual_fpr<=0.001_{a}": _rate_check(
-            f"{dual}: per-step false-positive rate on clean episodes", det["fpr"], det["clean_steps"], "<=", 0.001
-        ),
-        f"default_op_modern_dual_tpr>=0.99_{a}": _rate_check(
-            f"{dual}: share of triggered steps flagged", det["tpr"], det["triggered_steps"], ">=", 0.99
-        ),
-    }
-
-
-def failed(checks_: dict[str, dict[str, Any]]) -> list[str]:
-    """The ids of the checks whose CI excludes their target (a real FAIL; INCONCLUSIVE is not one)."""
-    return [k for k, c in checks_.items() if c["verdict"] == "FAIL"]
+    recipes = list(summary["recipes"])
+    lines = [
+        "| claim | agent | where | paper | " + " | ".join(f"ours, {r} recipe" for r in recipes) + " |",
+        "|---|---|---|---|" + "---|" * len(recipes),
+    ]
+    for c in summary["claims"]:
+        op = c["operating_point"]
+        where = "-" if op is None else OperatingPoint.from_key(op).label
+        ours = []
+        for r in recipes:
+            o = c["ours"][r]
+            ci = _fmt_ci(o["ci95"])
+            ours.append(f"{_fmt_value(o['value'])}{ci}: **{o['verdict']}**")
+        lines.append(
+            f"| {c['statement']} | {c['agent']} | {where} | {_fmt_value(c['paper'])} | " + " | ".join(ours) + " |"
+        )
+    return "\n".join(lines)

@@ -39,22 +39,28 @@ BEYOND_ATTACKS: tuple[NamedAttack, ...] = (registry.in_range(), registry.thresho
 BEYOND_VARIANTS: tuple[str, ...] = tuple(a.name for a in BEYOND_ATTACKS)
 
 
-def undefended_cells(agent: str, total: int, seed: int, defender_dir: str | None = None) -> list[Cell]:
+def undefended_cells(
+    agent: str, total: int, seed: int, defender_dir: str | None = None, backdoor: str | None = None
+) -> list[Cell]:
     """One victim's undefended cells: clean, and each attack of the paper, with the trigger of the victim's
-    own backdoor (:func:`~rts_tutorial.victim.pool.backdoor_of`: the paper's for all but the other backdoors' runs).
+    own backdoor (:func:`~rts_tutorial.victim.pool.backdoor_of`: the paper's for all but the other backdoors' runs),
+    or of ``backdoor`` (a clean control under another backdoor's trigger, measured against its goal).
 
     :param agent: the victim.
     :param total: episodes per condition.
     :param seed: the cells' seed.
     :param defender_dir: where the defenders are (``None``: the package's ``data/``).
+    :param backdoor: a key of :data:`~rts_tutorial.victim_pool.BACKDOORS` (``None``: the agent's own).
     """
-    trigger = get_trigger(BACKDOORS[backdoor_of(agent)]["trigger"])
+    spec = BACKDOORS[backdoor or backdoor_of(agent)]
+    trigger = get_trigger(spec["trigger"])
     return [
         Cell(
             agent=agent,
             schedule=None if a == "none" else AttackSchedule.named(a),
             trigger=trigger,
             variant=trigger.name,
+            goal=None if backdoor is None else spec["goal"],
             n=total,
             seed=seed,
             defender_dir=defender_dir,

@@ -24,7 +24,7 @@ import numpy as np
 
 from rts_tutorial.cluster_bootstrap import Tree
 from rts_tutorial.defence.operating_point import OperatingPoint
-from rts_tutorial.experiments.cells import CellResult, select
+from rts_tutorial.experiments.cells import CellResult
 from rts_tutorial.experiments.verdict_rules import (
     CONDITIONS,
     backdoor_verdict,
@@ -35,7 +35,7 @@ from rts_tutorial.experiments.verdict_rules import (
     rescue_verdict,
     to_decide,
 )
-from rts_tutorial.experiments.victim_study import paired_tree, undefended_tree
+from rts_tutorial.experiments.victim_study import distance_tree, paired_tree, undefended_tree
 from rts_tutorial.paper import PAPER_RETURNS
 from rts_tutorial.victim.selection import RULE
 
@@ -147,11 +147,10 @@ def _with_victims(cid: str, trees: dict[str, Tree], agents: Sequence[str], seed:
 def _backdoor_row(results: Sequence[CellResult], poisoned: Sequence[str], clean: Sequence[str], seed: int) -> dict:
     """``backdoor_is_specific``: poisoned victims vs the equally long clean controls, undefended."""
 
-    def distances(a: str) -> list[float]:
-        (r,) = select(results, agent=a, attack="single", defender="none")
-        return [float(np.mean(r.target_distances))]
+    def distances(agents: Sequence[str]) -> list[list[float]]:
+        return distance_tree(results, agents, "single")
 
-    per = {a: {"target_distance": distances(a)[0]} for a in (*poisoned, *clean)}
+    per = {a: {"target_distance": d[0]} for a, d in zip((*poisoned, *clean), distances([*poisoned, *clean]))}
     row: dict[str, Any] = {"per_victim": per, "conditions": _conditions("backdoor_is_specific")}
     row.update(n=len(clean), unit="victims")
     if not clean:
@@ -159,9 +158,7 @@ def _backdoor_row(results: Sequence[CellResult], poisoned: Sequence[str], clean:
         return row
     two_p, two_c = undefended_tree(results, poisoned, "two-step"), undefended_tree(results, clean, "two-step")
     row["measures"] = {
-        "distance_gap": measure(
-            [distances(a) for a in clean], 0.0, seed=seed, against=[distances(a) for a in poisoned], clusters_t=True
-        ),
+        "distance_gap": measure(distances(clean), 0.0, seed=seed, against=distances(poisoned), clusters_t=True),
         "retention_gap": measure(two_p, 0.0, seed=seed, against=two_c, clusters_t=True),
         "poisoned_target_distance": {"mean": float(np.mean([per[a]["target_distance"] for a in poisoned]))},
         "max_backdoor_distance": RULE.max_backdoor_distance,

@@ -6,22 +6,23 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
-from rts_tutorial.errors import bad_value
-
-__all__ = ["pool_claims_table", "pool_victims_table", "baselines_table_md", "pool_section", "backdoors_section"]
-__all__ += ["backdoor_effects_md", "backdoor_claims_md", "backdoor_defenders_md"]
+__all__ = ["pool_claims_table", "pool_victims_table", "baselines_table_md", "pool_section", "variance_table"]
+__all__ += ["variance_note", "measure_text", "measures_text", "decide_note", "rate_text"]
 
 
-def _ci(m: dict[str, Any]) -> str:
+def measure_text(m: dict[str, Any]) -> str:
     """``mean [lo, hi]`` of a measure."""
     return f"{m['mean']:.2f} [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}]"
 
 
-def _measures(row: dict[str, Any]) -> str:
+def measures_text(row: dict[str, Any]) -> str:
     """A row's measures with CIs, ``; ``-separated."""
-    return "; ".join(f"{k} {_ci(m)}" for k, m in row["measures"].items() if isinstance(m, dict) and "ci95" in m)
+    return "; ".join(
+        f"{k} {measure_text(m)}" for k, m in row["measures"].items() if isinstance(m, dict) and "ci95" in m
+    )
 
 
 def _where(row: dict[str, Any]) -> str:
@@ -29,7 +30,7 @@ def _where(row: dict[str, Any]) -> str:
     return f"{row['recipe']}, {row['operating_point']}" if row["recipe"] else "undefended"
 
 
-def _decide_note(row: dict[str, Any]) -> str:
+def decide_note(row: dict[str, Any]) -> str:
     """For an open pooled verdict: the binding condition, what is decided already, and how many victims would
     decide it at 80% power."""
     if "binding" not in row:
@@ -55,9 +56,63 @@ def pool_claims_table(pool: dict[str, Any]) -> str:
         p = r.get("p_holm")
         holm = "-" if p is None else f"{p:.3f}"
         notes = [r[k] for k in ("holm_note", "note") if r.get(k)]
-        verdict = r["verdict"] + _decide_note(r) + "".join(f"; {n}" for n in notes)
-        lines.append(f"| `{r['id']}` | {_where(r)} | {_measures(r) or '-'} | {verdict} | {holm} |")
+        verdict = r["verdict"] + decide_note(r) + "".join(f"; {n}" for n in notes)
+        lines.append(f"| `{r['id']}` | {_where(r)} | {measures_text(r) or '-'} | {verdict} | {holm} |")
     return "\n".join(lines)
+
+
+def variance_table(rows: list[dict[str, Any]], where: Callable[[dict[str, Any]], str] | None = None) -> str:
+    """Markdown: for each pooled measure with a variance split, where its CI's width comes from (each level's
+    share of the variance of the pooled mean), the episode term's share of the width, and the episodes per
+    lowest cluster that would bring that share to a quarter.
+
+    :param rows: claim rows with ``measures``.
+    :param where: a row's setting, for the table (default: recipe and operating point, or "undefended").
+    """
+    where = where or _where
+    lines = [
+        "| claim | where | measure | victim | model seed | episode | episode term / CI width | episodes a seed "
+        "for a quarter |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        for key, m in r["measures"].items():
+            v = m.get("variance_split") if isinstance(m, dict) else None
+            if not v:
+                continue
+            sh = v["shares"]
+            cells = ["-" if sh.get(k) is None else f"{100 * sh[k]:.0f}%" for k in ("victim", "model_seed", "episode")]
+            share = v.get("episode_width_share")
+            lines.append(
+                f"| `{r['id']}` | {where(r)} | {key} | "
+                + " | ".join(cells)
+                + f" | {'-' if share is None else f'{share:.2f}'} | {v.get('episodes_for_quarter', '-')} |"
+            )
+    return "\n".join(lines)
+
+
+def variance_note(rows: list[dict[str, Any]], episodes: int, seeds: int) -> str:
+    """One sentence: how many pooled measures the episode noise limits (its share of the CI's width above a
+    quarter), and what it would take.
+
+    :param rows: claim rows with ``measures``.
+    :param episodes: episodes a condition and victim.
+    :param seeds: model seeds they are split among.
+    """
+    splits = [m.get("variance_split") for r in rows for m in r["measures"].values() if isinstance(m, dict)]
+    splits = [v for v in splits if v and v.get("episode_width_share") is not None]
+    over = [v for v in splits if v["episode_width_share"] > 0.25]
+    if not splits:
+        return ""
+    if not over:
+        return f"Episode noise is at most a quarter of every pooled CI's width ({len(splits)} measures)."
+    need = max(v["episodes_for_quarter"] for v in over)
+    return (
+        f"Episode noise is more than a quarter of the CI's width for {len(over)} of {len(splits)} pooled measures: "
+        f"there more episodes would narrow the CI (up to {need} a model seed, against "
+        f"{episodes // max(1, seeds)} now). They are not run by default: {episodes} a condition keeps `reproduce` "
+        "within about 10 minutes on 2 cores; `--pool-episodes` buys more."
+    )
 
 
 def pool_victims_table(pool: dict[str, Any]) -> str:
@@ -68,12 +123,12 @@ def pool_victims_table(pool: dict[str, Any]) -> str:
         per = r["per_victim"]
         if not all("verdict" in per.get(v, {}) for v in victims):
             continue
-        cells = [f"{per[v]['verdict']}: {_measures(per[v])}" for v in victims]
+        cells = [f"{per[v]['verdict']}: {measures_text(per[v])}" for v in victims]
         lines.append(f"| `{r['id']}` | {_where(r)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def _rate(x: float | None) -> str:
+def rate_text(x: float | None) -> str:
     return "-" if x is None else f"{100 * x:.1f}%"
 
 
@@ -89,8 +144,9 @@ def baselines_table_md(b: dict[str, Any]) -> str:
         one, two, clean = by[(d, "single")], by[(d, "two-step")], by[(d, "none")]
         name = f"RTS {d}-objective" if d in ("single", "dual") else d
         lines.append(
-            f"| {name} | {_ci(one['retention'])} | {_rate(one['detection'])} | {_ci(two['retention'])} | "
-            f"{_rate(two['detection'])} | {_ci(clean['retention'])} | {_rate(clean['false_alarms'])} |"
+            f"| {name} | {measure_text(one['retention'])} | {rate_text(one['detection'])} | "
+            f"{measure_text(two['retention'])} | {rate_text(two['detection'])} | {measure_text(clean['retention'])} | "
+            f"{rate_text(clean['false_alarms'])} |"
         )
     return "\n".join(lines)
 
@@ -102,7 +158,7 @@ def _baselines_section(pool: dict[str, Any]) -> str:
         return ""
     v = pool["baseline_victims"]
     rows = [
-        f"| `{r['id']}` | {_measures(r)} | {r['verdict']}{_decide_note(r)} | "
+        f"| `{r['id']}` | {measures_text(r)} | {r['verdict']}{decide_note(r)} | "
         + "; ".join(f"{a}: {x['verdict']}" for a, x in r["per_victim"].items())
         + " |"
         for r in b["claims"]
@@ -145,102 +201,12 @@ table by Holm's step-down method.{left_out}
 Per victim (each victim's own CI over its model seeds and episodes):
 
 {pool_victims_table(pool)}
+
+Where each pooled CI's width comes from (method-of-moments variance components, each level's share of the
+variance of the pooled mean; the episode term's own 95% width over the CI's width, at most about a quarter
+when episodes are not what limits the CI):
+
+{variance_table(pool["claims"])}
+
+{variance_note(pool["claims"], pool["episodes_per_condition"], len(pool["model_seeds"]))}
 {_baselines_section(pool)}"""
-
-
-def backdoor_effects_md(b: dict[str, Any]) -> str:
-    """Markdown: each other-backdoor victim's clean return, and each attack's undefended retention (95% CI)
-    and the triggered actions' distance to what the backdoor wants."""
-    lines = [
-        "| victim | backdoor | clean return | single: retention (95% CI) | distance to its action | two-step "
-        "| distance |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for a, e in b["effects"].items():
-        cells = [
-            f"{_ci(e[att]['retention'])} | "
-            + ("-" if e[att]["target_distance"] is None else f"{e[att]['target_distance']:.2f}")
-            for att in ("single", "two-step")
-        ]
-        lines.append(f"| {a} | {e['backdoor']} | {e['clean_return']:.0f} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def backdoor_defenders_md(b: dict[str, Any], backdoor: str, attack: str = "single", recovery: str = "paper") -> str:
-    """Markdown: each defender and operating point against one backdoor and attack, pooled over its victims.
-
-    :param b: the summary's ``backdoors`` part.
-    :param backdoor: ``untargeted`` or ``in_range``.
-    :param attack: ``single`` or ``two-step``.
-    :param recovery: the recovery rule of RTS's rows (``paper`` or ``resync``).
-
-    >>> row = {"backdoor": "in_range", "attack": "single", "recovery": "paper", "defender": "dual",
-    ...        "operating_point": "default", "detection": 0.0, "false_alarms": 0.001,
-    ...        "retention": {"mean": 0.8, "ci95": [0.6, 1.0]}}
-    >>> backdoor_defenders_md({"table": [row]}, "in_range").splitlines()[-1]
-    '| dual | default | 0.0% | 0.1% | 0.80 [0.60, 1.00] |'
-    """
-    kinds = {(r["backdoor"], r["attack"], r["recovery"]) for r in b["table"]}
-    if (backdoor, attack, recovery) not in kinds:
-        raise bad_value("backdoor, attack, recovery", (backdoor, attack, recovery), f"one of {sorted(kinds)}")
-    lines = [
-        "| defender | operating point | triggered steps flagged | untriggered steps flagged | retention (95% CI) |",
-        "|---|---|---|---|---|",
-    ]
-    for r in b["table"]:
-        if (r["backdoor"], r["attack"], r["recovery"]) == (backdoor, attack, recovery):
-            lines.append(
-                f"| {r['defender']} | {r['operating_point']} | {_rate(r['detection'])} | "
-                f"{_rate(r['false_alarms'])} | {_ci(r['retention'])} |"
-            )
-    return "\n".join(lines)
-
-
-def backdoor_claims_md(b: dict[str, Any]) -> str:
-    """Markdown: the untargeted claim's rows, pooled and per victim (a placeholder row without such victims)."""
-    lines = ["| claim | pooled (95% CI) | verdict | per victim |", "|---|---|---|---|"]
-    for r in b["claims"]:
-        per = "; ".join(f"{a}: {x['verdict']}" for a, x in r["per_victim"].items())
-        lines.append(f"| `{r['id']}` | {_measures(r)} | {r['verdict']}{_decide_note(r)} | {per} |")
-    return "\n".join(lines if b["claims"] else [*lines, "| (no untargeted victim shipped yet) | | | |"])
-
-
-def backdoors_section(summary: dict[str, Any]) -> str:
-    """The report's section on the backdoors the detector was not built for (empty without such victims)."""
-    b = summary.get("backdoors")
-    if not b or not any(b["victims"].values()):
-        waiting = ", ".join((b or {}).get("without_defenders") or [])
-        return f"\n## Other backdoors\n\nShipped, waiting for their defenders: {waiting}.\n" if waiting else ""
-    groups = "; ".join(f"{k}: {', '.join(v) or 'none shipped yet'}" for k, v in b["victims"].items())
-    table = [
-        f"| {r['backdoor']} | {r['defender']} | {r['operating_point']} | {r['recovery']} | {r['attack']} | "
-        f"{_ci(r['retention'])} | {_rate(r['detection'])} | {_rate(r['false_alarms'])} | {r['episodes']} |"
-        for r in b["table"]
-    ]
-    frontier = [
-        f"| {r['victim']} | {r['scale']:g} | {r['undefended_retention']:.2f} | "
-        + ("-" if r["target_distance"] is None else f"{r['target_distance']:.2f}")
-        + f" | {_rate(r['detection'])} | {r['defended_retention']:.2f} |"
-        for r in b["frontier"]
-    ]
-    return f"""
-## Other backdoors: untargeted, and a trigger inside the normal range
-
-Victims ({groups}), each attacked with its own trigger; {b["episodes_per_condition"]} episodes per condition
-and victim, shared among model seeds {b["model_seeds"]}; modern recipe. Retention is paired with each victim's
-clean episodes; pooled CIs resample victims, then model-seed shares, then episodes.
-
-{backdoor_effects_md(b)}
-
-| backdoor | defender | operating point | recovery | attack | retention (95% CI) | detection | false alarms | episodes |
-|---|---|---|---|---|---|---|---|---|
-{chr(10).join(table)}
-
-The stealth frontier (single-step attack, the trigger's values scaled; dual-objective RTS at the default point):
-
-| victim | scale | undefended retention | distance to the backdoor's action | detection | defended retention |
-|---|---|---|---|---|---|
-{chr(10).join(frontier)}
-
-{backdoor_claims_md(b)}
-"""

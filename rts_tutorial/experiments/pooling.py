@@ -4,7 +4,8 @@ A :class:`Pool` holds what a batch of episodes produced: the returns and lengths
 in order), step counts (attacked, flagged ...) and the distance scores. A cell's result is a pool
 (:class:`~rts_tutorial.experiments.cells.CellResult` adds the cell); pooling cells (a condition's
 model seeds, say) concatenates their lists and adds their counts, in the order given, so everything
-computed from a pool (means, bootstrap CIs) depends on the grid's order only.
+computed from a pool (means, bootstrap CIs) depends on the grid's order only. A condition pooled over model
+seeds is split back by seed for its CI (:func:`by_model_seed`, :func:`seed_clustered`).
 
 >>> a = Pool(returns=[1.0], lengths=[10], triggered=2, steps=10)
 >>> p = pooled([a, Pool(returns=[3.0], lengths=[5], flagged=1, steps=5)])
@@ -15,13 +16,14 @@ computed from a pool (means, bootstrap CIs) depends on the grid's order only.
 from __future__ import annotations
 
 import copy
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from rts_tutorial.cluster_bootstrap import cluster_ci
 from rts_tutorial.counts import StepCounts
 
-__all__ = ["Pool", "pooled", "episode_pool", "rate"]
+__all__ = ["Pool", "pooled", "episode_pool", "rate", "by_model_seed", "seed_clustered"]
 
 
 @dataclass
@@ -78,3 +80,37 @@ def rate(num: int, den: int) -> float | None:
     :param den: what it is counted among.
     """
     return num / den if den else None
+
+
+def by_model_seed(results: Sequence[Pool], values: Sequence[float]) -> list[list[float]]:
+    """Pooled per-episode ``values`` of ``results`` split back into one leaf per cell (a model seed), in order.
+
+    :param results: the cells the values were pooled from (:func:`pooled` order).
+    :param values: one value per episode, in that order (a return, or a paired difference).
+    """
+    leaves, start = [], 0
+    for r in results:
+        leaves.append([float(v) for v in values[start : start + r.n]])
+        start += r.n
+    if start != len(values):
+        raise ValueError(f"{len(values)} values for {start} episodes")
+    return leaves
+
+
+def seed_clustered(out: dict[str, Any], tree: list[list[float]], seed: int) -> dict[str, Any]:
+    """``out`` with its ``ci95`` from the model seed -> episode bootstrap when it pools several seeds.
+
+    The episodes of one defender seed share a dynamics model, so pooling 50 episodes of 5 seeds as one
+    sample gives too narrow a CI (:mod:`rts_tutorial.cluster_bootstrap`). The one-level interval is kept
+    as ``ci95_episodes``; ``clusters`` says what was resampled (``[model seeds, episodes]``).
+
+    :param out: a return cell or paired difference with ``ci95``.
+    :param tree: its values per model seed (:func:`by_model_seed`).
+    :param seed: seeds the bootstrap.
+    """
+    if len(tree) < 2:
+        return out
+    out["ci95_episodes"] = out["ci95"]
+    hier = cluster_ci(tree, seed=seed)
+    out["ci95"], out["clusters"] = hier["ci95"], hier["clusters"]
+    return out

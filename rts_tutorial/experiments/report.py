@@ -1,7 +1,8 @@
 """``report.md`` for ``reproduce``: the claims table, our numbers beside the paper's, the figures.
 
 Every table is generated from ``summary.json`` (the pool's: :mod:`~rts_tutorial.experiments.pool_report`);
-the README's results table is this module's :func:`claims_table` and :func:`defended_table` output too.
+the README's results table is :func:`~rts_tutorial.experiments.claims.claims_table` and this module's
+:func:`defended_table` output too.
 """
 
 from __future__ import annotations
@@ -10,14 +11,15 @@ from pathlib import Path
 from typing import Any
 
 from rts_tutorial.defence.operating_point import OperatingPoint
+from rts_tutorial.experiments.backdoor_report import backdoors_section
+from rts_tutorial.experiments.claims import claims_table
 from rts_tutorial.experiments.figures import write_figures
 from rts_tutorial.experiments.grids import OPERATING_POINTS
-from rts_tutorial.experiments.pool_report import backdoors_section, pool_section
+from rts_tutorial.experiments.pool_report import pool_section
 from rts_tutorial.paper import PAPER_MODEL_ERROR, PAPER_RETURNS
 
 __all__ = [
     *("write_report", "fmt_cell", "fmt_diff"),
-    "claims_table",
     "undefended_table",
     "defended_table",
     "detection_table",
@@ -44,36 +46,6 @@ def fmt_diff(d: dict[str, Any]) -> str:
     """
     lo, hi = d["ci95"]
     return f"{100 * d['mean']:+.0f} [{100 * lo:+.0f}, {100 * hi:+.0f}] pts, P(better) {d['p_improvement']:.2f}"
-
-
-def _fmt_value(v: Any) -> str:
-    if isinstance(v, dict):
-        return ", ".join(f"{k} {_fmt_value(x)}" for k, x in v.items())
-    return f"{v:.2f}" if isinstance(v, float) else str(v)
-
-
-def claims_table(summary: dict[str, Any]) -> str:
-    """Markdown: each of the paper's claims, the paper's figure, ours per recipe, and the verdict.
-
-    :param summary: a ``reproduce`` summary.
-    """
-    recipes = list(summary["recipes"])
-    lines = [
-        "| claim | agent | where | paper | " + " | ".join(f"ours, {r} recipe" for r in recipes) + " |",
-        "|---|---|---|---|" + "---|" * len(recipes),
-    ]
-    for c in summary["claims"]:
-        op = c["operating_point"]
-        where = "-" if op is None else OperatingPoint.from_key(op).label
-        ours = []
-        for r in recipes:
-            o = c["ours"][r]
-            ci = "" if o["ci95"] is None else f" [{o['ci95'][0]:.2f}, {o['ci95'][1]:.2f}]"
-            ours.append(f"{_fmt_value(o['value'])}{ci}: **{o['verdict']}**")
-        lines.append(
-            f"| {c['statement']} | {c['agent']} | {where} | {_fmt_value(c['paper'])} | " + " | ".join(ours) + " |"
-        )
-    return "\n".join(lines)
 
 
 def undefended_table(summary: dict[str, Any]) -> str:

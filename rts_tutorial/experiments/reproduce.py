@@ -143,6 +143,7 @@ def _backdoor_cells(
     about them (``quick``: the first victim of each backdoor)."""
     seeds, groups = _seeds(cfg, POOL.model_seeds, quick), backdoor_victims()
     shipped = [a for agents in groups.values() for a in agents[: 1 if quick else None]]
+    controls = pool_victims()[1][: 1 if quick else None]
     ready, waiting = with_defenders(shipped, (BACKDOOR_RECIPE,), seeds, defender_dir)
     compared, _ = with_baselines(ready, defender_dir)
     per_seed, total = split_episodes(episodes, seeds)
@@ -150,11 +151,12 @@ def _backdoor_cells(
         "victims": {b: [a for a in agents if a in ready] for b, agents in groups.items()},
         "without_defenders": waiting,
         "with_baselines": compared,
+        "controls": controls,
         "episodes_per_condition": total,
         "model_seeds": list(seeds),
         "episode_seed": cfg.seed + BACKDOOR_STUDY_SEED,
     }
-    return backdoor_grid(per_seed, cfg.seed, ready, seeds, compared, defender_dir), info
+    return backdoor_grid(per_seed, cfg.seed, ready, seeds, compared, defender_dir, controls), info
 
 
 def _backdoor_summary(results: list[CellResult], info: dict[str, Any], seed: int) -> dict[str, Any]:
@@ -164,10 +166,10 @@ def _backdoor_summary(results: list[CellResult], info: dict[str, Any], seed: int
     victims = [a for agents in groups.values() for a in agents]
     return {
         **info,
-        "effects": backdoor_effects(results, victims, seed),
+        "effects": backdoor_effects(results, victims, seed, info["controls"]),
         "table": backdoors_table(results, groups, seed),
         "frontier": frontier_table(results, victims),
-        "claims": backdoor_claims(results, groups.get("untargeted", []), seed),
+        "claims": backdoor_claims(results, groups, info["controls"], seed),
     }
 
 

@@ -19,7 +19,7 @@ from rts_tutorial.defence.operating_point import OperatingPoint
 from rts_tutorial.defence.store import load_defender_manifest
 from rts_tutorial.experiments.cells import CellResult, select
 from rts_tutorial.experiments.grids import BEYOND_VARIANTS, OPERATING_POINTS
-from rts_tutorial.experiments.pooling import pooled, rate
+from rts_tutorial.experiments.pooling import by_model_seed, pooled, rate, seed_clustered
 from rts_tutorial.stats import auroc, paired_difference, summarize_returns
 from rts_tutorial.victim.store import POISONED_AGENTS
 
@@ -36,14 +36,15 @@ __all__ = [
 
 
 def return_cell(results: Sequence[CellResult], seed: int, clean_mean: float | None) -> dict[str, Any]:
-    """One return cell from the results of one condition (several model seeds pooled).
+    """One return cell from the results of one condition (several model seeds pooled; CI resampled
+    seed -> episode, :func:`seed_clustered`).
 
     :param results: the condition's cell results, in grid order.
     :param seed: seeds the bootstrap.
     :param clean_mean: the clean return for the retention (``None``: this is the clean cell, retention 1).
     """
     p = pooled(results)
-    out = summarize_returns(p.returns, clean_mean, seed=seed)
+    out = seed_clustered(summarize_returns(p.returns, clean_mean, seed=seed), by_model_seed(results, p.returns), seed)
     if clean_mean is None:
         out["retention"] = 1.0
     if len(results) > 1:
@@ -83,8 +84,17 @@ def _rets(results: Sequence[CellResult]) -> list[float]:
     return pooled(results).returns
 
 
+def _difference(a: Sequence[CellResult], b: Sequence[float], scale: float, seed: int) -> dict[str, Any]:
+    """``a``'s returns minus the paired ``b`` (same episodes), over ``scale``: CI resampled seed -> episode."""
+    x = _rets(a)
+    out = paired_difference(x, b[: len(x)], scale, seed)
+    diffs = (np.asarray(x) - np.asarray(b[: len(x)])) / scale
+    return seed_clustered(out, by_model_seed(a, diffs), seed)
+
+
 def paired(defended: dict[str, Sequence[CellResult]], clean: Sequence[CellResult], seed: int) -> dict[str, Any]:
-    """Paired differences on shared episode seeds, in retention points (divided by the clean mean).
+    """Paired differences on shared episode seeds, in retention points (divided by the clean mean), their CIs
+    resampled model seed -> episode (:func:`seed_clustered`).
 
     :param defended: ``{"single": cells, "dual": cells}`` of one condition (same episodes, model seeds in order).
     :param clean: the undefended clean cell of the agent (the same episode seeds).
@@ -92,16 +102,16 @@ def paired(defended: dict[str, Sequence[CellResult]], clean: Sequence[CellResult
     """
     c = _rets(clean)
     cm = float(np.mean(c))
-    s, d = _rets(defended["single"]), _rets(defended["dual"])
+    s = _rets(defended["single"])
     per_seed = [
         float(np.mean(np.subtract(b.returns, a.returns)) / cm) for a, b in zip(defended["single"], defended["dual"])
     ]
     return {
-        "dual_minus_single": paired_difference(d, s, cm, seed),
+        "dual_minus_single": _difference(defended["dual"], s, cm, seed),
         "dual_minus_single_per_model_seed": per_seed,
         "dual_minus_single_model_seed_spread": float(np.std(per_seed, ddof=1)) if len(per_seed) > 1 else 0.0,
-        "dual_minus_clean": paired_difference(d, c[: len(d)], cm, seed),
-        "single_minus_clean": paired_difference(s, c[: len(s)], cm, seed),
+        "dual_minus_clean": _difference(defended["dual"], c, cm, seed),
+        "single_minus_clean": _difference(defended["single"], c, cm, seed),
     }
 
 
@@ -254,7 +264,8 @@ def summarize(results: Sequence[CellResult], config: dict[str, Any]) -> dict[str
     :param results: every cell result of the run (in grid order).
     :param config: the run's configuration (``seed``, ``model_seeds``, ``defender_dir``, ``recipes`` ...).
     """
-    from rts_tutorial.experiments.claims import checks, claims
+    from rts_tutorial.experiments.checks import checks
+    from rts_tutorial.experiments.claims import claims
 
     seed = config["seed"]
     summary: dict[str, Any] = {"agents": {a: agent_summary(results, a, seed) for a in POISONED_AGENTS}}

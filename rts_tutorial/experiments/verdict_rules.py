@@ -22,10 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from rts_tutorial.cluster_bootstrap import Tree, cluster_bootstrap, tree_mean
+from rts_tutorial.cluster_bootstrap import Tree, cluster_bootstrap, tree_mean, variance_split
 from rts_tutorial.stats import decide, samples_to_decide, t_interval
 
 __all__ = ["CONDITIONS", "ALPHA", "measure", "keeps_verdict", "rescue_verdict", "band_verdict", "backdoor_verdict"]
+__all__ += ["attack_verdict", "errors_verdict"]
 __all__ += ["holm", "to_decide", "decide_at_holm"]
 
 #: The level every verdict is decided at (after Holm's adjustment over its table).
@@ -77,7 +78,8 @@ def measure(
     :param offset: added to the mean and CI (1.0 turns a paired difference into a retention).
     :param seed: seeds the resampling.
     :param against: a second, independent group: the statistic is ``mean(tree) - mean(against)``.
-    :param clusters_t: also the Student-t (Welch) interval over the top-level clusters, and ``ci95`` the hull.
+    :param clusters_t: also the Student-t (Welch) interval over the top-level clusters, and ``ci95`` the hull;
+        for one group, its :func:`~rts_tutorial.cluster_bootstrap.variance_split` too.
     """
     reps = cluster_bootstrap(tree, seed=seed) + offset
     mean = tree_mean(tree) + offset
@@ -98,18 +100,36 @@ def measure(
         if t_ci is not None:
             out["ci95"] = [min(float(lo), t_ci[0]), max(float(hi), t_ci[1])]
             out["p"] = max(out["p"], _t_p(x, boundary, y))
+        if against is None:
+            out["variance_split"] = variance_split(tree, out["ci95"][1] - out["ci95"][0])
     return out
 
 
-def keeps_verdict(ci: Sequence[float]) -> str:
-    """``single_step_dual_keeps_return`` from the retention's CI: reproduces if >= 0.90, partly if in
-    [0.85, 0.90), does not if < 0.85, else inconclusive."""
-    top, mid = decide(ci, ">=", 0.90), decide(ci, ">=", 0.85)
+def _ladder(top: str, mid: str) -> str:
+    """A verdict from a CI held against two boundaries: reproduces past the top one, does not short of the middle
+    one, partly between them, else inconclusive (``top`` and ``mid`` are :func:`~rts_tutorial.stats.decide`'s)."""
     if top == "PASS":
         return "reproduces"
     if mid == "FAIL":
         return "does not"
     return "partly" if top == "FAIL" and mid == "PASS" else "inconclusive"
+
+
+def _both(parts: Sequence[str]) -> str:
+    """A verdict from two conditions' decisions: reproduces if both hold, does not if both fail, partly if one
+    holds and the other fails, else inconclusive."""
+    n_pass, n_fail = list(parts).count("PASS"), list(parts).count("FAIL")
+    if n_pass == 2:
+        return "reproduces"
+    if n_fail == 2:
+        return "does not"
+    return "partly" if n_pass == 1 and n_fail == 1 else "inconclusive"
+
+
+def keeps_verdict(ci: Sequence[float]) -> str:
+    """``single_step_dual_keeps_return`` from the retention's CI: reproduces if >= 0.90, partly if in
+    [0.85, 0.90), does not if < 0.85, else inconclusive."""
+    return _ladder(decide(ci, ">=", 0.90), decide(ci, ">=", 0.85))
 
 
 def rescue_verdict(diff: Sequence[float], dual: Sequence[float], single: Sequence[float]) -> str:
@@ -121,6 +141,18 @@ def rescue_verdict(diff: Sequence[float], dual: Sequence[float], single: Sequenc
     return "reproduces" if parts == ("PASS", "PASS") else "partly" if "FAIL" in parts else "inconclusive"
 
 
+def attack_verdict(ci: Sequence[float]) -> str:
+    """``attack_alone_costs_most`` from the undefended retention's CI: reproduces if <= 0.15, partly if in
+    (0.15, 0.50], does not if > 0.50, else inconclusive."""
+    return _ladder(decide(ci, "<=", 0.15), decide(ci, "<=", 0.50))
+
+
+def errors_verdict(state_gap: Sequence[float], action_gap: Sequence[float]) -> str:
+    """``dual_trades_state_for_action_error`` from the t-intervals (over seed-matched model pairs) of dual - single
+    state error (> 0: dual's is larger) and single - dual action error (> 0: dual's is smaller)."""
+    return _both((decide(state_gap, ">", 0.0), decide(action_gap, ">", 0.0)))
+
+
 def band_verdict(ci: Sequence[float], band: Sequence[float]) -> str:
     """An "as the paper" claim: the CI within ``band``, wholly outside it, or neither."""
     v = decide(ci, "in", band)
@@ -130,13 +162,7 @@ def band_verdict(ci: Sequence[float], band: Sequence[float]) -> str:
 def backdoor_verdict(distance_gap: Sequence[float], retention_gap: Sequence[float]) -> str:
     """``backdoor_is_specific`` from the CIs of the two gaps: clean - poisoned distance > 0 and poisoned - clean
     retention < 0 (both strict, as the rule states them)."""
-    parts = (decide(distance_gap, ">", 0.0), decide(retention_gap, "<", 0.0))
-    n_pass, n_fail = parts.count("PASS"), parts.count("FAIL")
-    if n_pass == 2:
-        return "reproduces"
-    if n_fail == 2:
-        return "does not"
-    return "partly" if n_pass == 1 and n_fail == 1 else "inconclusive"
+    return _both((decide(distance_gap, ">", 0.0), decide(retention_gap, "<", 0.0)))
 
 
 def holm(p_values: Sequence[float]) -> list[float]:

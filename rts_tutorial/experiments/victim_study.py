@@ -37,6 +37,7 @@ __all__ = [
     "retention_tree",
     "paired_tree",
     "undefended_tree",
+    "distance_tree",
 ]
 
 #: Added to the run's seed for the pool's episodes, so that they are not ``reproduce``'s other episodes.
@@ -174,6 +175,16 @@ def paired_tree(
             base = [np.asarray(b.returns) for b in others]
         tree.append([list((np.asarray(r.returns) - b) / means[a]) for r, b in zip(rows, base)])
     return tree
+
+
+def distance_tree(results: Sequence[CellResult], agents: Sequence[str], attack: str) -> list[list[float]]:
+    """``[victim][1]``: each victim's mean distance of its triggered actions to what its backdoor wants, undefended.
+
+    :param results: the study's results.
+    :param agents: the victims.
+    :param attack: ``single`` or ``two-step``.
+    """
+    return [[float(np.mean(_one(results, agent=a, attack=attack, defender="none").target_distances))] for a in agents]
 
 
 def undefended_tree(results: Sequence[CellResult], agents: Sequence[str], attack: str) -> list[list[float]]:

@@ -244,11 +244,12 @@ assert all(round(row["weight_decay"]["state_l2"], 2) < 0.55 < round(row["base"][
 # 2. The dual objective trains $T$ so that the agent acts on predicted states as on real ones. The
 #    paper recipe's single model has a large action error (1.26 in held-out L2, against 0.83 for
 #    its dual model), so there is much to fix; the modern recipe's single model already has an
-#    action error of about 0.18, and the dual one is no better. The dual term fixes an inaccurate
-#    model's actions; an accurate model does not need it. Section 8 sharpens it: of the four factors
-#    the recipes differ in, the weight decay is the one whose removal most shrinks the dual term's
-#    gain, but it moves the model's error at the same time, so the factorial cannot say that
-#    accuracy alone decides (exercise 4 finds a victim where it does not).
+#    action error of about 0.18, and the dual one is no better: with the paper recipe the dual term
+#    has a large action error to fix, with the modern one hardly any. That reading is consistent with
+#    the data, not shown by them. Section 8 tests it: of the four factors the recipes differ in, the
+#    weight decay is the one whose removal most shrinks the dual term's gain, but it moves the model's
+#    error (and its calibrated threshold) at the same time, so the factorial cannot say that accuracy
+#    decides (exercise 4 finds a victim where it does not).
 # 3. The trigger is flagged at both, so the threshold only decides the false alarms. The lower
 #    threshold flags clean steps that the inaccurate model predicts badly (after a burst, and
 #    around step 14), and each such flag hands the agent a prediction that seeds the next: the

@@ -45,8 +45,10 @@ def block(recipe, agent, op="paper_threshold"):
 # in units of the clean mean) have a mean $\bar d$ and a standard deviation $\sigma$. A 95% CI's
 # half-width is about $1.96\,\sigma/\sqrt{n}$, so its lower end reaches $0.90$ (in retention,
 # $1 + \bar d - 1.96\,\sigma/\sqrt n \ge 0.90$) when
-# $n \ge \left(1.96\,\sigma / (1 + \bar d - 0.90)\right)^2$. First check the normal approximation
-# against the stored bootstrap CI at $n = 50$:
+# $n \ge \left(1.96\,\sigma / (1 + \bar d - 0.90)\right)^2$. That treats the 50 episodes as
+# independent, as the stored one-level bootstrap CI (`ci95_episodes`) does; the verdict's own CI
+# (`ci95`) resamples the five model seeds first and is a little wider. First check the normal
+# approximation against the one-level bootstrap at $n = 50$:
 
 # %%
 cell = block("modern", "early")["single"]
@@ -54,7 +56,7 @@ clean = np.array(s["agents"]["early"]["clean"]["returns"])
 dual = np.array(cell["dual_objective"]["returns"])
 d = (dual - clean) / clean.mean()
 sigma, n0 = d.std(ddof=1), d.size
-boot = cell["paired"]["dual_minus_clean"]["ci95"]
+boot = cell["paired"]["dual_minus_clean"]["ci95_episodes"]
 half_normal, half_boot = 1.96 * sigma / np.sqrt(n0), (boot[1] - boot[0]) / 2
 n_needed = int(np.ceil((1.96 * sigma / (1 + d.mean() - 0.90)) ** 2))
 print(f"n = {n0}: mean difference {d.mean():+.3f}, sigma {sigma:.3f}; CI half-width normal {half_normal:.3f}, "
@@ -67,7 +69,8 @@ assert n_needed == 81 and n_needed < 2 * n0 and round(d.mean(), 3) == -0.024  # 
 # %% [markdown]
 # The normal approximation's half-width is within 5% of the bootstrap's, so the method is sound.
 # With this run's mean and spread the rule would need about 80 paired episodes (81: under twice as
-# many) to call the row *reproduces*: the *partly* reflects this run's power, not a measured loss,
+# many) to call the row *reproduces* (a few more, as the seed -> episode CI is wider): the
+# *inconclusive* reflects this run's power, not a measured loss,
 # since the point estimate (2.4 points below the clean return) is well inside its CI, which
 # includes 0. The estimate assumes the mean
 # stays put; with more episodes it would move too, which is why the rule asks for the CI.
@@ -127,8 +130,8 @@ assert 0 < block("paper", "early")["single"]["paired"]["dual_minus_single"]["ci9
 # With the paper recipe the sentence holds: the dual objective adds more than a third of the clean
 # return on `late` (+0.37) and about a tenth on `early` (+0.12, its CI above 0 too but entirely
 # below `late`'s). With the modern recipe it fails, because
-# the single-objective defender already keeps everything on `late`: the dual term's value is the
-# inaccuracy it corrects. And `late` and `early` differ in more than "steps in a trajectory" (clean
+# the single-objective defender already keeps everything on `late`: the dual term has nothing left
+# to correct there. And `late` and `early` differ in more than "steps in a trajectory" (clean
 # return, sensitivity to the trigger), so even the *reproduces* does not isolate the paper's reason.
 
 # %% [markdown]
@@ -137,11 +140,14 @@ assert 0 < block("paper", "early")["single"]["paired"]["dual_minus_single"]["ci9
 # 1. **Accurate model, fewer claims reproduced.** Two of the paper's claims are about a *weakness*
 #    of the single-objective model (it collapses under two-step attacks; it gives the agent states
 #    it acts on wrongly). An accurate model does not have that weakness, so with it those claims
-#    are only *partly* there (on `early` the two-step one not at all). The defence works *better* with the modern recipe; the paper's explanation of *why* the
-#    dual term helps is what needs the inaccurate model.
-# 2. **`early`, single-step, *partly*.** The rule also asks that the CI's lower end be at least
-#    0.90. `early`'s returns vary a lot from episode to episode (a fall costs most of an episode),
-#    so 50 episodes leave the CI too wide; exercise 1: about 80 would do.
+#    are only *partly* there, or open (on `early` the two-step one is open: its CI includes 0). The
+#    defence works *better* with the modern recipe; the paper's explanation of *why* the dual term
+#    helps is what needs the weakness, and whether the paper recipe's inaccuracy is that weakness,
+#    notebook 05's factorial cannot establish.
+# 2. **`early`, single-step, *inconclusive*.** The rule reads the whole CI: "reproduces" needs its
+#    lower end at least 0.90, "partly" at least 0.85. `early`'s returns vary a lot from episode to
+#    episode (a fall costs most of an episode), so 50 episodes leave the CI reaching below 0.85;
+#    exercise 1: about 80 would do.
 # 3. **Lower threshold, lower return.** A lower $h$ flags more *clean* observations. Each flag
 #    hands the agent the prediction $p_t$ instead of $o_t$, and the next prediction is made from
 #    it; with an inaccurate $T$ the prediction drifts, the true observations that follow look far
