@@ -26,7 +26,7 @@ to this one; tests check that the two agree exactly where the arithmetic is exac
 from __future__ import annotations
 
 import atexit
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -110,13 +110,18 @@ def _account(
 
 
 def _backdoor_action(
-    policy: Policy, batch: _Batch, triggered: bool, target: np.ndarray | None, goal: str
+    policy: Policy,
+    act: Callable[[np.ndarray], np.ndarray],
+    batch: _Batch,
+    triggered: bool,
+    target: np.ndarray | None,
+    goal: str,
 ) -> np.ndarray | None:
     """What the backdoor wants on this step: the target action, or per row (``untargeted``) the
     action-box corner farthest from the policy's action on the true observation; ``None`` when none is kept."""
     if target is None or not triggered or goal == "targeted":
         return target
-    return untargeted_action(policy.act(batch.true_obs), policy.low.numpy(), policy.high.numpy())
+    return untargeted_action(act(batch.true_obs), policy.low.numpy(), policy.high.numpy())
 
 
 def _run_batch(
@@ -136,6 +141,7 @@ def _run_batch(
     actions = None
     t = 0
     none = np.zeros(WIDTH, dtype=bool)
+    act = policy.frozen_act()  # the weights do not change during the batch
     while batch.alive.any():
         if attack is not None:
             seen, triggered = attack.observe(t, batch.true_obs, actions, batch.alive)
@@ -149,8 +155,10 @@ def _run_batch(
             # model is never rolled open loop on them; rows are independent, live ones are untouched
             decision.acted = np.where(batch.alive[:, None], decision.acted, batch.true_obs)
             screen.x = decision.acted
-        actions = policy.act(decision.acted)
-        _account(batch, triggered, seen, decision, actions, _backdoor_action(policy, batch, triggered, target, goal))
+        actions = act(decision.acted)
+        _account(
+            batch, triggered, seen, decision, actions, _backdoor_action(policy, act, batch, triggered, target, goal)
+        )
         batch.step(actions)
         t += 1
 

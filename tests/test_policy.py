@@ -3,6 +3,8 @@
 import numpy as np
 import torch
 
+from rts_tutorial.policy import numpy_forward, numpy_view
+
 
 def test_act_matches_forward_for_one_observation_and_a_batch(tiny_policy):
     x = np.random.default_rng(0).normal(scale=3.0, size=(64, 11))
@@ -80,3 +82,43 @@ def test_numpy_forward_follows_the_weights_however_they_change():
     with torch.no_grad():
         twin.mu[0].weight.zero_()
     assert agrees() and agrees(twin) and not np.array_equal(twin.act(x), pol.act(x))
+
+
+def _plain_forward(layers: torch.nn.Sequential, x: np.ndarray) -> np.ndarray:
+    """The stack's float32 arithmetic in its textbook order: ``x @ W.T + b``, ReLU, tanh."""
+    for layer in layers:
+        if isinstance(layer, torch.nn.Linear):
+            x = x @ layer.weight.detach().numpy().T + layer.bias.detach().numpy()
+        elif isinstance(layer, torch.nn.ReLU):
+            x = np.maximum(x, 0.0, dtype=np.float32)
+        else:
+            x = np.tanh(x)
+    return x
+
+
+def test_numpy_forward_gives_the_bits_of_the_plain_product_whatever_order_it_takes():
+    """On any BLAS: the swapped product is taken only where it gives exactly the bits of ``x @ W.T``."""
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    for k, h, m in ((11, 256, 3), (17, 64, 6), (14, 200, 11)):
+        layers = torch.nn.Sequential(torch.nn.Linear(k, h), torch.nn.ReLU(), torch.nn.Linear(h, h), torch.nn.ReLU())
+        layers.append(torch.nn.Linear(h, m)).append(torch.nn.Tanh())
+        for rows in (1, 2, 5, 16, 64, 65, 300):
+            x = rng.standard_normal((rows, k)).astype(np.float32) * 3
+            assert np.array_equal(numpy_forward(layers, x), _plain_forward(layers, x)), (k, h, m, rows)
+        assert np.array_equal(numpy_forward(layers, x[0]), _plain_forward(layers, x[0]))
+        assert np.array_equal(numpy_forward(layers, np.asfortranarray(x[:16])), _plain_forward(layers, x[:16]))
+
+
+def test_numpy_view_follows_its_tensor():
+    import copy
+
+    t = torch.arange(4.0)
+    assert numpy_view(t).tolist() == [0, 1, 2, 3]
+    t.mul_(2)  # in place: the view shares the memory
+    assert numpy_view(t).tolist() == [0, 2, 4, 6]
+    t.data = torch.ones(4)  # new storage, same tensor object
+    assert numpy_view(t).tolist() == [1, 1, 1, 1]
+    twin = copy.deepcopy(t)
+    twin.zero_()
+    assert numpy_view(t).tolist() == [1, 1, 1, 1] and numpy_view(twin).tolist() == [0, 0, 0, 0]

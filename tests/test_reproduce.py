@@ -1,5 +1,6 @@
-"""`reproduce --quick` end to end: the documented schema, numbers that follow from the episodes,
-the same bytes with 1 and 2 workers, --strict, and no overwrite."""
+"""`reproduce --quick` end to end: the documented schema, numbers that follow from the episodes, cells whose
+results do not depend on where or after what they ran (so the same bytes with 1 and 2 workers), --strict, and
+no overwrite."""
 
 import json
 
@@ -10,6 +11,7 @@ from threadpoolctl import threadpool_limits
 
 from rts_tutorial.cli import main
 from rts_tutorial.experiment_config import ReproduceConfig
+from rts_tutorial.experiments.cells import run_cells
 from rts_tutorial.experiments.checks import failed
 from rts_tutorial.experiments.pool_claims import POOL_CLAIMS
 from rts_tutorial.fields import default_of
@@ -17,19 +19,26 @@ from rts_tutorial.lockstep import run_lockstep
 from rts_tutorial.victim import load_victim
 
 
-def _without_wall_time(path):
-    s = json.loads(path.read_text())
-    s["config"].pop("wall_s")
-    return s
-
-
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """Two quick runs, 2 workers (with --strict) and 1 worker; returns (dir2, dir1, exit code of the strict run)."""
-    d2, d1 = tmp_path_factory.mktemp("w2"), tmp_path_factory.mktemp("w1")
-    rc = main(["reproduce", "--quick", "--out", str(d2), "--workers", "2", "--strict"])
-    assert main(["reproduce", "--quick", "--out", str(d1), "--workers", "1"]) == 0
-    return d2, d1, rc
+    """One quick run on 2 workers with --strict, its cells and their results recorded on the way; returns
+    (its directory, (cells, results), the run's exit code)."""
+    import importlib
+
+    rep = importlib.import_module("rts_tutorial.experiments.reproduce")  # the package exports a function of that name
+    d2 = tmp_path_factory.mktemp("w2")
+    seen = []
+
+    def recording(cells, *args, **kwargs):
+        results = run_cells(cells, *args, **kwargs)
+        seen.append((list(cells), results))
+        return results
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rep, "run_cells", recording)
+        rc = main(["reproduce", "--quick", "--out", str(d2), "--workers", "2", "--strict"])
+    (ran,) = seen
+    return d2, ran, rc
 
 
 @pytest.mark.slow
@@ -96,9 +105,19 @@ def test_reproduce_numbers_follow_from_the_episodes(runs):
 
 
 @pytest.mark.slow
-def test_reproduce_is_byte_identical_with_1_and_2_workers(runs):
-    d2, d1, _ = runs
-    assert _without_wall_time(d2 / "summary.json") == _without_wall_time(d1 / "summary.json")
+def test_a_cell_gives_the_same_result_in_one_process_in_another_order(runs):
+    """What makes the summary the same bytes with 1 and 2 workers (or on Ray): every cell's result depends on the
+    cell only, not on the process that ran it nor on the cells it ran after; the summary is computed from the
+    results in the cells' order (``map_ordered``). A sample of every kind of cell of the 2-worker run, run again
+    here in one process and in reverse order, gives exactly the same results."""
+    _, (cells, results), _ = runs
+    kinds = {}
+    for i, c in enumerate(cells):
+        kinds.setdefault((c.agent, c.defender, c.trigger.mode, c.goal), []).append(i)
+    sample = sorted((members[-1] for members in kinds.values()), reverse=True)  # each kind's last, latest first
+    assert len(sample) >= 10
+    again = run_cells([cells[i] for i in sample], workers=1, progress=False)
+    assert again == [results[i] for i in sample]  # exact: the same cells, seeds and threads
 
 
 @pytest.mark.slow

@@ -105,7 +105,7 @@ assert (op["rule"], op["paper"]) == ("fpr=0.0001", 110.0)  # shipped: data/resul
 # |---|---|
 # | `a = pi(x)` | the agent, outside the defender (`rts_tutorial.episodes.run_episode`) |
 # | `o_t = env.step(a)`, edited by the attacker | `TriggerWrapper`, *under* the defender (`episodes.stack_wrappers`) |
-# | 1. `p_t = T(x_{t-1}, a_{t-1})` | `defence.rts.predict_next(model, x, a)` |
+# | 1. `p_t = T(x_{t-1}, a_{t-1})` | `defence.rts.predict_next(model.predict, x, a)` |
 # | 2. `||o_t - p_t||^2 > h` | `defence.rts.rts_step`: `distance > threshold` |
 # | 3. `x_t = p_t` if flagged, else `o_t` | `rts_step`: `np.where(flagged, prediction, seen)`; `x_t` seeds the next prediction |
 #

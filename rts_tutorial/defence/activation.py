@@ -112,7 +112,7 @@ class ActivationDetector:
         :param obs: observations ``(n, obs_dim)``.
         """
         obs = np.asarray(obs, dtype=np.float64)
-        finite = np.all(np.isfinite(obs), axis=1)
+        finite = np.isfinite(obs).all(axis=1)
         h = self.policy.activations(np.where(finite[:, None], obs, 0.0))
         with np.errstate(over="ignore", invalid="ignore"):
             z = (h - self.mean) @ self.whitener

@@ -107,7 +107,7 @@ class ExtrapolationScreen(Screen):
             raise RuntimeError("Screen.predict called before start")
         with np.errstate(over="ignore", invalid="ignore"):
             p = 2.0 * self.x - self._previous
-        p = np.where(np.all(np.isfinite(p), axis=-1, keepdims=True), p, self.x)  # never a non-finite stand-in
+        p = np.where(np.isfinite(p).all(axis=-1, keepdims=True), p, self.x)  # never a non-finite stand-in
         box = self.defence.box
         return p if box is None else np.clip(p, box.low, box.high)  # nor one outside the plausible range
 
@@ -237,7 +237,7 @@ class EnsembleScreen(Screen):
             raise RuntimeError("Screen.predict called before start")
         mean, u = self.defence.model.spread(self.x, actions)
         self._scale = self.defence.model.scale(u)
-        return np.where(np.all(np.isfinite(mean), axis=-1, keepdims=True), mean, self.x)
+        return np.where(np.isfinite(mean).all(axis=-1, keepdims=True), mean, self.x)
 
     def row_threshold(self) -> np.ndarray:
         """``h * clip(disagreement, floor, ceiling)`` per row, for the prediction just made."""

@@ -11,6 +11,7 @@ Every hyper-parameter is in :class:`rts_tutorial.config.DynamicsConfig`. Taught 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -20,7 +21,7 @@ from torch import nn
 from rts_tutorial.config import DynamicsConfig
 from rts_tutorial.defence.data import Transitions
 from rts_tutorial.errors import bad_value
-from rts_tutorial.policy import Policy, numpy_forward
+from rts_tutorial.policy import NumpyStack, Policy, numpy_view
 
 __all__ = ["DynamicsModel", "train_dynamics", "model_errors", "dual_loss"]
 
@@ -91,20 +92,34 @@ class DynamicsModel(nn.Module):
         :param s: a state ``(obs_dim,)`` or states ``(batch, obs_dim)``.
         :param a: the matching action(s).
         """
+        return self.frozen_predict()(s, a)
+
+    def frozen_predict(self) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """:meth:`predict` with the weights and the normaliser read once, for a run during which they do not
+        change (a lockstep episode: :class:`~rts_tutorial.policy.NumpyStack`)."""
+        if type(self).forward is not DynamicsModel.forward:
+            return self._predict_by_forward
+        stack, delta = NumpyStack(self.net), self.predict_delta
+        stats = {k: numpy_view(t) for k, t in self._buffers.items()}  # in_mean ... out_std
+        in_mean, in_std, out_mean, out_std = (stats[k] for k in ("in_mean", "in_std", "out_mean", "out_std"))
+
+        def predict(s: np.ndarray, a: np.ndarray) -> np.ndarray:
+            with np.errstate(over="ignore", invalid="ignore"):  # huge inputs give inf / nan, handled by the caller
+                st, at = np.asarray(s, dtype=np.float32), np.asarray(a, dtype=np.float32)
+                y = stack((np.concatenate([st, at], axis=-1) - in_mean) / in_std) * out_std + out_mean
+                return (st + y if delta else y).astype(np.float64)
+
+        return predict
+
+    def _predict_by_forward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """:meth:`predict` through a subclass's own ``forward`` (torch, no gradient)."""
         with np.errstate(over="ignore"):
             st, at = np.asarray(s, dtype=np.float32), np.asarray(a, dtype=np.float32)
-        if type(self).forward is not DynamicsModel.forward:
-            with torch.no_grad():
-                single = st.ndim == 1
-                out = self.forward(
-                    torch.as_tensor(st[None] if single else st), torch.as_tensor(at[None] if single else at)
-                )
-            out = out.numpy().astype(np.float64)
-            return out[0] if single else out
-        with np.errstate(over="ignore", invalid="ignore"):  # huge inputs give inf / nan, handled by the caller
-            x = (np.concatenate([st, at], axis=-1) - self.in_mean.numpy()) / self.in_std.numpy()
-            y = numpy_forward(self.net, x) * self.out_std.numpy() + self.out_mean.numpy()
-            return (st + y if self.predict_delta else y).astype(np.float64)
+        with torch.no_grad():
+            single = st.ndim == 1
+            out = self.forward(torch.as_tensor(st[None] if single else st), torch.as_tensor(at[None] if single else at))
+        out = out.numpy().astype(np.float64)
+        return out[0] if single else out
 
     def describe(self) -> dict[str, Any]:
         """Architecture, for manifests (enough to rebuild the module before loading weights)."""

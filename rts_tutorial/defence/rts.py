@@ -26,6 +26,7 @@ Taught in notebooks 04, 05 and 06.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -69,7 +70,7 @@ class ObservationBox:
 
         :param obs: an observation ``(obs_dim,)`` or a batch ``(n, obs_dim)``.
         """
-        inside = np.all((obs >= self.low) & (obs <= self.high), axis=-1)
+        inside = ((obs >= self.low) & (obs <= self.high)).all(axis=-1)
         return bool(inside) if np.ndim(inside) == 0 else inside
 
 
@@ -96,7 +97,7 @@ def rts_step(
     :return: ``(acted, flagged, distance)``: ``(n, obs_dim)``, ``(n,)`` bool, and ``(n,)`` squared
         distances (``inf`` for a non-finite row), or ``None`` on the first step.
     """
-    finite = np.all(np.isfinite(seen), axis=1)
+    finite = np.isfinite(seen).all(axis=1)
     flagged = ~finite
     distance = None
     if prediction is not None:
@@ -111,15 +112,17 @@ def rts_step(
     return np.where(flagged[:, None], fallback, seen), flagged, distance
 
 
-def predict_next(model: DynamicsModel, state: np.ndarray, action: np.ndarray) -> np.ndarray:
+def predict_next(
+    predict: Callable[[np.ndarray, np.ndarray], np.ndarray], state: np.ndarray, action: np.ndarray
+) -> np.ndarray:
     """``T(x_{t-1}, a_{t-1})`` per row; a row the model maps to a non-finite value keeps its last state.
 
-    :param model: the dynamics model.
+    :param predict: the dynamics model's prediction (:meth:`DynamicsModel.predict`, or its ``frozen_predict()``).
     :param state: what the agent acted on last ``(n, obs_dim)``.
     :param action: the action it took ``(n, act_dim)``.
     """
-    prediction = model.predict(state, action)
-    return np.where(np.all(np.isfinite(prediction), axis=-1, keepdims=True), prediction, state)
+    prediction = predict(state, action)
+    return np.where(np.isfinite(prediction).all(axis=-1, keepdims=True), prediction, state)
 
 
 @dataclass(frozen=True)
@@ -228,13 +231,14 @@ class Screen:
         self._last_seen: np.ndarray | None = None
         self._last_plausible: np.ndarray | None = None
         self._run: np.ndarray | None = None
+        self._model: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None  # read at each episode's start
 
     def plausible(self, seen: np.ndarray) -> np.ndarray:
         """Rows that are finite and inside the range box (what a recovery rule may ever accept).
 
         :param seen: observations ``(n, obs_dim)``, float64.
         """
-        finite = np.all(np.isfinite(seen), axis=1)
+        finite = np.isfinite(seen).all(axis=1)
         if self.defence.box is None:
             return finite
         with np.errstate(invalid="ignore"):
@@ -250,7 +254,16 @@ class Screen:
         self.x = acted
         self._last_seen, self._last_plausible = seen.copy(), self.plausible(seen)
         self._run = np.zeros(len(seen), dtype=np.int64)
+        self._model = None
         return Decision(acted, flagged, None, np.zeros(len(seen), dtype=bool))
+
+    def model_predict(self) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """The dynamics model's prediction, its weights read once per episode (:meth:`DynamicsModel.frozen_predict`;
+        a model without it, any object with a ``predict``, is asked as it is)."""
+        if self._model is None:
+            model = self.defence.model
+            self._model = model.frozen_predict() if hasattr(model, "frozen_predict") else model.predict
+        return self._model
 
     def predict(self, actions: np.ndarray) -> np.ndarray:
         """The prediction ``T(x_{t-1}, a_{t-1})`` of every row's next observation.
@@ -259,7 +272,7 @@ class Screen:
         """
         if self.x is None:
             raise RuntimeError("Screen.predict called before start")
-        return predict_next(self.defence.model, self.x, actions)
+        return predict_next(self.model_predict(), self.x, actions)
 
     def row_threshold(self) -> float | np.ndarray:
         """The distance test's threshold for the step being screened: the defender's, or one per row (a subclass)."""
@@ -279,7 +292,9 @@ class Screen:
         resynced = np.zeros(len(seen), dtype=bool)
         if d.recovery.rule == "resync":
             plausible = self.plausible(seen)
-            own = predict_next(d.model, np.where(self._last_plausible[:, None], self._last_seen, 0.0), actions)
+            own = predict_next(
+                self.model_predict(), np.where(self._last_plausible[:, None], self._last_seen, 0.0), actions
+            )
             with np.errstate(over="ignore", invalid="ignore"):
                 gap = np.sum((seen - own) ** 2, axis=1)
             consistent = plausible & self._last_plausible & (gap <= d.threshold)
