@@ -112,12 +112,10 @@ def rts_step(
     return np.where(flagged[:, None], fallback, seen), flagged, distance
 
 
-def predict_next(
-    predict: Callable[[np.ndarray, np.ndarray], np.ndarray], state: np.ndarray, action: np.ndarray
-) -> np.ndarray:
+def predict_next(predict: Callable, state: np.ndarray, action: np.ndarray) -> np.ndarray:
     """``T(x_{t-1}, a_{t-1})`` per row; a row the model maps to a non-finite value keeps its last state.
 
-    :param predict: the dynamics model's prediction (:meth:`DynamicsModel.predict`, or its ``frozen_predict()``).
+    :param predict: the dynamics model's ``predict(states, actions)`` (or its ``frozen_predict()``).
     :param state: what the agent acted on last ``(n, obs_dim)``.
     :param action: the action it took ``(n, act_dim)``.
     """
@@ -231,7 +229,7 @@ class Screen:
         self._last_seen: np.ndarray | None = None
         self._last_plausible: np.ndarray | None = None
         self._run: np.ndarray | None = None
-        self._model: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None  # read at each episode's start
+        self._predict: Callable | None = None  # the model's prediction, set at each episode's start
 
     def plausible(self, seen: np.ndarray) -> np.ndarray:
         """Rows that are finite and inside the range box (what a recovery rule may ever accept).
@@ -254,16 +252,9 @@ class Screen:
         self.x = acted
         self._last_seen, self._last_plausible = seen.copy(), self.plausible(seen)
         self._run = np.zeros(len(seen), dtype=np.int64)
-        self._model = None
+        model = d.model  # its weights read once per episode (DynamicsModel.frozen_predict); another model as it is
+        self._predict = model.frozen_predict() if hasattr(model, "frozen_predict") else getattr(model, "predict", None)
         return Decision(acted, flagged, None, np.zeros(len(seen), dtype=bool))
-
-    def model_predict(self) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-        """The dynamics model's prediction, its weights read once per episode (:meth:`DynamicsModel.frozen_predict`;
-        a model without it, any object with a ``predict``, is asked as it is)."""
-        if self._model is None:
-            model = self.defence.model
-            self._model = model.frozen_predict() if hasattr(model, "frozen_predict") else model.predict
-        return self._model
 
     def predict(self, actions: np.ndarray) -> np.ndarray:
         """The prediction ``T(x_{t-1}, a_{t-1})`` of every row's next observation.
@@ -272,7 +263,7 @@ class Screen:
         """
         if self.x is None:
             raise RuntimeError("Screen.predict called before start")
-        return predict_next(self.model_predict(), self.x, actions)
+        return predict_next(self._predict, self.x, actions)
 
     def row_threshold(self) -> float | np.ndarray:
         """The distance test's threshold for the step being screened: the defender's, or one per row (a subclass)."""
@@ -292,9 +283,7 @@ class Screen:
         resynced = np.zeros(len(seen), dtype=bool)
         if d.recovery.rule == "resync":
             plausible = self.plausible(seen)
-            own = predict_next(
-                self.model_predict(), np.where(self._last_plausible[:, None], self._last_seen, 0.0), actions
-            )
+            own = predict_next(self._predict, np.where(self._last_plausible[:, None], self._last_seen, 0.0), actions)
             with np.errstate(over="ignore", invalid="ignore"):
                 gap = np.sum((seen - own) ** 2, axis=1)
             consistent = plausible & self._last_plausible & (gap <= d.threshold)
