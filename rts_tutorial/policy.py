@@ -17,7 +17,7 @@ from torch import nn
 
 from rts_tutorial.errors import bad_value
 
-__all__ = ["NumpyStack", "Policy", "numpy_forward", "numpy_view", "policy_from_sb3"]
+__all__ = ["NumpyStack", "Policy", "numpy_forward", "policy_from_sb3"]
 
 
 #: Per ``Linear`` layer: its weight and bias tensors, their layout (address, shape, strides, dtype), numpy views.
@@ -40,27 +40,13 @@ def _numpy_linear(layer: nn.Linear) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     """
     params = layer._parameters
     w, b = params["weight"], params["bias"]
-    layout = (w.data_ptr(), w.stride(), w.shape, w.dtype, b.data_ptr(), b.shape, b.dtype)
+    layout = (w.data_ptr(), w.stride(), w.shape, w.dtype, b.data_ptr(), b.stride(), b.shape, b.dtype)
     hit = _NUMPY_VIEWS.get(layer)
     if hit is None or hit[0] is not w or hit[1] is not b or hit[2] != layout:
         weight = w.detach().numpy()
         hit = (w, b, layout, weight, weight.T, b.detach().numpy())
         _NUMPY_VIEWS[layer] = hit
     return hit[3], hit[4], hit[5]
-
-
-def numpy_view(tensor: torch.Tensor) -> np.ndarray:
-    """A numpy view of a CPU tensor (a buffer such as the action box or a normaliser's mean), made once per tensor
-    and layout: ``tensor.numpy()`` costs about 5 us, several times this lookup, on every step.
-
-    :param tensor: the tensor; a new storage or layout (``.data = ...``, an in-place transpose) makes a new view.
-    """
-    layout = (tensor.data_ptr(), tensor.stride(), tensor.shape, tensor.dtype)
-    hit = getattr(tensor, "_numpy_view", None)  # kept on the tensor (a weak dictionary would compare tensors)
-    if hit is None or hit[0] != layout:
-        hit = (layout, tensor.detach().numpy())
-        tensor._numpy_view = hit
-    return hit[1]
 
 
 def _swapped(x: np.ndarray, weight: np.ndarray) -> np.ndarray:
@@ -75,7 +61,8 @@ def _swap_is_exact(rows: int, k: int, m: int) -> bool:
     The two orders hand OpenBLAS the same products with the operands' roles exchanged. Where its kernels
     accumulate both alike (measured: SkylakeX and Sandybridge on an AVX-512 Xeon, where the swapped call is up to
     2.2x faster for 16 x 256 x 256) the bits agree on every probe; where they do not (Haswell, Zen, Prescott:
-    most probes differ in the last bit) the usual order is kept. So the choice never changes a result.
+    most probes differ in the last bit) the usual order is kept. It is tried only on what the probe is made of
+    (C-ordered float32 weights, a C-ordered float32 input), so the choice never changes a result.
     """
     key = (rows, k, m)
     if key not in _SWAP_EXACT:
@@ -91,7 +78,8 @@ def _swap_is_exact(rows: int, k: int, m: int) -> bool:
 
 def _affine(x: np.ndarray, weight: np.ndarray, weight_t: np.ndarray, bias: np.ndarray) -> np.ndarray:
     """``x @ W.T + b`` in float32, for a C-ordered ``x`` (the order the result's bits are defined in)."""
-    rows = x.shape[0] if x.ndim == 2 and x.dtype == np.float32 else SWAP_ROWS + 1
+    probed = x.ndim == 2 and x.dtype == weight.dtype == np.float32 and weight.flags.c_contiguous  # as the probe is
+    rows = x.shape[0] if probed else SWAP_ROWS + 1
     if rows <= SWAP_ROWS and _swap_is_exact(rows, weight.shape[1], weight.shape[0]):
         return np.add(_swapped(x, weight), bias, order="C")
     return x @ weight_t + bias
@@ -136,8 +124,9 @@ class NumpyStack:
 def numpy_forward(layers: nn.Sequential, x: np.ndarray) -> np.ndarray:
     """Run a ``Linear`` / ``ReLU`` / ``Tanh`` stack on a float32 numpy array, without torch.
 
-    Used on every environment step (one observation at a time, or a lockstep batch), where torch's per-call
-    overhead is several times the arithmetic itself (measured: ~9x for the 256-256 actor on this CPU).
+    For a one-off call (the activation baseline's hidden layer); per step the actor and the dynamics models
+    hold a :class:`NumpyStack` for the episode (:meth:`Policy.frozen_act`), where torch's per-call overhead
+    would be several times the arithmetic itself (measured: ~9x for the 256-256 actor on this CPU).
 
     :param layers: the stack.
     :param x: ``(in,)`` or ``(rows, in)``, float32 (made C-ordered first).
@@ -191,7 +180,7 @@ class Policy(nn.Module):
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The deterministic action for one observation ``(obs_dim,)`` or a batch, as numpy.
 
-        The same float32 arithmetic as :meth:`forward`, done by :func:`numpy_forward`.
+        The same float32 arithmetic as :meth:`forward`, done by a :class:`NumpyStack`.
         """
         return self.frozen_act()(obs)
 
@@ -199,7 +188,7 @@ class Policy(nn.Module):
         """:meth:`act` with the weights and the action box read once, for a run during which they do not change
         (a lockstep episode: :class:`NumpyStack`)."""
         stack = NumpyStack(self.mu)
-        low, high = numpy_view(self._buffers["low"]), numpy_view(self._buffers["high"])  # not Module.__getattr__
+        low, high = self.low.numpy(), self.high.numpy()
         obs_dim = self.obs_dim
 
         def act(obs: np.ndarray) -> np.ndarray:

@@ -3,7 +3,7 @@
 import numpy as np
 import torch
 
-from rts_tutorial.policy import numpy_forward, numpy_view
+from rts_tutorial.policy import numpy_forward
 
 
 def test_act_matches_forward_for_one_observation_and_a_batch(tiny_policy):
@@ -110,15 +110,30 @@ def test_numpy_forward_gives_the_bits_of_the_plain_product_whatever_order_it_tak
         assert np.array_equal(numpy_forward(layers, np.asfortranarray(x[:16])), _plain_forward(layers, x[:16]))
 
 
-def test_numpy_view_follows_its_tensor():
+def test_numpy_forward_keeps_the_plain_bits_for_weights_the_probe_is_not_made_of():
+    """Column-major and float64 weights take the usual product (the probe is C-ordered float32)."""
     import copy
 
-    t = torch.arange(4.0)
-    assert numpy_view(t).tolist() == [0, 1, 2, 3]
-    t.mul_(2)  # in place: the view shares the memory
-    assert numpy_view(t).tolist() == [0, 2, 4, 6]
-    t.data = torch.ones(4)  # new storage, same tensor object
-    assert numpy_view(t).tolist() == [1, 1, 1, 1]
-    twin = copy.deepcopy(t)
-    twin.zero_()
-    assert numpy_view(t).tolist() == [1, 1, 1, 1] and numpy_view(twin).tolist() == [0, 0, 0, 0]
+    torch.manual_seed(1)
+    rng = np.random.default_rng(1)
+    layers = torch.nn.Sequential(torch.nn.Linear(11, 256), torch.nn.ReLU(), torch.nn.Linear(256, 256), torch.nn.ReLU())
+    layers.append(torch.nn.Linear(256, 3)).append(torch.nn.Tanh())
+    for layer in layers[::2]:  # the same values, stored column by column
+        layer.weight.data = layer.weight.data.t().contiguous().t()
+    wide = copy.deepcopy(layers).double()  # float64 weights, float32 activations in between (np.maximum's dtype)
+    assert not layers[2].weight.is_contiguous() and wide[2].weight.dtype == torch.float64
+    for stack in (layers, wide):
+        for rows in (2, 5, 16, 64):
+            x = rng.standard_normal((rows, 11)).astype(np.float32)
+            assert np.array_equal(numpy_forward(stack, x), _plain_forward(stack, x)), rows
+
+
+def test_frozen_predict_asks_a_subclass_that_predicts_its_own_way():
+    from rts_tutorial.defence import DynamicsModel
+
+    class Still(DynamicsModel):
+        def predict(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+            return np.asarray(s, dtype=np.float64)
+
+    model, s = Still(11, 3, (8,)), np.ones((2, 11))
+    assert np.array_equal(model.frozen_predict()(s, np.zeros((2, 3))), s)

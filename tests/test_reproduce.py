@@ -1,6 +1,6 @@
-"""`reproduce --quick` end to end: the documented schema, numbers that follow from the episodes, cells whose
-results do not depend on where or after what they ran (so the same bytes with 1 and 2 workers), --strict, and
-no overwrite."""
+"""`reproduce --quick` end to end: the documented schema, numbers that follow from the episodes, the same bytes
+with 1 and 2 workers (cells whose results do not depend on where or after what they ran, and a summary that is
+a function of the results), --strict, and no overwrite."""
 
 import json
 
@@ -104,20 +104,46 @@ def test_reproduce_numbers_follow_from_the_episodes(runs):
     )
 
 
+def _without_wall_time(path):
+    s = json.loads(path.read_text())
+    s["config"].pop("wall_s")
+    return s
+
+
 @pytest.mark.slow
 def test_a_cell_gives_the_same_result_in_one_process_in_another_order(runs):
-    """What makes the summary the same bytes with 1 and 2 workers (or on Ray): every cell's result depends on the
-    cell only, not on the process that ran it nor on the cells it ran after; the summary is computed from the
-    results in the cells' order (``map_ordered``). A sample of every kind of cell of the 2-worker run, run again
-    here in one process and in reverse order, gives exactly the same results."""
+    """Half of what makes the summary the same bytes with 1 and 2 workers (or on Ray): a cell's result depends on
+    the cell only, not on the process that ran it nor on the cells it ran after. One cell of every kind of the
+    2-worker run (defender, attack and schedule, goal, recovery rule, operating point, recipe), run again here in
+    one process and in reverse order, gives exactly the same result."""
     _, (cells, results), _ = runs
     kinds = {}
     for i, c in enumerate(cells):
-        kinds.setdefault((c.agent, c.defender, c.trigger.mode, c.goal), []).append(i)
-    sample = sorted((members[-1] for members in kinds.values()), reverse=True)  # each kind's last, latest first
-    assert len(sample) >= 10
+        kind = (c.defender, c.trigger.mode, c.goal, repr(c.schedule), c.recovery, repr(c.operating_point), c.recipe)
+        kinds[kind] = i  # each kind's last cell
+    sample = sorted(kinds.values(), reverse=True)
+    assert len(sample) >= 30
     again = run_cells([cells[i] for i in sample], workers=1, progress=False)
     assert again == [results[i] for i in sample]  # exact: the same cells, seeds and threads
+
+
+@pytest.mark.slow
+def test_the_summary_of_the_same_results_is_the_same_bytes_in_one_process(runs, tmp_path):
+    """The other half: from the same cell results (in the cells' order), the 1-worker path in this process writes
+    the same summary, byte for byte (but its wall time), as the 2-worker run: every CI, check and table."""
+    import importlib
+
+    rep = importlib.import_module("rts_tutorial.experiments.reproduce")
+    d2, (cells, results), _ = runs
+
+    def replay(again, *args, **kwargs):
+        assert list(again) == cells  # the same cells, in the same order
+        return results
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rep, "run_cells", replay)
+        assert main(["reproduce", "--quick", "--out", str(tmp_path), "--workers", "1"]) == 0
+    assert _without_wall_time(tmp_path / "summary.json") == _without_wall_time(d2 / "summary.json")
 
 
 @pytest.mark.slow

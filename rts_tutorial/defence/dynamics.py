@@ -21,7 +21,7 @@ from torch import nn
 from rts_tutorial.config import DynamicsConfig
 from rts_tutorial.defence.data import Transitions
 from rts_tutorial.errors import bad_value
-from rts_tutorial.policy import NumpyStack, Policy, numpy_view
+from rts_tutorial.policy import NumpyStack, Policy
 
 __all__ = ["DynamicsModel", "train_dynamics", "model_errors", "dual_loss"]
 
@@ -86,7 +86,7 @@ class DynamicsModel(nn.Module):
     def predict(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Numpy prediction for one ``(obs_dim,), (act_dim,)`` pair or a batch.
 
-        The arithmetic of :meth:`forward` in float32 numpy (:func:`~rts_tutorial.policy.numpy_forward`,
+        The arithmetic of :meth:`forward` in float32 numpy (a :class:`~rts_tutorial.policy.NumpyStack`,
         several times faster per step); a subclass that overrides ``forward`` is run through it.
 
         :param s: a state ``(obs_dim,)`` or states ``(batch, obs_dim)``.
@@ -97,11 +97,13 @@ class DynamicsModel(nn.Module):
     def frozen_predict(self) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
         """:meth:`predict` with the weights and the normaliser read once, for a run during which they do not
         change (a lockstep episode: :class:`~rts_tutorial.policy.NumpyStack`)."""
+        if type(self).predict is not DynamicsModel.predict:  # a subclass's own predict is asked as it is
+            return self.predict
         if type(self).forward is not DynamicsModel.forward:
             return self._predict_by_forward
         stack, delta = NumpyStack(self.net), self.predict_delta
-        stats = {k: numpy_view(t) for k, t in self._buffers.items()}  # in_mean ... out_std
-        in_mean, in_std, out_mean, out_std = (stats[k] for k in ("in_mean", "in_std", "out_mean", "out_std"))
+        in_mean, in_std = self.in_mean.numpy(), self.in_std.numpy()
+        out_mean, out_std = self.out_mean.numpy(), self.out_std.numpy()
 
         def predict(s: np.ndarray, a: np.ndarray) -> np.ndarray:
             with np.errstate(over="ignore", invalid="ignore"):  # huge inputs give inf / nan, handled by the caller

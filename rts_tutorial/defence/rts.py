@@ -214,8 +214,9 @@ class Screen:
     ``start`` takes the first observations, ``step`` each later one with the actions just taken;
     both return a :class:`Decision` (arrays with one row per episode). The state is ``x`` (what
     each row acted on last) and, for ``resync``, the last observation and the length of the current
-    run of self-consistent observed transitions. To try another recovery rule, subclass it: override
-    ``start`` to reset your own per-row state, and ``step`` to call ``super().step`` and then change
+    run of self-consistent observed transitions; ``start`` also reads the model's weights for the episode.
+    To try another recovery rule, subclass it: override ``start`` to call ``super().start`` and reset your
+    own per-row state, and ``step`` to call ``super().step`` and then change
     ``Decision.acted`` / ``flagged`` / ``resynced`` and ``self.x`` (what the next prediction starts
     from); accept only rows :meth:`plausible` allows. ``run_lockstep(..., screen_class=YourScreen)``
     runs it.
@@ -261,8 +262,8 @@ class Screen:
 
         :param actions: the actions just taken ``(n, act_dim)``.
         """
-        if self.x is None:
-            raise RuntimeError("Screen.predict called before start")
+        if self.x is None or self._predict is None:
+            raise RuntimeError("Screen.predict called before start (a subclass's start must call super().start)")
         return predict_next(self._predict, self.x, actions)
 
     def row_threshold(self) -> float | np.ndarray:
