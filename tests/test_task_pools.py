@@ -85,3 +85,35 @@ def test_a_finished_run_ships_and_loads_back(tmp_path, monkeypatch) -> None:
     assert tp.shipped_task_pool("walker2d", data) == ["clean_s1"]
     with pytest.raises(Exception, match="exists"):
         tp.ship_task_pool_member("walker2d", run, "again", data)
+
+
+def test_the_victims_page_table_is_the_shipped_manifests():
+    """docs/victims.md's table of shipped task-pool victims says what their manifests say, and lists each one."""
+    import json
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    rows = {m[1]: m[0] for m in re.finditer(r"^\| `(\w+/\w+)` \|.*$", (root / "docs/victims.md").read_text(), re.M)}
+    shipped = sorted(p for p in (root / "data/victims").glob("*/*.json") if p.parent.name != "pool")
+    assert shipped and {f"{p.parent.name}/{p.stem}" for p in shipped} == set(rows)
+    for p in shipped:
+        m = json.loads(p.read_text())
+        s = m["selection"]
+        want = (
+            f"| `{p.parent.name}/{p.stem}` | {s['step'] / 1000:.0f}K | {s['clean_mean']:.0f} [{s['clean_ci_lo']:.0f}, "
+            f"{s['clean_ci_hi']:.0f}] | {s['attacked_mean']:.0f} | {s['backdoor_distance']:.1f} "
+            f"| {m['wall_s']:,.0f} s |"
+        )
+        assert rows[f"{p.parent.name}/{p.stem}"] == want  # shipped: data/victims/<pool>/<run>.json
+
+
+def test_the_victims_page_trainer_speeds_are_the_measured_ones():
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    d = json.loads((root / "docs/trainer_speed_avx512.json").read_text())  # the tool's output, as written
+    text = " ".join((root / "docs/victims.md").read_text().split())
+    assert f"SB3 {d['sb3']['steps_per_s']:.1f} and JAX {d['jax']['steps_per_s']:.1f} env steps/s" in text
+    assert f"**{d['speedup']:.2f}x**" in text and d["speedup"] >= 2
