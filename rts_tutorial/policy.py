@@ -35,11 +35,9 @@ def _numpy_linear(layer: nn.Linear) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
     The views share the tensors' memory, so training in place shows through; a replaced tensor (a new
     object, new storage or a new layout, e.g. ``load_state_dict(assign=True)``, ``.data = ...``, a deep copy,
-    an in-place transpose) makes new views. (The tensors are read from ``layer._parameters``: ``layer.weight``
-    goes through ``Module.__getattr__``, a fifth of this function's time on every step.)
+    an in-place transpose) makes new views. A :class:`NumpyStack` calls it once per layer when it is built.
     """
-    params = layer._parameters
-    w, b = params["weight"], params["bias"]
+    w, b = layer.weight, layer.bias
     layout = (w.data_ptr(), w.stride(), w.shape, w.dtype, b.data_ptr(), b.stride(), b.shape, b.dtype)
     hit = _NUMPY_VIEWS.get(layer)
     if hit is None or hit[0] is not w or hit[1] is not b or hit[2] != layout:
