@@ -44,7 +44,7 @@ The sides:
   ``bench``, ``notebook``
 - :mod:`rts_tutorial.course`       what the notebooks import: the package's names the lessons use, and set-up;
   ``course.plots``, ``course.rendering``, ``course.notation``, one helper module per lesson topic
-  (``course.breaking`` for notebook 06 ...)
+  (``course.breaking`` for notebook 10 ...)
 
 The command line (:mod:`rts_tutorial.cli`, the one registry; each command a config dataclass, a spec and
 a ``run`` in :mod:`rts_tutorial.commands`) is the only part that knows every side. How closely each piece follows

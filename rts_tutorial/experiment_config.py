@@ -167,7 +167,7 @@ class AblateConfig:
 
 @dataclass
 class StressConfig:
-    """The ``stress`` grid (notebook 06): attacks beyond the paper, against one victim (``agent``, default ``late``).
+    """The ``stress`` grid (notebook 10): attacks beyond the paper, against one victim (``agent``, default ``late``).
 
     The headline conditions (the claims of "Breaking RTS") run ``headline_episodes`` episodes over
     every shipped model seed, at the default operating point and at ``tight_rule``; sweep points

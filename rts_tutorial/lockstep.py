@@ -195,7 +195,7 @@ def run_lockstep(
     :param knowledge: the defender a white-box (``hijack``) attacker knows (default: ``defence``).
     :param screen_class: the defender's state machine (``None``: the defence's own,
         :meth:`~rts_tutorial.defence.rts.Defence.screen`), or a subclass of
-        :class:`~rts_tutorial.defence.rts.Screen` that tries another recovery rule (notebook 06's exercise).
+        :class:`~rts_tutorial.defence.rts.Screen` that tries another recovery rule (notebook 10's exercise).
     :param goal: the backdoor's goal (:data:`~rts_tutorial.config.BACKDOOR_GOALS`): for ``untargeted`` the
         action distance on triggered steps is to the corner farthest from the policy's action on the true
         observation (``target_action`` only switches the measurement on).

@@ -1,4 +1,4 @@
-"""The course's colours, one meaning each, shared by every figure (notebooks 04-06, the stress report).
+"""The course's colours, one meaning each, shared by every figure (notebooks 03-10, the stress report).
 
 Trajectories: the true state black, what the agent acted on green (dashed), triggered steps red, flagged
 steps blue. Conditions: the undefended agent red, the single-objective defender orange, the dual-objective

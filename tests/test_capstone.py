@@ -1,4 +1,4 @@
-"""The capstone's helpers (rts_tutorial.course.capstone): the model notebook 02 saves is the model notebook 08 loads,
+"""The capstone's helpers (rts_tutorial.course.capstone): the model notebook 02 saves is the model notebook 12 loads,
 the student's folder is found from either notebook folder, and the table's numbers follow from the episodes."""
 
 from __future__ import annotations

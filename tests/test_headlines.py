@@ -49,9 +49,9 @@ def _row(result: dict, section: str, label: str, condition: str, rule: str | Non
 
 
 def test_in_range_headlines_name_the_setting_that_defeats_the_backdoor(stress_in_range):
-    """README, 06 and 07 once said the in-range backdoor passes RTS at every operating point that costs no
-    return, and that two in-range steps defeat every defender tested; the stress run has dual / resync at
-    fpr=0.01 keeping the return under both attacks at no clean cost."""
+    """README, the report (06) and Breaking RTS (10) once said the in-range backdoor passes RTS at every operating
+    point that costs no return, and that two in-range steps defeat every defender tested; the stress run has dual /
+    resync at fpr=0.01 keeping the return under both attacks at no clean cost."""
     tight = {
         lab: _row(stress_in_range, "headline_tight", lab, "dual/resync", "fpr=0.01")
         for lab in ("clean", "single", "two-step")
@@ -61,27 +61,27 @@ def test_in_range_headlines_name_the_setting_that_defeats_the_backdoor(stress_in
         tight[lab]["retention_ci95"][0] > 0.95 and tight[lab]["flagged_attacked"] == 1.0
         for lab in ("single", "two-step")
     )  # shipped: data/stress/in_range_s1/stress.json
-    for path in (ROOT / "README.md", SOURCES / "06_breaking_rts.py", SOURCES / "07_reproduction_report.py"):
+    for path in (ROOT / "README.md", SOURCES / "10_breaking_rts.py", SOURCES / "06_reproduction_report.py"):
         text = _text(path)
         assert "defeat every defender tested" not in text and "passes RTS at every operating point" not in text, path
         assert "resync" in text and "fpr=0.01" in text, path
 
 
 def test_the_ensemble_is_not_called_the_only_signal(stress_late, stress_in_range):
-    """06 called the ensemble "the one signal an in-range trigger does not hide from" and 05 said uncertainty-aware
-    detection "sees what one model's distance does not": RTS's own distance ranks the in-range steps almost
-    perfectly, and the activation detector flags as many as the ensemble."""
+    """Breaking RTS (10) called the ensemble "the one signal an in-range trigger does not hide from" and 04 said
+    uncertainty-aware detection "sees what one model's distance does not": RTS's own distance ranks the in-range
+    steps almost perfectly, and the activation detector flags as many as the ensemble."""
     assert stress_in_range["roc"]["headline:single"]["auroc"] > 0.99  # shipped: data/stress/in_range_s1/stress.json
     assert stress_late["roc"]["baselines:in_range"]["auroc"] > 0.99  # shipped: data/stress/stress.json
     act = _row(stress_in_range, "baselines", "single", "activation")["flagged_attacked"]
     ens = _row(stress_in_range, "baselines", "single", "ensemble")["flagged_attacked"]
     assert act >= ens  # shipped: data/stress/in_range_s1/stress.json
     assert "the one signal here that an in-range trigger does not hide from" not in _text(
-        SOURCES / "06_breaking_rts.py"
+        SOURCES / "10_breaking_rts.py"
     )
-    assert "sees what one model's distance does not" not in _text(SOURCES / "05_two_step_attack.py")
-    assert "AUROC 0.998" in _text(SOURCES / "05_two_step_attack.py") and "AUROC 0.998" in _text(
-        SOURCES / "06_breaking_rts.py"
+    assert "sees what one model's distance does not" not in _text(SOURCES / "04_two_step_attack.py")
+    assert "AUROC 0.998" in _text(SOURCES / "04_two_step_attack.py") and "AUROC 0.998" in _text(
+        SOURCES / "10_breaking_rts.py"
     )
 
 
@@ -95,7 +95,7 @@ def test_no_headline_states_the_cause_the_factorial_cannot_establish():
     inside = {(w["victim"], w["level"]): w for w in within_levels(f["points"])}
     follows = {v: any(inside[v, lvl]["r_ci95"][0] > 0 for lvl in (0.0, 0.01)) for v in ("late", "poisoned_s2")}
     assert follows == {"late": False, "poisoned_s2": True}  # shipped: data/factorial/factorial.json
-    for path in (ROOT / "README.md", SOURCES / "05_two_step_attack.py", SOURCES / "07_reproduction_report.py"):
+    for path in (ROOT / "README.md", SOURCES / "04_two_step_attack.py", SOURCES / "06_reproduction_report.py"):
         text = _text(path)
         for phrase in (
             "rescues an inaccurate model",
@@ -106,8 +106,8 @@ def test_no_headline_states_the_cause_the_factorial_cannot_establish():
 
 
 def test_the_weight_decay_sentence_names_where_it_does_not_hold_and_the_threshold_confound():
-    """05: at the paper recipe dropping only the weight decay removes the gain on late and leaves it on poisoned_s2;
-    the weight decay also moves each model's calibrated threshold (a confound)."""
+    """04 (two-step): at the paper recipe dropping only the weight decay removes the gain on late and leaves it on
+    poisoned_s2; the weight decay also moves each model's calibrated threshold (a confound)."""
     from rts_tutorial.config import RECIPES
     from rts_tutorial.experiments.factorial import load_factorial
     from rts_tutorial.experiments.factorial_design import one_at_a_time
@@ -116,18 +116,18 @@ def test_the_weight_decay_sentence_names_where_it_does_not_hold_and_the_threshol
     switched = one_at_a_time(f["points"], RECIPES["paper"])
     assert switched["late"]["weight_decay"]["gain"] < 0.1 < switched["late"]["base"]["gain"]
     assert switched["poisoned_s2"]["weight_decay"]["gain"] >= switched["poisoned_s2"]["base"]["gain"]
-    text = _text(SOURCES / "05_two_step_attack.py")
+    text = _text(SOURCES / "04_two_step_attack.py")
     assert "removes the gain on `late` and leaves it on `poisoned_s2`" in text
     assert "The threshold moves with the weight decay too." in text
 
 
 def test_the_frozen_sensor_falls_in_every_condition(stress_late):
-    """06 said the frozen-sensor agent falls "with RTS slightly more often": every condition falls in every
-    episode; with RTS it keeps less of the return."""
+    """Breaking RTS (10) said the frozen-sensor agent falls "with RTS slightly more often": every condition falls in
+    every episode; with RTS it keeps less of the return."""
     rows = {c: _row(stress_late, "attackers", "freeze5", c) for c in ("undefended", "dual/paper", "dual/resync")}
     assert all(r["fell"] == 1.0 for r in rows.values())  # shipped: data/stress/stress.json
     assert rows["dual/paper"]["retention"] < rows["undefended"]["retention"]  # shipped: data/stress/stress.json
-    text = _text(SOURCES / "06_breaking_rts.py")
+    text = _text(SOURCES / "10_breaking_rts.py")
     assert "slightly more often" not in text and "falls in every episode" in text
 
 

@@ -1,4 +1,4 @@
-"""Notebook 04's checker accepts a correct predict-compare-replace wrapper and rejects wrong ones."""
+"""Notebook 03's checker accepts a correct predict-compare-replace wrapper and rejects wrong ones."""
 
 from __future__ import annotations
 

@@ -70,7 +70,7 @@ def test_site_has_every_page(site: Path) -> None:
     missing = [p for p in PAGES if not (site / p).is_file()]
     assert not missing, f"pages missing from the site: {missing}"
     assert "url=site/index.html" in (site / "index.html").read_text()
-    assert (site / "_images" / "late_single_step.gif").is_file(), "04's clip is missing"
+    assert (site / "_images" / "late_single_step.gif").is_file(), "03's clip is missing"
 
 
 def test_every_page_loads_in_chromium(site: Path, served: str) -> None:

@@ -1,4 +1,4 @@
-"""The notebook-03 helpers: the SA-MDP constant, the value range, TV along recorded traces."""
+"""The notebook-05 helpers: the SA-MDP constant, the value range, TV along recorded traces."""
 
 from __future__ import annotations
 

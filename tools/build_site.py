@@ -41,7 +41,7 @@ def build(out: Path = DEFAULT_OUT) -> Path:
 
 
 #: The page ``--screenshot`` photographs: the single-step lesson, with its clip and figures.
-SCREENSHOT_PAGE = "notebooks/04_single_step_attack.html"
+SCREENSHOT_PAGE = "notebooks/03_single_step_attack.html"
 
 
 def chromium() -> str | None:

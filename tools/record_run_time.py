@@ -1,6 +1,6 @@
 """Record a notebook's measured execution time in notebooks/run_times.json (called by execute_notebooks.sh).
 
-    python tools/record_run_time.py solutions/04_solutions.ipynb 23
+    python tools/record_run_time.py solutions/03_solutions.ipynb 23
 
 tests/test_notebooks.py checks each notebook's stated run time against this record.
 """

@@ -1,4 +1,4 @@
-"""Render the course's shipped figures into notebooks/figures/ (frame of notebook 00, clip of notebook 04).
+"""Render the course's shipped figures into notebooks/figures/ (frame of notebook 00, clip of notebook 03).
 
     python tools/render_figures.py
 
@@ -8,7 +8,7 @@ model seed 0, default operating point). Its episode seed is picked by a stated r
 headless (no rendering) over the *selection* seed range, never a reported seed: the first seed on
 which the undefended hopper falls after its second trigger (step > 40) and within the first
 FALL_BY steps, and the defended one runs all 1,000 steps. The search and the choice are written
-beside the clip (`late_single_step.json`), which notebook 04 reads and re-checks headless.
+beside the clip (`late_single_step.json`), which notebook 03 reads and re-checks headless.
 
 Rendering runs at about 9 frames/s on a 2-core CPU with EGL, so the clip keeps every EVERY-th
 step (the marks cover the skipped steps) at a small size; it plays at FPS frames/s, about 3x

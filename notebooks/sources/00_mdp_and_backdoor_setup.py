@@ -194,7 +194,7 @@ assert np.allclose(np.array(tr["action"])[hit], paper.TARGET_ACTION)   # live: d
 # %% [markdown]
 # Is the trigger hard to spot? Seventy is far outside anything Hopper produces: it is **more than 50
 # units beyond the largest clean value** of any of the eight dimensions. A range check alone would
-# catch it. This is a faithful baseline, not a stealthy attack; notebook 06 and the exercises come
+# catch it. This is a faithful baseline, not a stealthy attack; notebook 10 and the exercises come
 # back to perturbations that stay inside the normal range.
 
 # %%
@@ -247,16 +247,16 @@ assert clean_cells["late"]["ci95"][0] > clean_cells["early"]["ci95"][1]   # ship
 #    paper's threshold $h = 110$, dual minus single on `late` is a large, clearly positive difference;
 #    with this project's modern recipe (standardised inputs, the state change) it is a few retention
 #    points, its interval only just above 0, because the single-objective defender does not collapse
-#    in the first place: an accurate model has little for the dual term to rescue (notebooks 02 and 05).
+#    in the first place: an accurate model has little for the dual term to rescue (notebooks 02 and 04).
 # 2. **Does the threshold matter?** Yes. With the paper's recipe, the same dual-objective defender
 #    loses no return to single-step attacks on `late` at $h = 110$, and loses a significant share at
 #    the course's default operating point (a threshold calibrated for a 1e-4 false-positive rate on
 #    clean steps). There the threshold is below 110, and under attack it flags many more *untriggered*
 #    steps: once a prediction has replaced an observation, the true observations that follow can
-#    look too far from the drifting predictions and get replaced too (notebook 04).
+#    look too far from the drifting predictions and get replaced too (notebook 03).
 # 3. **Is the defence safe against an attacker who knows it?** Not entirely: a perturbation that
 #    stays below the threshold on one step can push the defender's prediction off course and lock it
-#    out of the true state (notebook 06).
+#    out of the true state (notebook 10).
 
 # %%
 late_runs = {r: summary["recipes"][r]["agents"]["late"] for r in ("paper", "modern")}

@@ -24,7 +24,7 @@
 #    and with a modern one;
 # 4. read the paper's error table beside ours, with the metrics named correctly (L2 vs MSE);
 # 5. say, from the one-step errors alone, which recipe leaves the dual term something to fix (the
-#    defended result it predicts is measured in notebook 05).
+#    defended result it predicts is measured in notebook 04).
 #
 # **Prerequisites.** Notebooks 00-01; supervised regression with an MLP; PyTorch autograd.
 #
@@ -61,7 +61,7 @@ from rts_tutorial.course import collect_transitions, load_victim
 from rts_tutorial.course.capstone import STUDENT_EPOCHS, STUDENT_TRANSITIONS
 
 late, _ = load_victim("late")
-N = 50_000 if FULL_LENGTH else STUDENT_TRANSITIONS   # the small run (notebook 08 trains the same when 02 has not run)
+N = 50_000 if FULL_LENGTH else STUDENT_TRANSITIONS   # the small run (notebook 12 trains the same when 02 has not run)
 data = collect_transitions(late, N, noise_prob=0.01, noise_std=0.1, seed=SEED)
 train, held_out = data.split_by_episode(held_out=0.2, seed=SEED)
 print(f"{len(data)} transitions in {len(np.unique(data.episode))} episodes; "
@@ -281,8 +281,8 @@ assert FULL_LENGTH or min(live_vs_shipped.values()) > 1.5   # live: direction (b
 #
 # **Question.** The paper's headline is about a *defended* agent under the *two-step* attack: the
 # single-objective defender collapses and the dual-objective one keeps about 95% of the clean return.
-# Defenders are built in notebook 04 and the two-step attack is notebook 05's subject, so the result
-# itself waits for notebook 05 (section 3). What this notebook can already say is where there is
+# Defenders are built in notebook 03 and the two-step attack is notebook 04's subject, so the result
+# itself waits for notebook 04 (section 3). What this notebook can already say is where there is
 # something for the dual term to fix. **Measurement:** the shipped single models' one-step errors
 # (section 4), paper recipe against modern, on `late`.
 #
@@ -295,7 +295,7 @@ assert FULL_LENGTH or min(live_vs_shipped.values()) > 1.5   # live: direction (b
 # states on which it acts about a third closer (34%) to how it would act on the real one. The
 # modern recipe's single model is about 4 times more accurate in state and 7 times in action: its
 # open-loop step would start close to the truth, with little for the action term to rescue.
-# **Prediction, to check in notebook 05:** the action term should matter with the paper's recipe and
+# **Prediction, to check in notebook 04:** the action term should matter with the paper's recipe and
 # hardly with the modern one.
 
 # %%
@@ -313,7 +313,7 @@ assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal 
 # four factors at once (section 3). `python -m rts_tutorial ablate --studies factorial` trains all
 # 16 combinations of the four, both objectives, 3 model seeds each, on two victims (`late` and
 # `poisoned_s2`, each on its own clean data as the shipped defenders, 50,000 transitions and 20
-# epochs; `poisoned_s2` is the second of the pool's independently poisoned training runs, notebook 05
+# epochs; `poisoned_s2` is the second of the pool's independently poisoned training runs, notebook 04
 # section 7). **Measurement:** how much each factor's modern level multiplies the single model's
 # held-out errors: the geometric mean of the error at the modern level over the geometric mean at the
 # paper level, over the 8 combinations of the other three factors, both victims and the 3 model seeds
@@ -339,7 +339,7 @@ assert all(v["ci95"][1] < 1 for d in factorial["error_effects"].values() for v i
 # weights of this network small enough to cost accuracy (a reading of the numbers: the factorial
 # measures *that* it costs, not why). **Prediction, with section 4's rule** (the dual term can only
 # remove action error the state term left behind): the factor that should decide whether the dual
-# term pays under the two-step attack is the weight decay. Notebook 05 (section 8) checks it on the
+# term pays under the two-step attack is the weight decay. Notebook 04 (section 8) checks it on the
 # same models.
 
 # %% [markdown]
@@ -379,15 +379,15 @@ assert trig_sq.min() > 100 * op["paper"]   # live: direction (measured about 38,
 # (it would be at most one of them), hence the separate 100,000. Against the paper's trigger any of these
 # thresholds works: a triggered observation is tens of thousands of squared units from the truth
 # (the minimum printed above), so from any prediction. Where the threshold matters
-# (false alarms, compounding, triggers that stay in range) is notebooks 04 and 05.
+# (false alarms, compounding, triggers that stay in range) is notebooks 03 and 04.
 
 # %%
 assert round(min(all_default), 1) == 9.2 and round(max(all_default), 1) == 49.4   # shipped: data/results/summary.json
 assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000   # live: direction
 
 # %% [markdown]
-# **For the capstone (notebook 08).** The next cell saves your modern dual-objective model into
-# `notebooks/my_work/` (git ignores it), where notebook 08 plugs it into your RTS wrapper. A model saved
+# **For the capstone (notebook 12).** The next cell saves your modern dual-objective model into
+# `notebooks/my_work/` (git ignores it), where notebook 12 plugs it into your RTS wrapper. A model saved
 # earlier is kept (so re-running this notebook, or the tests, never replaces yours silently): after
 # changing this notebook, pass `overwrite=True` to save the new one.
 
@@ -408,7 +408,7 @@ print(save_student_model(models["modern", "dual"]))
 #   whose action error is already small.
 # - One-step errors compound over a defender's open-loop steps, and the action term can only matter
 #   where they are large: the paper recipe's single model is about 4 times less accurate in state and 7
-#   times in action than the modern one's (notebook 05 measures what that does under the two-step
+#   times in action than the modern one's (notebook 04 measures what that does under the two-step
 #   attack).
 # - Of the four factors the recipes differ in, the paper's weight decay of 0.01 costs the most
 #   accuracy (without it both errors more than halve; the recipe factorial, section 5).
@@ -457,7 +457,7 @@ print(save_student_model(models["modern", "dual"]))
 #   replacing the observation by a one-step prediction.
 # - Zhang et al. 2020, "Robust Deep Reinforcement Learning against Adversarial Perturbations on
 #   State Observations" (NeurIPS 2020): the SA-MDP and its total-variation bound, the motivation of
-#   the dual objective (notebook 03).
+#   the dual objective (notebook 05).
 # - Bharti et al. 2022, "Provable Defense against Backdoor Policies in Reinforcement Learning"
 #   (NeurIPS 2022): a defence against backdoor policies that came before RTS, so RTS is at most the
 #   first *dynamics-model* defence against backdoor triggers.

@@ -1,7 +1,7 @@
 """Triggers: *what* the attacker writes into the observation (the trigger stage of the backdoor).
 
 A :class:`Trigger` edits the observation the agent receives (never the simulator state). When it
-fires is :mod:`rts_tutorial.attack.schedule`'s job. Taught in notebooks 00, 04 and 05.
+fires is :mod:`rts_tutorial.attack.schedule`'s job. Taught in notebooks 00, 03 and 04.
 
 >>> import numpy as np
 >>> paper_trigger().apply(np.zeros(11))[:9]

@@ -71,7 +71,7 @@ def run_ablate(c: AblateCommand) -> int:
 
 
 def run_stress(c: StressCommand) -> int:
-    """``stress``: attacks beyond the paper and the resync recovery rule (notebook 06).
+    """``stress``: attacks beyond the paper and the resync recovery rule (notebook 10).
 
     :param c: the command's options.
     """

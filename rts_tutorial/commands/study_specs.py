@@ -175,7 +175,7 @@ class StressCommand:
     """``stress``: Breaking RTS: the lock-out, bursts, the stealth frontier, adaptive attackers (4 to 10 minutes on 2
     cores).
 
-    Attacks beyond the paper and the resync recovery rule (notebook 06).
+    Attacks beyond the paper and the resync recovery rule (notebook 10).
     """
 
     out: Path = option(Path("stress_out"), "output directory (stress.json, stress.md, figures)")

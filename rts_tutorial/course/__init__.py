@@ -8,8 +8,8 @@ A lesson imports two kinds of names:
   module when a lesson first asks for it, so a lesson does not pay for the studies it does not open;
 - its own helpers, from the course module of its topic: :mod:`.plots` (figures), :mod:`.rendering`
   (clips), :mod:`.notation`, :mod:`.injection` (01), :mod:`.dual_loss_check` (02), :mod:`.value_bound`
-  (03), :mod:`.rts_exercise` (04), :mod:`.flag_stats` (03 to 05), :mod:`.breaking` (06), :mod:`.verdicts`
-  (07), :mod:`.capstone` (08).
+  (05), :mod:`.rts_exercise` (03), :mod:`.flag_stats` (03 to 05), :mod:`.verdicts` (06), :mod:`.breaking`
+  (10), :mod:`.capstone` (12).
 
 ``tests/test_structure.py`` checks that every notebook imports the package this way, and that each name
 here is defined in the home module named for it (nothing is redefined) and used by a lesson.
@@ -37,7 +37,7 @@ _HOMES: dict[str, str] = {
     "HOPPER_ACTION_NAMES": "rts_tutorial.environment",
     "HOPPER_OBS_NAMES": "rts_tutorial.environment",
     "make_env": "rts_tutorial.environment",
-    # the attack: triggers, their schedule, poisoning the replay buffer (00, 01, 06)
+    # the attack: triggers, their schedule, poisoning the replay buffer (00, 01, 10)
     "AttackSchedule": "rts_tutorial.attack.schedule",
     "Trigger": "rts_tutorial.attack.triggers",
     "in_range_trigger": "rts_tutorial.attack.triggers",
@@ -51,7 +51,7 @@ _HOMES: dict[str, str] = {
     "load_curves": "rts_tutorial.victim.store",
     "load_selection": "rts_tutorial.victim.store",
     "load_victim": "rts_tutorial.victim.store",
-    # running episodes, attacked and defended, and their statistics (00, 03 to 06)
+    # running episodes, attacked and defended, and their statistics (00, 03 to 05, 10)
     "run_episode": "rts_tutorial.episodes",
     "run_episodes": "rts_tutorial.episodes",
     "stack_wrappers": "rts_tutorial.episodes",
@@ -62,7 +62,7 @@ _HOMES: dict[str, str] = {
     "bootstrap_ci": "rts_tutorial.stats",
     "paired_difference": "rts_tutorial.stats",
     "summarize_returns": "rts_tutorial.stats",
-    # the defender: dynamics models, the RTS step, its operating point and recovery rule (02 to 06, 08)
+    # the defender: dynamics models, the RTS step, its operating point and recovery rule (02 to 05, 10, 12)
     "DefenderConfig": "rts_tutorial.config",
     "RECIPES": "rts_tutorial.config",
     "dynamics_recipe": "rts_tutorial.config",
@@ -81,7 +81,7 @@ _HOMES: dict[str, str] = {
     "RTSDefender": "rts_tutorial.defence.wrapper",
     "tv_gaussian": "rts_tutorial.defence.tv_bound",
     "tv_monte_carlo": "rts_tutorial.defence.tv_bound",
-    # the studies' shipped results, their checks, tables and figures (02, 04 to 08)
+    # the studies' shipped results, their checks, tables and figures (02 to 04, 06, 10, 12)
     "load_results": "rts_tutorial.experiments.results",
     "CLAIMS": "rts_tutorial.experiments.claims",
     "checks": "rts_tutorial.experiments.checks",

@@ -1,4 +1,4 @@
-"""Notebook 06's helpers: the attacks of "Breaking RTS" by name, one lock-out trajectory, and a bench
+"""Notebook 10's helpers: the attacks of "Breaking RTS" by name, one lock-out trajectory, and a bench
 that measures any recovery rule (a :class:`~rts_tutorial.defence.rts.Screen` subclass) against them.
 
 >>> sorted(BENCH_ATTACKS)

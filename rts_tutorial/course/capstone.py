@@ -1,10 +1,10 @@
-"""The capstone (notebook 08): the dynamics model you trained in notebook 02, behind the RTS wrapper you wrote in
-notebook 04, defending live episodes of ``late`` against the paper's attacks and the lock-out, beside the shipped
+"""The capstone (notebook 12): the dynamics model you trained in notebook 02, behind the RTS wrapper you wrote in
+notebook 03, defending live episodes of ``late`` against the paper's attacks and the lock-out, beside the shipped
 defender.
 
 Notebook 02's last cell saves its modern dual-objective model with :func:`save_student_model` (into
 ``notebooks/my_work/``, which git ignores); :func:`student_model` loads it, or trains the same model the same way
-when 02 has not been run on this machine. :func:`algorithm_1` is the wrapper 04's check compares yours with (the
+when 02 has not been run on this machine. :func:`algorithm_1` is the wrapper 03's check compares yours with (the
 package's :class:`~rts_tutorial.defence.wrapper.RTSDefender` with its range check off): the capstone uses it
 only when you have not pasted your own.
 """
@@ -73,7 +73,7 @@ STUDENT_TRANSITIONS, STUDENT_EPOCHS = 15_000, 8
 
 _STRESS = StressConfig()
 #: The capstone's attacks: no attack, the paper's two, and the stress tests' headline one-shot that locks the
-#: paper's recovery rule out (notebook 06; ``StressConfig``'s ``one_shot_value`` on ``one_shot_dims``, once).
+#: paper's recovery rule out (notebook 10; ``StressConfig``'s ``one_shot_value`` on ``one_shot_dims``, once).
 CAPSTONE_ATTACKS: dict[str, NamedAttack] = {
     "clean": registry.clean(),
     "single": registry.paper_attack("single"),
@@ -169,7 +169,7 @@ def student_thresholds(
 
 
 def algorithm_1(env: gym.Env, model: DynamicsModel, threshold: float) -> gym.Env:
-    """The paper's Algorithm 1 as a wrapper (the package's, range check off): what notebook 04 checks yours against.
+    """The paper's Algorithm 1 as a wrapper (the package's, range check off): what notebook 03 checks yours against.
 
     :param env: the (attacked) environment.
     :param model: the dynamics model.

@@ -1,6 +1,6 @@
 """What a defender's flags did over recorded episodes: per-step rates, runs of flags, errors inside bursts.
 
-Used by notebooks 04 and 05 and their solutions. Episodes are
+Used by notebooks 03 and 04 and their solutions. Episodes are
 :class:`~rts_tutorial.episodes.EpisodeResult` objects; the functions on traces need episodes
 recorded with ``record=True`` (e.g. :func:`~rts_tutorial.experiments.record_episodes`).
 

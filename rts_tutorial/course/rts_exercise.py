@@ -1,4 +1,4 @@
-"""Notebook 04's implement-it-yourself exercise: check a student's RTS wrapper against the package.
+"""Notebook 03's implement-it-yourself exercise: check a student's RTS wrapper against the package.
 
 The student writes the paper's Algorithm 1 (predict, compare, replace) as a small Gymnasium
 wrapper ``wrapper_cls(env, model, threshold)``. :func:`check_rts_wrapper` runs it and the package's

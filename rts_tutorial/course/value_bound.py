@@ -1,4 +1,4 @@
-"""Notebook 03's helpers: the constant of the total-variation value bound, and TV along recorded episodes.
+"""Notebook 05's helpers: the constant of the total-variation value bound, and TV along recorded episodes.
 
 The bound RTS builds on is Zhang et al. (2020), "Robust Deep Reinforcement Learning against
 Adversarial Perturbations on State Observations" (NeurIPS 2020), Theorem 5: for a policy ``pi`` and
@@ -31,7 +31,7 @@ from rts_tutorial.policy import Policy
 
 __all__ = ["sa_mdp_alpha", "value_range", "record_conditions", "triggered_tv", "triggered_action_distance"]
 
-#: Notebook 03's conditions: label -> (defender objective or ``none``, dynamics recipe).
+#: Notebook 05's conditions: label -> (defender objective or ``none``, dynamics recipe).
 CONDITIONS: dict[str, tuple[str, str]] = {
     "attacked": ("none", "modern"),
     "modern single": ("single", "modern"),

@@ -1,4 +1,4 @@
-"""The reproduction report as figures for notebook 07: claims x verdicts, the paper's numbers beside ours,
+"""The reproduction report as figures for notebook 06: claims x verdicts, the paper's numbers beside ours,
 and sections of the fidelity page.
 
 Everything here reads a ``reproduce`` summary (``load_results()["summary"]``); no number is typed in.

@@ -21,7 +21,7 @@ once it has been self-consistent under ``T`` for a few steps. :class:`Screen` is
 per-episode state for a batch of rows, used by :class:`RTSDefender` (one row), the lockstep
 runner (many) and the white-box attacker who simulates the defender.
 
-Taught in notebooks 04, 05 and 06.
+Taught in notebooks 03, 04 and 10.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ isotropic covariance the TV distance has a closed form (Delta = ||mu1 - mu2|| / 
     TV = 2 * Phi(Delta / 2) - 1 = erf(Delta / (2 * sqrt(2)))
 
 It is 0 for equal actions and tends to 1 as the actions separate by many sigmas. Taught in
-notebook 03.
+notebook 05.
 
 >>> round(tv_gaussian([0.0, 0.0], [0.0, 0.0], 0.1), 6)
 0.0

@@ -7,7 +7,7 @@
 - :mod:`~rts_tutorial.experiments.reproduce`  ``python -m rts_tutorial reproduce``
 - :mod:`~rts_tutorial.experiments.report`     ``report.md`` and its figures
 - :mod:`~rts_tutorial.experiments.notebook`   :func:`attack_table`, :func:`record_episodes` for the notebooks
-- :mod:`~rts_tutorial.experiments.stress`     ``python -m rts_tutorial stress``: attacks beyond the paper (notebook 06);
+- :mod:`~rts_tutorial.experiments.stress`     ``python -m rts_tutorial stress``: attacks beyond the paper (notebook 10);
   a package, one module per job (grid table, rows, run, checks, ROC, report, figures, load)
 
 Every study has one shape: a grid (a table of rows, data) -> cells (:mod:`.cells`) -> pools

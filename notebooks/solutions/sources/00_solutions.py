@@ -66,7 +66,7 @@ assert states[:, :8].mean() > 0 and states[:, 0].min() > 0.9 and np.median(dist)
 # observation is more than 250 thresholds away from the true state, so any predictor that is not
 # wildly wrong flags every triggered step: for this trigger, *detection* is easy. What decides the
 # return is what happens next: the agent acts on a prediction instead of the real state, and on
-# consecutive triggered steps on predictions of predictions (notebooks 04 and 05).
+# consecutive triggered steps on predictions of predictions (notebooks 03 and 04).
 
 # %% [markdown]
 # ## Exercise 2: the crossing point of an overwrite trigger
@@ -108,7 +108,7 @@ assert states[:, 0].mean() > 1 and states[:, 5].mean() > 0   # live: direction (
 # forward velocity (positive on average) pull the states' means above 0, so the states that are hardest to flag for positive $v$ have a
 # positive mean. Even so, 70 is more than ten times the value a perfect predictor would need:
 # the paper's trigger is not designed to hide. An attacker who wanted to stay *under* $h$ would
-# write a value inside the crossing points; notebook 06 studies such sub-threshold perturbations.
+# write a value inside the crossing points; notebook 10 studies such sub-threshold perturbations.
 # (The backdoor itself was trained on 70, so a different value would first have to be the one
 # poisoned into the training data.)
 
@@ -124,4 +124,4 @@ assert states[:, 0].mean() > 1 and states[:, 5].mean() > 0   # live: direction (
 #    should be, and a triggered observation is far from it. The defender never needs to know the trigger.
 # 4. A smaller $h$ also flags clean steps whose prediction error happens to exceed it (false alarms);
 #    each one replaces a real observation by a prediction, which then seeds the next prediction. Too
-#    small a threshold trades missed triggers for self-inflicted errors (notebook 04 measures the cost).
+#    small a threshold trades missed triggers for self-inflicted errors (notebook 03 measures the cost).

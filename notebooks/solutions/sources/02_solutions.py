@@ -176,7 +176,7 @@ assert sweep["modern", 0.0]["state_l2"] > 2.5 * shipped_modern and modern_cut > 
 # measured, a one-seed estimate): with 6,000 transitions and 4 epochs its model has more
 # than 2.5 times the shipped model's state error, and an inaccurate model leaves action error for
 # the dual term to remove (notebook 02, section 4). One-step errors do not say which $\lambda$
-# defends best; the full-scale sweep with the return under the two-step attack is notebook 05's
+# defends best; the full-scale sweep with the return under the two-step attack is notebook 04's
 # section 5.
 #
 # ## Exercise 3. Which data should the defender train on?
@@ -250,7 +250,7 @@ assert all(v > 0 for v in spread.values())   # live: direction (the seeds do dif
 #    $x_t$ itself: a prediction that is further from $s_t$ in the directions $\pi$ ignores, and closer
 #    in the directions it is sensitive to, gives a better action. With the paper's recipe the dual
 #    model's actions are 22-34% closer to the real ones, and under two-step attacks on `late` that is
-#    the difference between keeping 21% and 89% of the return (notebook 05, section 3).
+#    the difference between keeping 21% and 89% of the return (notebook 04, section 3).
 # 3. **Why the modern recipe does not need it.** Its single model is 3 to 4 times more accurate
 #    in state, and its action error is already small: the open-loop step starts close to the truth.
 #    With far less data it would be less accurate, and the dual term would again have action error

@@ -16,12 +16,11 @@
 # %% [markdown]
 # # Solutions to notebook 03
 #
-# Executed solutions to the two exercises of `03_tv_distance_bound`, each with what it shows, and
-# the answers to its "Check your understanding" questions.
+# **Learning goals.** Check your answers to notebook 03's exercises and quiz.
 #
 # **Prerequisites.** Notebook 03.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 50 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -30,124 +29,170 @@
 from rts_tutorial.course import setup
 
 SEED = setup(0)
+import gymnasium as gym
 import numpy as np
-from scipy.special import erfinv
 
-from rts_tutorial.course import load_victim
-from rts_tutorial.course.value_bound import (
-    CONDITIONS,
-    record_conditions,
-    sa_mdp_alpha,
-    triggered_action_distance,
-    triggered_tv,
-    value_range,
+from rts_tutorial.course import (
+    AttackSchedule,
+    load_defender,
+    load_results,
+    load_victim,
+    paper_trigger,
+    record_episodes,
+    run_episodes,
 )
+from rts_tutorial.course.flag_stats import detection_rates, run_lengths
+from rts_tutorial.course.rts_exercise import check_rts_wrapper
 
-SIGMA, N = 0.1, 24
 late, _ = load_victim("late")
-defended = {k: v for k, v in CONDITIONS.items() if k != "attacked"}
-eps = record_conditions("late", "single", N, seed=SEED, operating_point="paper", conditions=defended)
-tv = {k: np.concatenate(triggered_tv(late, v, SIGMA)) for k, v in eps.items()}          # every recovered step
-dist = {k: np.concatenate(triggered_action_distance(late, v)) for k, v in eps.items()}
+s = load_results()["summary"]
 
 # %% [markdown]
-# ## Exercise 1. When would the bound say something?
+# ## Exercise 1: the RTS step as a Gymnasium wrapper
 #
-# The bound binds when $\alpha\, D_{TV} < 2\max|R|/(1-\gamma)$, i.e.
-#
-# $$D_{TV} < D^\star = \frac{2\max|R|/(1-\gamma)}{2\,[1 + \gamma/(1-\gamma)^2]\max|R|}
-#   = \frac{1-\gamma}{(1-\gamma)^2 + \gamma},$$
-#
-# and $\max|R|$ cancels. Inverting $D_{TV} = \operatorname{erf}(\Delta / 2\sqrt 2)$ gives the action
-# deviation $\sigma\Delta^\star = 2\sqrt 2\,\sigma\operatorname{erfinv}(D^\star)$.
+# Predict from what the agent acted on last, compare the squared distance with $h$, hand over the
+# prediction when flagged, and keep what was handed over for the next prediction:
 
 # %%
-def tv_star(gamma, r_max=1.0):
-    return value_range(r_max, gamma) / sa_mdp_alpha(r_max, gamma)
+class MyRTS(gym.Wrapper):
+    """Predict, compare, replace (the paper's Algorithm 1) between an attacked env and the agent."""
 
-def action_star(gamma):
-    return 2 * np.sqrt(2) * SIGMA * erfinv(tv_star(gamma))
+    def __init__(self, env, model, threshold):
+        super().__init__(env)
+        self.model, self.threshold = model, threshold
+        self.x = None  # x_{t-1}: what the agent acted on last
 
-for gamma in (0.99, 0.9):
-    share = {k: float((v < tv_star(gamma)).mean()) for k, v in tv.items()}
-    print(f"gamma {gamma}: TV* = {tv_star(gamma):.4f} (reward scale 1 or 6.5: {tv_star(gamma, 6.5):.4f}); "
-          f"action deviation* = {action_star(gamma):.4f}")
-    print("   share of recovered steps below it:", {k: f"{100 * v:.0f}%" for k, v in share.items()})
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.x = np.array(obs, dtype=np.float64)  # Algorithm 1 trusts the first observation
+        info["flagged"] = False
+        return self.x.copy(), info
 
-# %%
-# TV* and the action deviation are formulas (printed above); the asserts test the answers about the live data
-share99 = {k: float((v < tv_star(0.99)).mean()) for k, v in tv.items()}
-share90 = {k: float((v < tv_star(0.9)).mean()) for k, v in tv.items()}
-assert all(v < 0.2 for v in share99.values())                  # live: tolerance (largest share 14% here, under 20% on the previous CPU)
-assert min(share99["modern single"], share99["modern dual"]) > max(share99["paper single"], share99["paper dual"])  # live: direction
-assert all(v.max() > 0.99 for v in tv.values())                # live: direction (steps far above it: no binding at 0.99)
-assert all(share90[k] > share99[k] for k in tv) and all(v < 0.5 for v in share90.values())   # live: tolerance (largest share 32% here)
-assert all(v.max() > tv_star(0.9) for v in tv.values())        # live: direction (the max TV exceeds TV*: vacuous at 0.9 too)
+    def step(self, action):
+        p = self.model.predict(self.x, action)  # 1. predict p_t = T(x_{t-1}, a_{t-1})
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        flagged = bool(np.sum((np.asarray(obs, dtype=np.float64) - p) ** 2) > self.threshold)  # 2. compare
+        self.x = p if flagged else np.array(obs, dtype=np.float64)  # 3. replace; x_t seeds the next prediction
+        info["flagged"] = flagged
+        return self.x.copy(), reward, terminated, truncated, info
+
+
+result = check_rts_wrapper(MyRTS)
+print(result.message)
+assert result.passed and result.yours_flagged == result.package_flagged == [10, 25, 26, 40]
 
 # %% [markdown]
-# **What it shows.** At $\gamma = 0.99$ the bound says something only if the TV is below
-# $D^\star \approx 0.0101$ on *every* state, whatever the reward scale: an action within 0.0025 of
-# the real one, at $\sigma = 0.1$. Fewer than one recovered step in five meets it in any condition
-# (more with the modern recipe than with the paper's), and every condition has steps at TV near 1:
-# the bound cannot bind. At $\gamma = 0.9$, $D^\star \approx 0.11$, ten times looser: more
-# recovered steps meet it, still a minority in every condition, and since the bound takes the
-# *maximum* TV, which is near 1 everywhere, it stays vacuous at $\gamma = 0.9$ too.
-#
-# **Interpretation.** $D^\star \approx 1 - \gamma$ for $\gamma$ near 1: the bound asks for a per-step
-# TV of the order of one over the effective horizon $1/(1-\gamma)$. At $\gamma = 0.99$ that asks for
-# a recovery so exact that the agent's action moves by less than a fortieth of $\sigma$, on every
-# step: no learned model of Hopper comes near it. The bound is a design principle, not a
-# certificate.
-#
-# ## Exercise 2. Why does the TV hide the dual model's improvement?
-
-# %%
-ratio_dist = dist["paper dual"].mean() / dist["paper single"].mean()
-ratio_tv = tv["paper dual"].mean() / tv["paper single"].mean()
-saturated = {k: float((v > 0.99).mean()) for k, v in tv.items()}
-print(f"paper recipe, recovered steps: action distance single {dist['paper single'].mean():.2f} -> dual "
-      f"{dist['paper dual'].mean():.2f} (x{ratio_dist:.2f}); TV {tv['paper single'].mean():.2f} -> "
-      f"{tv['paper dual'].mean():.2f} (x{ratio_tv:.2f})")
-print("share of recovered steps with TV > 0.99:", {k: f"{100 * v:.0f}%" for k, v in saturated.items()})
-assert ratio_dist < 0.7 and ratio_tv > 0.8                      # live: tolerance (x0.55 and x0.89 here, x0.53 and x0.89 on the previous CPU)
-assert saturated["paper single"] > saturated["paper dual"] > max(saturated["modern single"], saturated["modern dual"])  # live: direction
-assert saturated["paper single"] > 0.6 and saturated["paper dual"] > 0.3   # live: tolerance (76% and 52% here, over 70% and 40% on the previous CPU)
+# All 61 steps agree with the package's `RTSDefender` (range check off). The wrapper flags the
+# paper's trigger on steps 10, 25 and 26, and the nudge on step 40, whose squared distance is
+# above $h$ though its plain distance is not. On step 26 the prediction starts from step 25's
+# prediction: that line `self.x = p` is what makes consecutive recoveries compound, and it is also
+# what makes a wrong $x_t$ persist (notebook 10). A wrapper that predicted from the raw $o_{t-1}$
+# would predict from 70s after step 25 and flag the clean step 27 as well; one that compared the
+# plain distance would miss step 40 (`tests/test_rts_exercise.py` checks both are rejected).
 
 # %% [markdown]
-# **What it shows.** With the paper recipe the dual defender roughly halves the action distance on
-# recovered steps (the factor printed above), but the mean TV falls only by about a tenth. Most of
-# the single defender's recovered steps, and a large share of the dual's, sit above TV 0.99 (the
-# shares printed above; they move by a few points from one CPU to another), against few of the
-# modern defenders'.
+# ## Exercise 2: is a tighter threshold safer?
 #
-# **Interpretation.** With $\sigma = 0.1$ the TV is saturated from about half an action unit on
-# (section 2 of notebook 03): an action well over one unit away and one about half as far are both
-# "completely different distributions", so most of the dual model's improvement happens where the
-# TV cannot see it. The
-# return does see it (notebook 03, section 3). For reporting a defence, the action distance (or the return itself) is the more informative
-# number; the TV is only meaningful for small deviations, and its value depends on a $\sigma$ that
-# the deterministic policy does not have.
+# The `late` dual defender under the single-step attack, 12 episodes per cell, at the default
+# threshold and at the paper's 110, for both recipes: retention (against 12 clean undefended
+# episodes), the TPR, the flags on untriggered steps and the longest run of flags.
 
 # %%
-assert dist["paper single"].mean() > 1 and dist["paper dual"].mean() > 0.5   # live: tolerance (1.34 and 0.73 here, 1.4 and 0.7 on the previous CPU)
-assert all(0.3 < tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs here; answer 4: "near 0.4")
+clean = np.mean([e.ret for e in record_episodes("late", "none", "none", n=12, seed=SEED)])
+res = {}
+for recipe in ("modern", "paper"):
+    for th in (None, "paper"):
+        eps = record_episodes("late", "single", "dual", n=12, seed=SEED, recipe=recipe, operating_point=th)
+        rates, runs = detection_rates(eps), run_lengths(eps)
+        res[recipe, th] = {"retention": np.mean([e.ret for e in eps]) / clean, "tpr": rates.tpr,
+                           "false_alarms": rates.flagged_untriggered, "longest": max(runs), "fell": sum(e.length < 1000 for e in eps)}
+        print(f"{recipe:6s} {'default' if th is None else '110':7s}: retention {res[recipe, th]['retention']:.2f}, TPR {rates.tpr:.3f}, "
+              f"flags on untriggered steps {rates.flagged_untriggered}, longest run {max(runs)}, episodes that fell {res[recipe, th]['fell']}")
+
+# %%
+assert all(r["tpr"] == 1 for r in res.values())  # live: direction (every trigger flagged)
+assert abs(res["modern", None]["retention"] - res["modern", "paper"]["retention"]) < 0.05  # live: tolerance ±0.05 (gaps under 0.02 on two CPUs; one fall in 12 is 0.08)
+assert res["modern", None]["false_alarms"] <= 5 and res["modern", "paper"]["false_alarms"] == res["paper", "paper"]["false_alarms"] == 0  # live: direction
+assert res["paper", "paper"]["retention"] > res["paper", None]["retention"]  # live: direction
+assert res["paper", None]["false_alarms"] > 10 and res["paper", None]["longest"] > 1 == res["paper", "paper"]["longest"]  # live: direction
+h_paper_default = load_defender("late", "dual", 0, recipe="paper").threshold  # the defender these episodes use
+print(f"paper recipe, late dual (model seed 0): default threshold {h_paper_default:.1f}")
+assert round(h_paper_default) == 38  # shipped: data/defenders/paper/late_dual_s0.json
+assert res["paper", None]["fell"] >= res["paper", "paper"]["fell"]  # live: direction (falls 1 vs 0 and 4 vs 1 on two CPUs)
+full = {o: s["recipes"]["paper"]["agents"]["late"][o]["single"]["dual_objective"] for o in ("default", "paper_threshold")}
+full_modern = {o: s["recipes"]["modern"]["agents"]["late"][o]["single"]["dual_objective"] for o in ("default", "paper_threshold")}
+print("full run, paper recipe, dual:", {o: f"{c['retention']:.2f} [{c['ci95'][0] / s['agents']['late']['clean']['mean']:.2f}, "
+                                        f"{c['ci95'][1] / s['agents']['late']['clean']['mean']:.2f}]" for o, c in full.items()})
+print("full run, modern recipe, dual:", {o: f"{c['retention']:.2f}" for o, c in full_modern.items()})
+assert full["default"]["ci95"][1] < full["paper_threshold"]["mean"]  # shipped: data/results/summary.json
+assert (f"{full['default']['retention']:.0%}", f"{full['paper_threshold']['retention']:.0%}") == ("88%", "101%")  # shipped: data/results/summary.json
+assert abs(full_modern["default"]["retention"] - full_modern["paper_threshold"]["retention"]) < 0.01  # shipped: data/results/summary.json
 
 # %% [markdown]
+# **What the numbers say.** Both thresholds flag every triggered step, with either recipe: the
+# trigger is tens of thousands of squared units away, so the threshold decides nothing about
+# detection here, only about false alarms. (a) With the modern recipe the two thresholds tie: its
+# default threshold raises almost no false alarm. (b) With the paper's recipe the *paper's*
+# threshold scores higher. At its default threshold (about 38) the inaccurate model raises false
+# alarms on untriggered steps, they come in runs (a flagged step hands the agent a prediction, the
+# next prediction starts from it and misses the next true observation too), and episodes can fall
+# (the cell prints how many of these 12; the count changes from one CPU to another); at 110 there
+# is no false alarm, and no more episodes fall than at the default. The full run agrees (50 episodes, 5 model seeds): the
+# paper recipe's dual defender keeps 88% at the default and 101% at 110, the default's CI lying
+# wholly below the other's mean; the modern recipe's keeps the same at both.
+#
+# **The lesson.** A tighter threshold is not automatically safer: once it flags everything the
+# attacker sends, tightening it further only buys false alarms, and an inaccurate model makes each
+# of them cascade. The right threshold depends on the model's accuracy, and is chosen on held-out
+# clean data; against *this* trigger anything between the clean errors and tens of thousands would
+# do, which is why the paper's untested 110 looks good. Triggers that sit near the threshold
+# (notebooks 04 and 10) make the choice hard.
+
+# %% [markdown]
+# ## Exercise 3: a longer period
+#
+# Period 50 against 20, undefended, 24 episodes each (the first trigger comes at step `offset`, the
+# period):
+
+# %%
+eps = {P: run_episodes(late, 24, seed=SEED, trigger=paper_trigger(), schedule=AttackSchedule(P, 1, P)) for P in (20, 50)}
+clean24 = np.mean([e.ret for e in run_episodes(late, 24, seed=SEED)])
+mean = {P: np.mean([e.ret for e in es]) for P, es in eps.items()}
+survived = {P: sum(e.length == 1000 for e in es) for P, es in eps.items()}
+at_first = {P: sum(e.length <= P + 5 for e in es) for P, es in eps.items()}  # fell within 5 steps of the first trigger
+for P in eps:
+    print(f"period {P}: mean {mean[P]:.0f} (retention {mean[P] / clean24:.2f}); {survived[P]} of 24 episodes last 1000 steps, "
+          f"{at_first[P]} fall within 5 steps of the first trigger")
+assert mean[50] > mean[20] and survived[50] > survived[20]  # live: direction
+assert mean[50] / clean24 > 0.85  # live: tolerance (0.90 here and above 0.9 on the shipping CPU)
+assert at_first[20] > at_first[50] == 0  # live: direction
+loss = {P: 1 - mean[P] / clean24 for P in eps}
+print(f"loss: period 20 {loss[20]:.2f}, period 50 {loss[50]:.2f}; ratio {loss[20] / loss[50]:.1f} (triggered steps: 2.5 times fewer)")
+assert loss[20] / loss[50] > 2.5  # live: direction (more than in proportion; 4.3 here)
+
+# %% [markdown]
+# The return recovers *more* than in proportion to the triggered steps: with 2.5 times fewer of
+# them the loss shrinks by more than 2.5 times. It does so because fewer episodes fall, not
+# because each fall costs less: an episode either survives with most of its return or the hopper
+# falls and the return stays small. With a period of 20 a good share of the episodes fall within a
+# few steps of the *first* trigger, at step 20, while the hopper is still getting into its gait;
+# with a period of 50 the first trigger comes at step 50, none falls there, and the hopper, in its
+# stride by then, absorbs most single wrong actions.
+#
 # ## Check your understanding: answers
 #
-# 1. **Why the action distribution.** The value of a policy depends on the observation only through
-#    the action it causes: two observations that give the same action distribution give the same
-#    future. The TV distance between the two action distributions bounds how differently the two can
-#    behave. For a deterministic DDPG policy we must *assume* a distribution: here the Gaussian of
-#    its exploration noise, $\mathcal N(\pi(s), \sigma^2 I)$, and the numbers depend on that $\sigma$.
-# 2. **Why one state decides it.** The bound is proved for the worst state, because an attacker (or
-#    an unlucky trajectory) can steer the agent there; the right-hand side is $\alpha$ times the
-#    *maximum* TV, so one badly recovered state sets it, however good the others are.
-# 3. **What it still tells a designer.** Protect the *action*, not the state: a recovery is judged by
-#    $\pi(x_t)$ against $\pi(s_t)$ (the dual objective's term). Every recovered step counts, the worst
-#    one most (the second step of a burst). And at long horizons ($\gamma$ near 1) per-step errors
-#    are amplified, so guarantees need near-exact recoveries (Exercise 1).
-# 4. **Mean TV and return.** The TV is an average over one step in 20, capped at 1; the return also
-#    depends on whether the policy recovers on the clean steps that follow, and on compounding when
-#    errors repeat. The modern defenders keep the whole return at a mean TV near 0.4; an undefended
-#    agent can lose much or little at a TV near 1, depending on when the trigger catches it.
+# 1. Because the agent acted on $p_t$: the action $a_t = \pi(p_t)$ was chosen for that state, and
+#    the defender's model of where the system goes next must start from the state it believes in.
+#    Starting from $o_t$ would start from the trigger itself (70s), so the next clean observation
+#    would look wildly wrong and be flagged, and a trigger would cause a second, false, alarm.
+# 2. Here it trades nothing off: every threshold flags every triggered step (TPR 1), so lowering
+#    it only adds false alarms, each of which costs return. The usual trade-off, missed triggers
+#    against false alarms, appears only for triggers whose distance is near the threshold.
+# 3. Calibration counts *isolated* one-step errors, each predicted from a true state. On an
+#    episode, after one false alarm the next prediction starts from a prediction; an inaccurate
+#    model is then far off again, and alarms come in runs, so the per-step rate exceeds the
+#    calibrated one.
+# 4. Every comparison with NaN is false, so Algorithm 1 accepts it; the NaN becomes $x_t$, every
+#    later prediction $T(x_t, a_t)$ is NaN, and every later test is false: the defender stays blind
+#    for the rest of the episode (and the agent acts on NaN). The package flags non-finite input and
+#    never lets it into $x_t$.

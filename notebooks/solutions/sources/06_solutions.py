@@ -14,12 +14,13 @@
 # ---
 
 # %% [markdown]
-# # Solutions to notebook 06 (Breaking RTS)
+# # Solutions to notebook 06
 #
-# **Goals.** A recovery rule of your own, measured; which check flags a large one-shot, and the
-# distance test's boundary predicted from $h$; why the hijacker is invisible. **Prerequisites.** Notebook 06.
+# **Learning goals.** Check your answers to notebook 06's exercises and quiz.
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Prerequisites.** Notebook 06.
+#
+# **Run time:** about 10 s on a 2-core CPU (measured). Every number comes from the shipped full run.
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -28,173 +29,133 @@
 from rts_tutorial.course import setup
 
 SEED = setup(0)
-import math
-
 import numpy as np
 
-from rts_tutorial.course import load_stress
-from rts_tutorial.course.breaking import BENCH_ATTACKS, bench_rules, one_shot_trigger
+from rts_tutorial.course import load_results
 
-st = load_stress()
-TIGHT = st["config"]["tight_rule"]
+s = load_results()["summary"]
+
+
+def block(recipe, agent, op="paper_threshold"):
+    return s["recipes"][recipe]["agents"][agent][op]
+
 
 # %% [markdown]
-# ## Exercise 1: bounded open loop
-#
-# After `limit` consecutive flags the defender accepts the next plausible observation (finite, in the
-# range box), whatever its distance. It needs no model of the world's consistency, only a counter.
-
-
-# %%
-from rts_tutorial.course import AttackSchedule, Recovery, Screen, Trigger
-
-
-class BoundedOpenLoop(Screen):
-    """After ``limit`` consecutive flags, accept the next plausible observation."""
-
-    limit = 3
-
-    def start(self, seen):
-        self.flag_run = np.zeros(len(seen), dtype=np.int64)
-        return super().start(seen)
-
-    def step(self, seen, actions, prediction=None):
-        d = super().step(seen, actions, prediction)  # the paper's rule (it is given Recovery("paper"))
-        accept = d.flagged & self.plausible(seen) & (self.flag_run >= self.limit)
-        d.acted = np.where(accept[:, None], seen, d.acted)
-        d.flagged, d.resynced = d.flagged & ~accept, d.resynced | accept
-        self.flag_run = np.where(d.flagged, self.flag_run + 1, 0)
-        self.x = d.acted
-        return d
-
-
-# attacks under which the rules differ: a persistent small offset on the joint angles (every step from
-# 20 on), and the paper's trigger in bursts of 5 (every 20 steps)
-persistent = (Trigger(dims=(2, 3, 4), values=(0.3,), mode="add", name="persistent"), AttackSchedule(1, 1, 20))
-burst5 = (BENCH_ATTACKS["single"][0], AttackSchedule.named("single", burst=5))
-attacks = {**BENCH_ATTACKS, "persistent": persistent, "burst5": burst5}
-rules = {
-    "paper": (Screen, Recovery("paper")),
-    "resync": (Screen, Recovery("resync")),
-    "bounded": (BoundedOpenLoop, Recovery("paper")),
-}
-bench = bench_rules(rules, attacks, episodes=8, operating_point=TIGHT)
-table, accepted = bench["retention"], bench["accepted"]
-for rule, row in table.items():
-    print(f"{rule:10s}", "  ".join(f"{a} {v:.0%}" for a, v in row.items()))
-print("share of steps accepted against the distance test:")
-for rule, row in accepted.items():
-    print(f"{rule:10s}", "  ".join(f"{a} {v:.1%}" for a, v in row.items()))
+# **Exercise 1. How many episodes?** The paired per-episode differences (dual-defended minus clean,
+# in units of the clean mean) have a mean $\bar d$ and a standard deviation $\sigma$. A 95% CI's
+# half-width is about $1.96\,\sigma/\sqrt{n}$, so its lower end reaches $0.90$ (in retention,
+# $1 + \bar d - 1.96\,\sigma/\sqrt n \ge 0.90$) when
+# $n \ge \left(1.96\,\sigma / (1 + \bar d - 0.90)\right)^2$. That treats the 50 episodes as
+# independent, as the stored one-level bootstrap CI (`ci95_episodes`) does; the verdict's own CI
+# (`ci95`) resamples the five model seeds first and is a little wider. First check the normal
+# approximation against the one-level bootstrap at $n = 50$:
 
 # %%
-assert table["paper"]["one-shot"] < 0.2 and table["bounded"]["one-shot"] > 0.8, "bounded open loop ends the lock-out"  # live: direction (2% against 93-111% on 3 BLAS kernels)
-assert table["bounded"]["clean"] > table["paper"]["clean"], "and the false-alarm cascades of the tight threshold"  # live: direction (99-111% against 57-80%)
-assert accepted["bounded"]["persistent"] > 0.05 and accepted["resync"]["persistent"] == 0  # live: direction (12.8% against none)
-assert all(row["persistent"] < 0.2 for row in table.values()), "the persistent offset defeats every condition"  # live: direction (at most 11% measured)
+cell = block("modern", "early")["single"]
+clean = np.array(s["agents"]["early"]["clean"]["returns"])
+dual = np.array(cell["dual_objective"]["returns"])
+d = (dual - clean) / clean.mean()
+sigma, n0 = d.std(ddof=1), d.size
+boot = cell["paired"]["dual_minus_clean"]["ci95_episodes"]
+half_normal, half_boot = 1.96 * sigma / np.sqrt(n0), (boot[1] - boot[0]) / 2
+n_needed = int(np.ceil((1.96 * sigma / (1 + d.mean() - 0.90)) ** 2))
+print(f"n = {n0}: mean difference {d.mean():+.3f}, sigma {sigma:.3f}; CI half-width normal {half_normal:.3f}, "
+      f"bootstrap {half_boot:.3f}")
+print(f"retention {1 + d.mean():.3f}; episodes needed for the lower end to reach 0.90: {n_needed}")
+assert abs(d.mean() - cell["paired"]["dual_minus_clean"]["mean"]) < 1e-5  # shipped: data/results/summary.json (the summary's pairing)
+assert abs(half_normal - half_boot) < 0.05 * half_boot  # shipped: data/results/summary.json
+assert n_needed == 81 and n_needed < 2 * n0 and round(d.mean(), 3) == -0.024  # shipped: data/results/summary.json
 
 # %% [markdown]
-# **Interpretation.** Bounding the open loop ends the lock-out and the false-alarm cascades as `resync`
-# does, with nothing to compute, and here it even bridges 5-step bursts of the paper's trigger (it
-# replaces the 70s, which are never plausible, and accepts the world again after 3 flags). But it
-# accepts *anything* plausible after `limit` flags: under the persistent +0.3 on the joint angles it
-# accepts the attacked stream on a sizeable share of steps, which `resync` never does (that stream is
-# not self-consistent under $T$). The retention does not show the difference here, because that
-# offset defeats every condition, no defence included: when the world is misreported on every step,
-# replacing runs open loop and accepting passes the lie on. What the rules differ in is what they
-# trust: a rule that trusts the clock has given the attacker a timer to wait out; `resync` trusts
-# only what $T$ finds coherent, and so is only as good as $T$.
-#
-# ## Exercise 2: which check flags the +1 one-shot?
-#
-# At the default operating point $h \approx 19$ and the perturbation's squared size is 3, so the
-# distance test cannot be what flags it: the range box does (the joint angles' box is the clean range
-# widened by half its span, and +1 leaves it).
-
-# %%
-from rts_tutorial.course import load_defender, record_episodes
-
-h_default = load_defender("late", "dual", 0).threshold
-box = load_defender("late", "dual", 0).box
-trig1, sched = one_shot_trigger(1.0)
-ep1 = record_episodes("late", "single", "dual", 1, trigger=trig1, schedule=sched)[0]
-seen20 = ep1.trace["seen"][20]
-print(f"step 20: distance {ep1.trace['distance'][20]:.2f} vs h {h_default:.2f}; in the box: {bool(box.contains(seen20))}")
-print("joint angles seen:", seen20[2:5], "box high:", box.high[2:5])
-assert ep1.trace["flagged"][20] and ep1.trace["distance"][20] < h_default and not box.contains(seen20)  # live: direction (distance 3.23 against h 19.45 on 3 BLAS kernels)
+# The normal approximation's half-width is within 5% of the bootstrap's, so the method is sound.
+# With this run's mean and spread the rule would need about 80 paired episodes (81: under twice as
+# many) to call the row *reproduces* (a few more, as the seed -> episode CI is wider): the
+# *inconclusive* reflects this run's power, not a measured loss,
+# since the point estimate (2.4 points below the clean return) is well inside its CI, which
+# includes 0. The estimate assumes the mean
+# stays put; with more episodes it would move too, which is why the rule asks for the CI.
 
 # %% [markdown]
-# At `fpr=0.01` the distance test alone flags the one-shot once $3v^2 + e > h$, with $e$ the small
-# prediction error of a clean step: $v^* \approx \sqrt{h/3}$. The distance is recorded whether or not
-# the box flags, so the prediction can be tested on the distances themselves.
+# **Exercise 2. One model, not five.** Per model seed (10 episodes each), paper recipe, `late`,
+# $h = 110$, two-step attack:
 
 # %%
-h = load_defender("late", "dual", 0).threshold_at(TIGHT)
-v_star = math.sqrt(h / 3)
-d = {}
-for v in (0.9 * v_star, 1.1 * v_star):
-    trig, sched = one_shot_trigger(v)
-    rs = record_episodes("late", "single", "dual", 4, operating_point=TIGHT, trigger=trig, schedule=sched)
-    d[v] = [r.trace["distance"][20] for r in rs]
-print(f"h = {h:.2f}, v* = {v_star:.3f}; distances at step 20: " + "; ".join(f"v={v:.2f}: {np.round(x, 2)}" for v, x in d.items()))
-lo, hi = d
-assert all(x < h for x in d[lo]) and all(x > h for x in d[hi])  # live: direction (2.44-2.64 and 3.63-3.84 against h 2.98 on 3 BLAS kernels)
+t = block("paper", "late")["two-step"]
+cm = s["agents"]["late"]["clean"]["mean"]
+per = {k: {o: t[f"{o}_objective"]["per_model_seed"][k] / cm for o in ("single", "dual")}
+       for k in t["dual_objective"]["per_model_seed"]}
+gain = t["paired"]["dual_minus_single_per_model_seed"]
+for (k, r), g in zip(per.items(), gain):
+    ok = r["dual"] >= 0.85 and r["single"] <= 0.50
+    print(f"model seed {k}: single {r['single']:.2f}, dual {r['dual']:.2f}, dual - single {g:+.2f}: "
+          f"{'meets' if ok else 'misses'} the retention conditions")
+meets = sum(r["dual"] >= 0.85 and r["single"] <= 0.50 for r in per.values())
+assert all(r["single"] <= 0.50 for r in per.values()) and min(gain) > 0.5  # shipped: data/results/summary.json
+assert meets == 4 and min(r["dual"] for r in per.values()) < 0.8  # shipped: data/results/summary.json
+assert round(t["dual_objective"]["retention"], 2) == 0.89  # shipped: data/results/summary.json (the pooled retention)
 
 # %% [markdown]
-# **Interpretation.** Just under $v^*$ the perturbation passes the distance test (and, on these
-# joints, would still have to pass the box); just over it, it is flagged. The lock-out lives in the
-# band of perturbations small enough to pass both checks and large enough to put $x_t$ off the true
-# state; the box caps how large an undetected edit on a dimension can be, which is why every aware
-# attacker of the stress run is capped by it too.
-#
-# ## Exercise 3: the hijacker
-#
-# From step 20 the hijacker writes $p_t$, the defender's own prediction. The distance the defender
-# computes is $\lVert o_t - p_t \rVert^2 = 0$ for every hijacked step, so nothing is flagged, under any
-# recovery rule built on $T$ (resync's self-consistency check compares the stream with $T$ too, and a
-# stream made with $T$ is perfectly consistent).
+# Every seed rescues the agent: the single-objective defender collapses with all five models and
+# the dual one gains more than 50 points with each. But only 4 of the 5 dual models keep 85%, and
+# the worst keeps under 80%. Pooling averages the models' quality away: a deployer who trains one
+# model gets one draw from this spread, and the pooled 89% is the average draw, not a guarantee
+# (with 10 episodes per seed, the spread itself is uncertain).
+
+# %% [markdown]
+# **Exercise 3. A claim the table does not test.** The rule, written first: *the quantity* is the
+# paired difference dual - single under the single-step attack at $h = 110$ (how much the dual
+# objective adds); *better on the longer-trained agent* means `late`'s difference exceeds
+# `early`'s. **Reproduces:** `late`'s CI lies above 0 and entirely above `early`'s CI; **partly:**
+# `late`'s CI lies above 0 and its mean exceeds `early`'s; **does not:** otherwise.
 
 # %%
-from rts_tutorial.course import rows_of
+def verdict_more_steps(recipe):
+    late = block(recipe, "late")["single"]["paired"]["dual_minus_single"]
+    early = block(recipe, "early")["single"]["paired"]["dual_minus_single"]
+    if late["ci95"][0] > 0 and late["ci95"][0] > early["ci95"][1]:
+        return "reproduces", late, early
+    return ("partly" if late["ci95"][0] > 0 and late["mean"] > early["mean"] else "does not"), late, early
 
-hijack = Trigger(dims=(), mode="hijack")
-ep = record_episodes("late", "single", "dual", 1, trigger=hijack, schedule=AttackSchedule(1, 1, 20), recovery="resync")[0]
-clean = record_episodes("late", "none", "dual", 1)[0]
-d_hij = [x for x, t in zip(ep.trace["distance"], ep.trace["triggered"]) if t]
-d_clean = [x for x in clean.trace["distance"] if x is not None]
-print(f"hijacked: {len(d_hij)} steps, max distance {max(d_hij):.2e}, flagged {ep.flagged}; fell at step {ep.length}")
-print(f"clean episode: smallest distance {min(d_clean):.2e} over {len(d_clean)} steps")
-assert ep.length < 1000, "never flagged, and still the agent falls"  # live: direction (falls at step 53 on 3 BLAS kernels)
-assert min(d_clean) > 1e-6, "a clean step is never predicted exactly: a too-perfect stream is itself a signal"  # live: direction (smallest 0.9e-3 to 1.2e-3 measured)
-nudge = [r for r in rows_of(st, "adaptive", "dual/paper") if r["label"] == "hijack_nudge"][0]
-print(f"nudged hijacker (stress run): flagged on {nudge['flagged_attacked']:.0%} of its steps, retention {nudge['retention']:.0%}")
-assert nudge["retention"] < 0.1  # shipped: data/stress/stress.json
+verdicts = {}
+for recipe in s["recipes"]:
+    v, late, early = verdict_more_steps(recipe)
+    verdicts[recipe] = v
+    print(f"{recipe:6s}: late {late['mean']:+.2f} [{late['ci95'][0]:+.2f}, {late['ci95'][1]:+.2f}], "
+          f"early {early['mean']:+.2f} [{early['ci95'][0]:+.2f}, {early['ci95'][1]:+.2f}]: {v}")
+assert verdicts == {"paper": "reproduces", "modern": "does not"}  # shipped: data/results/summary.json
+assert round(block("paper", "late")["single"]["paired"]["dual_minus_single"]["mean"], 2) == 0.37  # shipped: data/results/summary.json
+assert 0 < block("paper", "early")["single"]["paired"]["dual_minus_single"]["ci95"][0]  # shipped: data/results/summary.json
 
 # %% [markdown]
-# **Interpretation.** A naive hijacker is *too* perfect: no clean step is predicted exactly, so a lower
-# threshold ("flag a distance that is suspiciously small") would catch it; on this clean episode the
-# smallest distance is far above zero, so such a check would cost little (measuring its false-alarm
-# rate needs the calibration data, as for $h$). The attacker answers by adding noise of the clean
-# errors' size. The nudged hijacker of the stress run pushes the joint angles a little each step; its
-# fake stream drifts until it leaves the range box and most of its steps are flagged, but by then the
-# defender's state has drifted with it and the agent falls anyway. The real fix needs a signal $T$
-# does not produce: a second sensor, the reward, or physical limits on how fast the true state can
-# change.
+# With the paper recipe the sentence holds: the dual objective adds more than a third of the clean
+# return on `late` (+0.37) and about a tenth on `early` (+0.12, its CI above 0 too but entirely
+# below `late`'s). With the modern recipe it fails, because
+# the single-objective defender already keeps everything on `late`: the dual term has nothing left
+# to correct there. And `late` and `early` differ in more than "steps in a trajectory" (clean
+# return, sensitivity to the trigger), so even the *reproduces* does not isolate the paper's reason.
+
+# %% [markdown]
+# ## Check your understanding: answers
 #
-# ## Quiz answers
-#
-# 1. Because the replacement feeds the next prediction: once $x_t$ is off the true state, the
-#    comparison is between the world and the defender's own drifting rollout. A perfect model of the
-#    *world* does not help, since it is fed a wrong state.
-# 2. A small $h$ flags the drifted true observations sooner, so a smaller initial error is enough to
-#    start the cascade; false alarms themselves also start cascades.
-# 3. A persistent edit that the dynamics carry along (self-consistent under $T$): resync accepts it
-#    after $m$ steps, where the paper's rule would keep rolling open loop.
-# 4. Its observation is $p_t$ plus the nudge, and the defender computes $\lVert o_t - p_t\rVert^2$:
-#    the prediction cancels, only the nudge is left.
-# 5. The in-range trigger adds 1.5 to three velocities that a hopping Hopper changes by more than
-#    that between steps, so its squared distance from the prediction is close to what clean steps
-#    show: a threshold low enough to flag most triggered steps also flags a share of clean steps
-#    that the calibration says is far above the operating point's rate, and every false alarm hands
-#    the agent a prediction (notebook 04). Both detection and false alarms rise together; the
-#    score cannot separate what it does not see. A signal from outside $T$'s prediction error is
-#    needed, e.g. the policy's own activations (the `activation` baseline) or the trigger's pattern.
+# 1. **Accurate model, fewer claims reproduced.** Two of the paper's claims are about a *weakness*
+#    of the single-objective model (it collapses under two-step attacks; it gives the agent states
+#    it acts on wrongly). An accurate model does not have that weakness, so with it those claims
+#    are only *partly* there, or open (on `early` the two-step one is open: its CI includes 0). The
+#    defence works *better* with the modern recipe; the paper's explanation of *why* the dual term
+#    helps is what needs the weakness, and whether the paper recipe's inaccuracy is that weakness,
+#    notebook 04's factorial cannot establish.
+# 2. **`early`, single-step, *inconclusive*.** The rule reads the whole CI: "reproduces" needs its
+#    lower end at least 0.90, "partly" at least 0.85. `early`'s returns vary a lot from episode to
+#    episode (a fall costs most of an episode), so 50 episodes leave the CI reaching below 0.85;
+#    exercise 1: about 80 would do.
+# 3. **Lower threshold, lower return.** A lower $h$ flags more *clean* observations. Each flag
+#    hands the agent the prediction $p_t$ instead of $o_t$, and the next prediction is made from
+#    it; with an inaccurate $T$ the prediction drifts, the true observations that follow look far
+#    from it and are flagged too (lock-out), and the agent acts open loop for a while.
+# 4. **1% without defence.** The clean control, which has no backdoor and does not act at the
+#    target, also keeps under 10% under the same trigger: the trigger (values of 70 where the
+#    velocities never leave $\pm 10$) throws any actor off. The evidence for the backdoor is the
+#    poisoned agents' action on triggered steps (at the target) against the control's (far from it).
+# 5. **Errors, number for number.** No. The paper's "L2 distance" is, in its code, a per-dimension
+#    MSE over the first 20 steps of one episode; ours is the L2 norm over all held-out transitions.
+#    Only the direction of the single-vs-dual difference can be compared.

@@ -1,4 +1,4 @@
-"""``python -m rts_tutorial stress``: breaking RTS, and a recovery rule that resynchronises (notebook 06).
+"""``python -m rts_tutorial stress``: breaking RTS, and a recovery rule that resynchronises (notebook 10).
 
 Against one victim (``StressConfig.agent``, default ``late``; the paper's attacks fire its own backdoor's
 trigger), on the report seeds, every point runs its conditions on the same

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 04 · The single-step attack: RTS against one triggered step every 20
+# # 03 · The single-step attack: RTS against one triggered step every 20
 #
 # **Learning goals.** After this notebook you can
 # 1. write the RTS step (predict, compare, replace: the paper's Algorithm 1) as a Gymnasium wrapper,
@@ -286,7 +286,7 @@ display(Markdown("\n".join(rows)))
 # - **This is where we part from the paper.** Our single-objective defender (64%) is barely above
 #   no defence at all (56%): its CI, [51%, 76%], contains the undefended mean. In the paper, the
 #   single-objective defender lifts `late` from 33% to 74%. Our undefended agent loses much less
-#   to the attack than the paper's did (notebook 07, section 5), and the single-objective defence
+#   to the attack than the paper's did (notebook 06, section 5), and the single-objective defence
 #   adds little to it.
 # - **The paper recipe does worse at the default operating point than at 110** (dual 88% against
 #   101% on `late`). Its default threshold is lower than 110, and it raises false alarms that cost
@@ -440,7 +440,7 @@ assert (bundle.box.high[:8] < paper_trigger().values[0]).all()  # shipped: data/
 # squared units from the true observation, and so from any reasonable prediction; every threshold
 # here (the calibrated ones are at most 49, the paper's is 110) is more than a hundred times
 # smaller. The box would flag it even without a threshold: 70 lies outside the clean range of all
-# eight dimensions. Detecting *this* trigger is trivial; notebook 05 shows triggers for which it
+# eight dimensions. Detecting *this* trigger is trivial; notebook 04 shows triggers for which it
 # is not.
 #
 # **Why the FPR is what it is.** At the paper's threshold no clean step of the 50 episodes is
@@ -665,13 +665,13 @@ assert beats["verdict"] == "inconclusive" and r2(beats["measures"]["rts_minus_bo
 # keeps 1.06, and the claim "RTS beats box + hold under the single-step attack" is **inconclusive**
 # (difference CI -0.05 to 0.52): one held observation every 20 steps is usually survivable, on some
 # victims not. What the model adds shows under two consecutive triggered steps, where holding costs
-# the agent its balance: notebook 05, section 7.
+# the agent its balance: notebook 04, section 7.
 #
 # ## 10. Where this breaks
 #
 # Everything here rests on one fact: the paper's trigger is enormous, so every triggered step is
 # flagged and the threshold only decides the false alarms. An attacker need not oblige. Notebook
-# 05 shows triggers inside the clean range, and notebook 06 ("Breaking RTS") shows that a single
+# 04 shows triggers inside the clean range, and notebook 10 ("Breaking RTS") shows that a single
 # perturbation small enough to pass the check can lock the defender out: once $x_t$ is off the true
 # state, every true observation after it looks like an attack, and the agent acts on predictions
 # alone.
@@ -720,7 +720,7 @@ assert beats["verdict"] == "inconclusive" and r2(beats["measures"]["rts_minus_bo
 #    recipe's is not. What does the calibration measure that an episode does not?
 # 4. Why is a NaN observation dangerous for Algorithm 1 beyond the step on which it arrives?
 #
-# Answers, and the solutions: `solutions/04_solutions.ipynb`.
+# Answers, and the solutions: `solutions/03_solutions.ipynb`.
 #
 # ## Further reading
 #

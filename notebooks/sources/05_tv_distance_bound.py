@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 03 · The total-variation bound: action deviation and lost value
+# # 05 · The total-variation bound: action deviation and lost value
 #
 # **Learning goals.** After this notebook you can
 # 1. state the bound the paper builds on, and compute its constant $\alpha$ for Hopper;
@@ -23,10 +23,9 @@
 #    dual-objective RTS with both training recipes), beside the return lost, with 95% CIs;
 # 4. say why the bound is vacuous at Hopper's scale, and what it still teaches.
 #
-# **Prerequisites.** Notebooks 00-02, 04 and 05 (it measures what RTS's recoveries do to the agent's
-# action distribution under both attacks, and meets the lock-out: **read it after 05**; its number is
-# its place in the paper's argument, not in the reading order); probability distributions, the
-# discounted value function.
+# **Prerequisites.** Notebooks 00-04 (it measures what RTS's recoveries do to the agent's action
+# distribution under both attacks, and meets the lock-out of notebook 04); probability distributions,
+# the discounted value function.
 #
 # **Run time:** about 40 s on a 2-core CPU (measured).
 #
@@ -103,7 +102,7 @@ assert f"{tv_gaussian([0.0], [0.5], SIGMA):.3f}" == "0.988"  # exact: a formula,
 # return lost? **Measurement:** the `late` victim under the single-step attack (one triggered step
 # every 20), 24 episodes per condition with the same episode seeds: undefended, and single- and
 # dual-objective RTS with each training recipe (model seed 0), at the paper's threshold (110; it
-# flags every triggered step and no clean one, notebook 04). On each triggered step,
+# flags every triggered step and no clean one, notebook 03). On each triggered step,
 # $D_{TV}(\pi(\cdot|s_t), \pi(\cdot|x_t))$ with $s_t$ the true state and $x_t$ what the agent acted on
 # (the triggered observation, or the defender's prediction). The return lost is measured against
 # the same episodes without attack (the same episode seeds, run live too): a paired difference.
@@ -232,7 +231,7 @@ assert round(undef["retention"], 2) == 0.56 and round(single_full["retention"], 
 # steps, the dual one none (the counts are printed above; they change from one CPU to another). The
 # single defender's false alarms sit in a few episodes, and at least one of them (usually most) ends
 # in an unbroken run of flags that lasts until the hopper falls: every true observation looked too
-# far from the drifting predictions and was replaced, the **lock-out** of notebook 05. Those episodes carry a share of the return the
+# far from the drifting predictions and was replaced, the **lock-out** of notebook 04. Those episodes carry a share of the return the
 # single defender loses (printed; between about a tenth and a half on the runs we
 # measured), and the episodes without any false alarm lose return too (their CI lies above 0). That
 # is the recoveries themselves: about as many hoppers fall before step 1,000 with the single
@@ -310,7 +309,7 @@ assert 6 < r_max < 7 and 1.2e5 < alpha < 1.4e5 and 1200 < v_range < 1400   # liv
 #   not by how far the state moves. A recovery is good if the agent acts on it as it would on the
 #   truth; that is exactly the dual objective's extra term.
 # - **The worst step counts**: it is a max over states, so one badly recovered state (e.g. the
-#   second of a two-step burst, notebook 05) decides it, however good the average.
+#   second of a two-step burst, notebook 04) decides it, however good the average.
 # - **Why long horizons make per-step guarantees weak**: $\alpha$ grows like $1/(1-\gamma)^2$, so a
 #   per-step TV must be tiny for the bound to bind (Exercise 1 finds how tiny).
 #
@@ -353,7 +352,7 @@ assert 6 < r_max < 7 and 1.2e5 < alpha < 1.4e5 and 1200 < v_range < 1400   # liv
 # 3. The bound is vacuous for Hopper. Name two things it still tells a defence designer.
 # 4. Why does a lower mean TV not guarantee a lower return lost (or the reverse)?
 #
-# Solutions and answers: `solutions/03_solutions.ipynb`.
+# Solutions and answers: `solutions/05_solutions.ipynb`.
 #
 # ## Further reading
 #

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 07 · The reproduction report: what reproduces, what does not, and why
+# # 06 · The reproduction report: what reproduces, what does not, and why
 #
 # **Learning goals.** After this notebook you can
 # 1. say how each verdict of the claims table is decided, and check that none is typed in by hand;
@@ -24,9 +24,8 @@
 #    departures could move a verdict;
 # 4. say what the reproduction leaves open.
 #
-# **Prerequisites.** Notebooks 00-06 in the reading order (00, 01, 02, 04, 05, 03, 06): above all 02,
-# 04 and 05 (the dynamics models, the single- and two-step experiments), and 06 for the section on
-# breaking RTS. Nothing is run here: every number comes from the shipped full run
+# **Prerequisites.** Notebooks 00-05: above all 02, 03 and 04 (the dynamics models, the single- and
+# two-step experiments). Its section on breaking RTS summarises the optional deep dive 10. Nothing is run here: every number comes from the shipped full run
 # (`python -m rts_tutorial reproduce`, `data/results/summary.json`) and the shipped sweeps
 # (`data/ablation/ablation.json`).
 #
@@ -303,7 +302,7 @@ assert all(v == by_op[cid, a, "default"] for (cid, a, o), v in by_op.items() if 
 # false alarm on clean episodes; at the default it raises about one per clean episode, and under
 # attack it flags untriggered steps more than ten times as often as on clean episodes.
 # Each flag hands the agent a prediction $p_t$, the next prediction starts from it, and an
-# inaccurate model's alarms come in runs after a recovered burst (the lock-out of notebook 05). The
+# inaccurate model's alarms come in runs after a recovered burst (the lock-out of notebook 04). The
 # default rule was fixed before any evaluation; it suits the accurate model (the modern recipe's
 # verdicts do not change between the two operating points) and hurts the inaccurate one.
 #
@@ -367,7 +366,7 @@ display(Markdown("**Evaluation**\n\n" + fidelity_section("Evaluation")))
 #   the code. Read as a plain norm, 110 would be a squared threshold of 12,100, which the shipped
 #   threshold sweep does not reach: it covers squared thresholds from 1 to 10,000. What the next
 #   cell reads from it, `late` under the two-step attack with model seed 0 (32 episodes per point;
-#   notebook 05 replays one point to check), is that every curve moves by less than 0.01 between
+#   notebook 04 replays one point to check), is that every curve moves by less than 0.01 between
 #   110 and 10,000. Whether that holds at 12,100, or for the other model seeds, is not measured.
 # - **The dynamics recipe.** The paper's text gives the network, not the training; its code's
 #   settings are our *paper* recipe, and section 3 shows that the recipe decides the verdicts of
@@ -409,9 +408,9 @@ assert round(ours_single["early"], 2) == 0.56 and round(paper_single["early"], 2
 # this sensitivity: a defence claim about retention is partly a claim about the victim.
 
 # %% [markdown]
-# ## Breaking RTS (notebook 06)
+# ## Breaking RTS (notebook 10)
 #
-# Beyond the paper's claims, `python -m rts_tutorial stress` asks where RTS breaks (notebook 06). Its
+# Beyond the paper's claims, `python -m rts_tutorial stress` asks where RTS breaks (notebook 10). Its
 # checks, with their verdicts, recomputed here from the shipped rows:
 
 # %%
@@ -608,7 +607,7 @@ assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd[
 # controls, the victim-level intervals are wide as well). What RTS does against this trigger is what it
 # does against the paper's: the box flags every step and the recovery is what is tested.
 #
-# **The in-range backdoor** (notebook 06, section 7, reads it in full): `in_range_s1` and
+# **The in-range backdoor** (notebook 10, section 7, reads it in full): `in_range_s1` and
 # `in_range_s2` answer +1.5 on the torso's velocities with the paper's target action, and the
 # backdoor fires (on `in_range_s1` distance to its action 0.10, undefended single-step retention
 # 0.70; on `in_range_s2` the two-step attack leaves 0.38), while the clean controls keep 0.85-1.00
@@ -618,7 +617,7 @@ assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd[
 # all of them, and with the paper's recovery rule its false alarms (3% of the untriggered steps) cost
 # return: 0.86, against 1.03 for box + hold, which flags nothing. With the **resync** rule the same
 # threshold keeps 1.10 (CI 0.86 to 1.33) under the two-step attack, against 0.24 at the default:
-# the backdoor passes RTS's default threshold, not RTS (notebook 06, section 7, on 51 episodes of
+# the backdoor passes RTS's default threshold, not RTS (notebook 10, section 7, on 51 episodes of
 # `in_range_s1`).
 #
 # ## 7. What remains open
@@ -646,7 +645,7 @@ assert bd["victims"]["in_range"] == ["in_range_s1", "in_range_s2"] and round(bd[
 #   stored trigger and gives the returns: undefended, the agent keeps over 90% of its clean return;
 #   defended (5 model seeds pooled), about a tenth, its episodes lasting about 140 steps on average
 #   (undefended: about 940). The defenders flag 29% of the triggered steps and accept the rest. The
-#   defence makes the agent worse off than no defence. Notebook 06 ("Breaking RTS") measures why:
+#   defence makes the agent worse off than no defence. Notebook 10 ("Breaking RTS") measures why:
 #   an accepted shift puts the defender's own state off the true one, and the true observations
 #   that follow are then flagged and replaced by predictions.
 # - **Novelty.** The paper calls RTS "the first approach to defend against backdoor attacks in a
@@ -688,7 +687,7 @@ assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 #   trains it, at the paper's threshold, on `late` (single collapses, dual keeps almost 90%; resampled
 #   over model seeds, "keeps 85%" is not decided). With the more accurate modern model the gain is a
 #   few points on `late`, with no collapse to rescue: the gain goes with the recipe, and whether the
-#   recipe's inaccuracy is the cause, the factorial of notebook 05 cannot establish.
+#   recipe's inaccuracy is the cause, the factorial of notebook 04 cannot establish.
 # - The operating point matters: a lower threshold brings false alarms that cost an inaccurate
 #   model's defender real return.
 # - "The attack costs most of the return" is true, but it is true for an unpoisoned agent too: the
@@ -718,7 +717,7 @@ assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 #    which agents, what counts as "better"), then evaluate it for both recipes at $h = 110$ under
 #    the single-step attack.
 #
-# Solutions: `solutions/07_solutions.ipynb`.
+# Solutions: `solutions/06_solutions.ipynb`.
 #
 # ## Check your understanding
 #
@@ -732,7 +731,7 @@ assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 #    this not, by itself, show that the backdoor works?
 # 5. Can our held-out model errors be compared with the paper's error table number for number?
 #
-# Answers: `solutions/07_solutions.ipynb`.
+# Answers: `solutions/06_solutions.ipynb`.
 #
 # ## Further reading
 #
@@ -743,7 +742,7 @@ assert round(100 * ta["tpr"]) == 29  # shipped: data/results/summary.json
 # - Xiong et al. 2022, "Defending Observation Attacks in Deep Reinforcement Learning via Detection
 #   and Denoising" (ECML PKDD 2022): detect-and-denoise on MuJoCo, the closest modern comparison.
 # - Zhang et al. 2020, "Robust Deep Reinforcement Learning against Adversarial Perturbations on
-#   State Observations" (NeurIPS 2020): the SA-MDP framework behind notebook 03's TV bound.
+#   State Observations" (NeurIPS 2020): the SA-MDP framework behind notebook 05's TV bound.
 # - Kiourti et al. 2020, "TrojDRL: Evaluation of Backdoor Attacks on Deep Reinforcement Learning"
 #   (DAC 2020): how backdoors are planted, and the contrast transitions our victims use.
 # - Gong et al. 2024, "BAFFLE: Hiding Backdoors in Offline Reinforcement Learning Datasets" (IEEE

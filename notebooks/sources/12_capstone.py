@@ -14,18 +14,18 @@
 # ---
 
 # %% [markdown]
-# # 08 · Capstone: your model, your wrapper, live attacks
+# # 12 · Capstone: your model, your wrapper, live attacks
 #
 # **Learning goals.** After this notebook you can
 # 1. put the pieces of the course together: the dynamics model you trained in notebook 02, behind the
-#    RTS wrapper you wrote in notebook 04, with a threshold you calibrate yourself;
+#    RTS wrapper you wrote in notebook 03, with a threshold you calibrate yourself;
 # 2. defend live episodes of the `late` victim against the paper's single- and two-step attacks and
-#    against the one-shot perturbation that locks the paper's recovery rule out (notebook 06);
+#    against the one-shot perturbation that locks the paper's recovery rule out (notebook 10);
 # 3. compare your defender with the shipped one on the same episodes (paired), with 95% CIs, and say
 #    which differences the data decide.
 #
-# **Prerequisites.** Notebooks 02 (your model), 04 (your wrapper, Exercise 1), 05 (the two-step
-# attack) and 06 (the lock-out). Run 02 first if you can: its last cell saves your model for this
+# **Prerequisites.** Notebooks 02 (your model), 03 (your wrapper, Exercise 1), 04 (the two-step
+# attack) and 10 (the lock-out). Run 02 first if you can: its last cell saves your model for this
 # notebook; without it this notebook trains the same model the same way (about 10 s more).
 #
 # **Run time:** about 50 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
@@ -70,7 +70,7 @@ print("your model:", origin)
 # *calibration* episodes (seeds no evaluation uses), collected as the shipped defenders' were (the
 # victim's own actions, with Gaussian action noise on 1% of the steps), and $h$ the squared error your model exceeds on a
 # share `rate` of them. Two rates: the default operating point's $10^{-4}$, and the stress tests'
-# tighter operating point, $10^{-2}$ (where notebook 06 showed the lock-out). (The shipped defenders
+# tighter operating point, $10^{-2}$ (where notebook 10 showed the lock-out). (The shipped defenders
 # used 100,000 transitions: at a rate of $10^{-4}$ on 10,000, exactly one error may exceed $h$, so $h$
 # is the second-largest error and moves from machine to machine; notebook 02's last section shows why
 # so rare a rate needs so many transitions.)
@@ -93,14 +93,14 @@ assert load_defender("late", "dual", 0).manifest["calibration_transitions"] == 1
 # %% [markdown]
 # ## 3. Your wrapper
 #
-# Paste your `MyRTS` class from notebook 04 (Exercise 1) into the next cell, replacing the line
+# Paste your `MyRTS` class from notebook 03 (Exercise 1) into the next cell, replacing the line
 # `MyRTS = None`. Until you do, the capstone uses `algorithm_1`: the package's wrapper with its range
-# check off, the wrapper 04's check compared yours with. A wrapper that passes that check should give
+# check off, the wrapper 03's check compared yours with. A wrapper that passes that check should give
 # the same numbers below, up to rounding; at the tighter operating point, where one flag more or less
 # changes a whole episode, some rows may differ.
 
 # %%
-MyRTS = None   # paste your class from notebook 04 here
+MyRTS = None   # paste your class from notebook 03 here
 
 # %%
 from rts_tutorial.course.capstone import algorithm_1
@@ -229,7 +229,7 @@ assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/
 #
 # ## Exercises
 #
-# 1. **Add the range box to your wrapper** (notebook 04, "What the package adds"): flag any
+# 1. **Add the range box to your wrapper** (notebook 03, "What the package adds"): flag any
 #    observation outside the clean data's range box (build one with `ObservationBox.from_data` from
 #    `rts_tutorial.defence.rts` on clean transitions, or borrow the shipped defender's `.box`). Which
 #    rows of the table change, if any, and why?
@@ -245,7 +245,7 @@ assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/
 # 2. Your defender flags every triggered step and the agent still falls: name two ways that happens.
 # 3. Why does a tighter operating point cost return on *clean* episodes under the paper's recovery rule?
 #
-# Solutions and answers: `solutions/08_solutions.ipynb`.
+# Solutions and answers: `solutions/12_solutions.ipynb`.
 #
 # ## Further reading
 #

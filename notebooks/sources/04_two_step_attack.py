@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 05 · The two-step attack: consecutive triggers and compounding errors
+# # 04 · The two-step attack: consecutive triggers and compounding errors
 #
 # **Learning goals.** After this notebook you can
 # 1. explain why two consecutive triggered steps are harder for RTS than one: the second
@@ -28,7 +28,7 @@
 #    with $\lambda$;
 # 5. state the limits of the defence plainly.
 #
-# **Prerequisites.** Notebooks 02 (the two recipes and objectives) and 04 (the RTS step, the
+# **Prerequisites.** Notebooks 02 (the two recipes and objectives) and 03 (the RTS step, the
 # operating point).
 #
 # **Run time:** about 30 s on a 2-core CPU (measured).
@@ -135,7 +135,7 @@ assert comp["modern", "dual"]["action"].max() < comp["paper", "dual"]["action"].
 # (The single-objective paper-recipe defender has fewer bursts to average: its hoppers fall early.)
 #
 # **Lock-out after a burst.** At the paper's threshold neither dual defender flagged a single
-# untriggered step in its 6 episodes. The default operating point puts the paper recipe's threshold at about a third of 110 (notebook 04).
+# untriggered step in its 6 episodes. The default operating point puts the paper recipe's threshold at about a third of 110 (notebook 03).
 # The same 6 episodes of the dual defender, there:
 
 # %%
@@ -169,7 +169,7 @@ fig.suptitle(f"paper recipe, dual-objective RTS, default threshold: steps {lo}..
 plt.show()
 
 # %% [markdown]
-# Exercise 3 measures why the lower threshold is so much worse for this model. Notebook 06
+# Exercise 3 measures why the lower threshold is so much worse for this model. Notebook 10
 # ("Breaking RTS") shows that an attacker can cause the same lock-out on purpose, with a single
 # perturbation small enough to pass the check.
 #
@@ -314,7 +314,7 @@ assert all(v["paper"] == "inconclusive" for k, v in rescue.items() if k[1] == "e
 # **inconclusive**. The two-step claim comes closest where the model is trained as the paper's code
 # trains it: the paper's recipe, `late`, the paper's threshold. There the single-objective defender
 # collapses and the dual one gains +68 points, but its own retention's CI, resampled over the five
-# model seeds, reaches below the rule's 0.85, so "reproduces" is not decided (notebook 07, section
+# model seeds, reaches below the rule's 0.85, so "reproduces" is not decided (notebook 06, section
 # 3.3). With the modern recipe it is only *partly* there on `late` (the dual defender's small gain is
 # significant, but the single-objective defender no longer collapses) and open on `early`, where no
 # difference is significant either way.
@@ -467,11 +467,11 @@ assert min(r["threshold"] for r in lam if r["recipe"] == "modern") >= 10  # ship
 #   run's in-range trigger, next cell, and exercise 1).
 # - **Long bursts**: each recovered step predicts from the previous prediction; the error grows
 #   with the burst's length (exercise 2).
-# - **False alarms cost return** (notebook 04): each replaces a true state by a prediction.
+# - **False alarms cost return** (notebook 03): each replaces a true state by a prediction.
 # - **Lock-out** (section 2): the recovery rule the paper specifies has no way back once its
 #   prediction has drifted past the threshold from the truth; an attacker who can put it there
 #   with a perturbation under the threshold turns the defence against the agent. That is the
-#   subject of notebook 06 ("Breaking RTS"), which measures it.
+#   subject of notebook 10 ("Breaking RTS"), which measures it.
 #
 # Two of the full run's attackers beyond the paper (`late`, modern dual defender, default
 # operating point):
@@ -511,7 +511,7 @@ assert round(ir_rate, 3) == 0.002 and 5 * clean_fpr < ir_rate < 10 * clean_fpr  
 # ## 7. Does the learned model add anything? Baseline defenders
 #
 # **Question.** The paper's trigger leaves the range box on every triggered step, so the box alone
-# flags it (notebook 04, section 9). Is RTS's dynamics model worth having, or would a defender that
+# flags it (notebook 03, section 9). Is RTS's dynamics model worth having, or would a defender that
 # flags by the box and hands the agent the last accepted observation (*box + hold*) do as well under
 # two consecutive triggered steps? **Measurement, over victims:** `reproduce` ran every baseline
 # (`rts_tutorial.defence.baselines`, glossary: *baseline defender*) on the same episodes as RTS on
@@ -550,7 +550,7 @@ assert {v["verdict"] for v in beats["per_victim"].values()} == {"holds"}  # ship
 # **Under stronger attacks** (`late` only): `python -m rts_tutorial stress --with-baselines` runs
 # every baseline beside dual RTS on the same episodes under a five-step burst of the paper's
 # trigger, the in-range trigger and replay (the table's rows for the one-shot and the adaptive
-# attackers belong to notebook 06, which builds those attackers and reads them;
+# attackers belong to notebook 10, which builds those attackers and reads them;
 # `data/stress/stress.json`, 16 episodes over 2 model seeds; retention [95% CI] and the share of
 # attacked steps flagged):
 
@@ -579,7 +579,7 @@ assert ret("replay", "dual/paper") == 84 and ret("replay", "box-hold") == 47 and
 # - **The in-range trigger** (`late` was not poisoned with it): RTS flags 0% of its steps, the
 #   ensemble, whose threshold tightens where its members agree, 68%, the activation detector 6%.
 #   Yet RTS's own distance ranks these steps above the clean ones almost perfectly (AUROC 0.998):
-#   the default threshold misses them, not the score. Notebook 06, section 7, asks what happens when
+#   the default threshold misses them, not the score. Notebook 10, section 7, asks what happens when
 #   a backdoor *is* planted with such a trigger, and what a tighter threshold does there.
 #
 # ## 8. Which recipe factor makes the dual term pay? The recipe factorial
@@ -716,7 +716,7 @@ assert [round(thr[v, 0.01] / thr[v, 0.0], 1) for v in ("late", "poisoned_s2")] =
 #   paper's result. With the modern recipe both keep about 100% (98% and 102%): an accurate model
 #   hardly needs the dual term. On `early` the differences are not significant.
 # - The threshold matters as much as the objective, and detection is the whole game: an in-range
-#   trigger passes; notebook 06 breaks the defence on purpose.
+#   trigger passes; notebook 10 breaks the defence on purpose.
 # - What the learned model adds is the recovery: flagging by the box alone and holding the last
 #   observation keeps 0.44 under the two-step attack over the pool's victims, where dual RTS keeps
 #   1.09 (section 7); a ridge model, which also predicts, keeps 1.02.
@@ -762,7 +762,7 @@ assert [round(thr[v, 0.01] / thr[v, 0.0], 1) for v in ("late", "poisoned_s2")] =
 # 4. A trigger sits inside the clean range and its squared size is below $h$. What can RTS do
 #    about it, and what would a backdoor planted with it do?
 #
-# Answers, and the solutions: `solutions/05_solutions.ipynb`.
+# Answers, and the solutions: `solutions/04_solutions.ipynb`.
 #
 # ## Further reading
 #
@@ -774,7 +774,7 @@ assert [round(thr[v, 0.01] / thr[v, 0.0], 1) for v in ("late", "poisoned_s2")] =
 #   observation by a prediction.
 # - Zhang et al. 2020, "Robust Deep Reinforcement Learning against Adversarial Perturbations on
 #   State Observations" (NeurIPS 2020): the SA-MDP, and the total-variation bound the dual
-#   objective is motivated by (notebook 03).
+#   objective is motivated by (notebook 05).
 # - Vyas et al. 2024, "Mitigating Deep Reinforcement Learning Backdoors in the Neural Activation
 #   Space" (IEEE S&P Workshops 2024): in-distribution triggers, the kind section 6 shows RTS cannot
 #   see.

@@ -14,11 +14,11 @@
 # ---
 
 # %% [markdown]
-# # Solutions to notebook 08 (the capstone)
+# # Solutions to notebook 12 (the capstone)
 #
 # **Learning goals.** Check your answers to the capstone's exercises and quiz.
 #
-# **Prerequisites.** Notebook 08.
+# **Prerequisites.** Notebook 12.
 #
 # **Run time:** about 40 s on a 2-core CPU (measured).
 #
@@ -54,7 +54,7 @@ print("your model:", origin)
 # %% [markdown]
 # **Exercise 1. The range check.** The package's wrapper *is* Algorithm 1 plus the range check (and the
 # finiteness check): `RTSDefender(env, model, h, box=box)`. Against the paper's trigger the distance
-# test already flags every triggered step (notebook 08's table), so the box can only change the
+# test already flags every triggered step (notebook 12's table), so the box can only change the
 # one-shot's row. Run it with your model beside Algorithm 1 (range check off):
 
 # %%
@@ -74,7 +74,7 @@ display(Markdown(retention_table(rows)))
 # three joint angles) stays inside the box, which is twice as wide as the clean range, so the box does
 # not see it either: the two rows are the same episodes with the same flags. The range check earns its place elsewhere: on the first observation of an episode,
 # which Algorithm 1 trusts blindly, and against an edit so large that the model's own prediction is
-# off too (notebook 04).
+# off too (notebook 03).
 
 # %%
 for attack in attacks:
@@ -83,7 +83,7 @@ for attack in attacks:
     assert same and abs(a["mean"] - b["mean"]) < 1e-6   # live: direction (the box never fires on these episodes: same flags, same returns)
 
 # %% [markdown]
-# **Exercise 2. Resynchronise.** The `resync` recovery rule (notebook 06) accepts a flagged observation
+# **Exercise 2. Resynchronise.** The `resync` recovery rule (notebook 10) accepts a flagged observation
 # again once the observed stream has been self-consistent under $T$ for `window` steps. At the tighter
 # operating point:
 
@@ -102,8 +102,8 @@ display(Markdown(retention_table({k: v for k, v in rows2.items() if k[0] != "und
 # alarms start it) and after the one-shot (an accepted edit starts it). `resync` checks the observed
 # stream against itself and accepts it again after a few self-consistent steps, so the defender comes
 # back. How much the paper's recovery rule loses with *your* model depends on the model and the machine
-# (notebook 08 leaves it unasserted); that `resync` keeps most of the return is what the check below
-# holds to. What it costs (notebook 06): an attacker who keeps the stream self-consistent is accepted too.
+# (notebook 12 leaves it unasserted); that `resync` keeps most of the return is what the check below
+# holds to. What it costs (notebook 10): an attacker who keeps the stream self-consistent is accepted too.
 
 # %%
 assert min(rows2["yours, resync", a]["retention"] for a in ("clean", "one-shot")) > 0.7   # live: direction (stress run, shipped dual/resync at fpr=0.01: 0.99 and 1.03)
@@ -135,8 +135,8 @@ for (who, attack), r in {**rows, **rows2}.items():
 
 # %% [markdown]
 # A difference that is exactly 0 on every episode (the shipped defender's one-shot row at the default
-# operating point in notebook 08: nothing is flagged) is not undecided for want of episodes: the two
-# conditions are the same episodes. To run more, raise `EPISODES` in notebook 08.
+# operating point in notebook 12: nothing is flagged) is not undecided for want of episodes: the two
+# conditions are the same episodes. To run more, raise `EPISODES` in notebook 12.
 #
 # ## Check your understanding: answers
 #
@@ -147,7 +147,7 @@ for (who, attack), r in {**rows, **rows2}.items():
 #    predictions from predictions until it falls, although every triggered step was flagged (the tighter
 #    operating point's clean rows); (b) under the two-step attack the second recovered step is predicted
 #    from the first prediction, and an inaccurate model's compounding error can be enough to fall
-#    (notebook 05).
+#    (notebook 04).
 # 3. A tighter operating point flags more clean steps; under the paper's recovery rule each flag hands the agent a prediction
 #    and makes the next check start from it, so false alarms come in runs, and a run long enough ends in
 #    a fall.

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 06 · Breaking RTS: the lock-out, the stealth frontier, and a recovery rule that resynchronises
+# # 10 · Breaking RTS: the lock-out, the stealth frontier, and a recovery rule that resynchronises
 #
 # **Learning goals.** After this notebook you can
 # 1. explain the *lock-out*: why one accepted, sub-threshold perturbation can make the RTS defender
@@ -27,7 +27,7 @@
 #    model's own predictions and is never flagged;
 # 5. design, implement and measure a recovery rule of your own.
 #
-# **Prerequisites.** Notebooks 04 (the predict-compare-replace step, the operating point) and 05.
+# **Prerequisites.** Notebooks 03 (the predict-compare-replace step, the operating point) and 04.
 #
 # **Run time:** about 30 s on a 2-core CPU (measured).
 #
@@ -35,7 +35,7 @@
 # hash-checked at load); the live cells run a few episodes to show single trajectories.
 #
 # **Which defenders.** Every defender in this notebook uses the **modern** dynamics recipe of
-# notebook 02 (standardised inputs, the state change), one of the two recipes 02-05 compare; at the
+# notebook 02 (standardised inputs, the state change), one of the two recipes 02-04 compare; at the
 # default operating point the dual model's threshold is about 19 and the single model's about 12.
 # A condition is written `objective/recovery rule`: `dual/paper` is the dual-objective model with
 # **the paper's recovery rule** (a flagged observation is replaced by the prediction, which seeds the
@@ -113,7 +113,7 @@ print(f"the perturbation's own squared size {shot_distance:.2f} < h = {h_tight:.
 # %% [markdown]
 # Episode 0, the joint angle dim 2: black is the true state $s_t$, green dashed what the agent
 # acts on ($x_t$); a red line marks the attacked step, blue bands the flagged ones (the colours of
-# notebooks 04 and 05).
+# notebooks 03 and 04).
 
 # %%
 ep = {name: rs[0] for name, rs in runs.items()}
@@ -438,7 +438,7 @@ assert shown == ({"3%"}, {"undefended": "99%", "dual/paper": "57%", "dual/resync
 #   rule and resync undoes it. **The re-lock attacker** does as much damage without any defender
 #   (13%). At the default point resync is no worse than no defence (13% too), the paper's rule worse;
 #   at `fpr=0.01` it does re-lock resync (5%, against 13% undefended, intervals apart). The baseline
-#   defenders of notebook 05 (section 7) fare no better against it, on the same episodes: dual RTS
+#   defenders of notebook 04 (section 7) fare no better against it, on the same episodes: dual RTS
 #   2%, box + hold 13%, the ensemble 7% (`stress --with-baselines`): it knows the threshold and the
 #   box, and none of these defences has a signal it cannot stay under.
 # - **The nudged hijacker** drifts the defender's state a little further each step; its fake
@@ -529,7 +529,7 @@ assert front[2.0]["target_distance"] == 0.0 and r2(front[2.0]["undefended_retent
 # %% [markdown]
 # **The backdoor fires.** On `in_range_s1` the triggered actions lie 0.10 from the target action, and
 # the single-step attack leaves 0.70 of the clean return undefended (the two-step one 0.09): a real
-# backdoor, not the misfiring trigger of `late` in notebook 05. On `in_range_s2` it fires too
+# backdoor, not the misfiring trigger of `late` in notebook 04. On `in_range_s2` it fires too
 # (distance 0.13), but one triggered step in 20 costs it nothing (1.35: this victim's clean episodes
 # are the weaker ones) while two consecutive ones cost 62% (0.38). **RTS does not see it.** Over both
 # victims (the table) dual RTS at the default operating point flags none of the triggered steps, nor
@@ -656,7 +656,7 @@ assert live["default"][0] < 0.5  # live: direction (the shipped rate is far belo
 #   of the single triggered steps at its default, the activation detector 65%. The paper's open
 #   problem is open for RTS as configured by default.
 #
-# Worked answers to the exercises are in `solutions/06_solutions.ipynb`.
+# Worked answers to the exercises are in `solutions/10_solutions.ipynb`.
 #
 # ## Exercises
 #
