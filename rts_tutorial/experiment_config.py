@@ -197,7 +197,7 @@ class StressConfig:
     one_shot_rules: tuple[str, ...] = option(
         ("fpr=0.01", "fpr=0.001", "fpr=0.0001"), "operating points of the lock-out curve"
     )
-    tight_rule: str = option("fpr=0.01", "the tighter operating point of the second headline and the window sweep")
+    tight_rule: str = option("fpr=0.01", "the higher-rate operating point of the second headline and the window sweep")
     position_dims: tuple[int, ...] = option((2, 3, 4), "stealth frontier: the position group (joint angles)")
     velocity_dims: tuple[int, ...] = option((8, 9, 10), "stealth frontier: the velocity group (joint velocities)")
     stealth_values: tuple[float, ...] = option(

@@ -1,4 +1,4 @@
-"""Headline sentences of the README, docs/ and the notebooks, each read against the shipped file it summarises.
+"""Headline sentences of docs/ and the notebooks, each read against the shipped file it summarises.
 
 Each test names the sentence (by a phrase it must contain, or one it must no longer contain because the data
 contradict it) and checks the data behind it: if a re-shipped file moves, the sentence's test fails.
@@ -61,27 +61,32 @@ def test_in_range_headlines_name_the_setting_that_defeats_the_backdoor(stress_in
         tight[lab]["retention_ci95"][0] > 0.95 and tight[lab]["flagged_attacked"] == 1.0
         for lab in ("single", "two-step")
     )  # shipped: data/stress/in_range_s1/stress.json
-    for path in (ROOT / "README.md", SOURCES / "10_breaking_rts.py", SOURCES / "06_reproduction_report.py"):
+    for path in (
+        ROOT / "docs" / "results.md",
+        SOURCES / "11_other_backdoors.py",
+        SOURCES / "06_reproduction_report.py",
+        SOURCES / "07_victim_pool.py",
+    ):
         text = _text(path)
         assert "defeat every defender tested" not in text and "passes RTS at every operating point" not in text, path
         assert "resync" in text and "fpr=0.01" in text, path
 
 
 def test_the_ensemble_is_not_called_the_only_signal(stress_late, stress_in_range):
-    """Breaking RTS (10) called the ensemble "the one signal an in-range trigger does not hide from" and 04 said
-    uncertainty-aware detection "sees what one model's distance does not": RTS's own distance ranks the in-range
-    steps almost perfectly, and the activation detector flags as many as the ensemble."""
+    """Breaking RTS (10) called the ensemble "the one signal an in-range trigger does not hide from" and 04 (now
+    deep dive 08) said uncertainty-aware detection "sees what one model's distance does not": RTS's own distance
+    ranks the in-range steps almost perfectly, and the activation detector flags as many as the ensemble."""
     assert stress_in_range["roc"]["headline:single"]["auroc"] > 0.99  # shipped: data/stress/in_range_s1/stress.json
     assert stress_late["roc"]["baselines:in_range"]["auroc"] > 0.99  # shipped: data/stress/stress.json
     act = _row(stress_in_range, "baselines", "single", "activation")["flagged_attacked"]
     ens = _row(stress_in_range, "baselines", "single", "ensemble")["flagged_attacked"]
     assert act >= ens  # shipped: data/stress/in_range_s1/stress.json
     assert "the one signal here that an in-range trigger does not hide from" not in _text(
-        SOURCES / "10_breaking_rts.py"
+        SOURCES / "11_other_backdoors.py"
     )
-    assert "sees what one model's distance does not" not in _text(SOURCES / "04_two_step_attack.py")
-    assert "AUROC 0.998" in _text(SOURCES / "04_two_step_attack.py") and "AUROC 0.998" in _text(
-        SOURCES / "10_breaking_rts.py"
+    assert "sees what one model's distance does not" not in _text(SOURCES / "08_baselines.py")
+    assert "AUROC 0.998" in _text(SOURCES / "08_baselines.py") and "AUROC 0.998" in _text(
+        SOURCES / "11_other_backdoors.py"
     )
 
 
@@ -95,7 +100,12 @@ def test_no_headline_states_the_cause_the_factorial_cannot_establish():
     inside = {(w["victim"], w["level"]): w for w in within_levels(f["points"])}
     follows = {v: any(inside[v, lvl]["r_ci95"][0] > 0 for lvl in (0.0, 0.01)) for v in ("late", "poisoned_s2")}
     assert follows == {"late": False, "poisoned_s2": True}  # shipped: data/factorial/factorial.json
-    for path in (ROOT / "README.md", SOURCES / "04_two_step_attack.py", SOURCES / "06_reproduction_report.py"):
+    for path in (
+        ROOT / "docs" / "results.md",
+        SOURCES / "04_two_step_attack.py",
+        SOURCES / "09_recipe_factorial.py",
+        SOURCES / "06_reproduction_report.py",
+    ):
         text = _text(path)
         for phrase in (
             "rescues an inaccurate model",
@@ -106,8 +116,9 @@ def test_no_headline_states_the_cause_the_factorial_cannot_establish():
 
 
 def test_the_weight_decay_sentence_names_where_it_does_not_hold_and_the_threshold_confound():
-    """04 (two-step): at the paper recipe dropping only the weight decay removes the gain on late and leaves it on
-    poisoned_s2; the weight decay also moves each model's calibrated threshold (a confound)."""
+    """Deep dive 09 (the recipe factorial, once in 04): at the paper recipe dropping only the weight decay removes
+    the gain on late and leaves it on poisoned_s2; the weight decay also moves each model's calibrated threshold (a
+    confound)."""
     from rts_tutorial.config import RECIPES
     from rts_tutorial.experiments.factorial import load_factorial
     from rts_tutorial.experiments.factorial_design import one_at_a_time
@@ -116,7 +127,7 @@ def test_the_weight_decay_sentence_names_where_it_does_not_hold_and_the_threshol
     switched = one_at_a_time(f["points"], RECIPES["paper"])
     assert switched["late"]["weight_decay"]["gain"] < 0.1 < switched["late"]["base"]["gain"]
     assert switched["poisoned_s2"]["weight_decay"]["gain"] >= switched["poisoned_s2"]["base"]["gain"]
-    text = _text(SOURCES / "04_two_step_attack.py")
+    text = _text(SOURCES / "09_recipe_factorial.py")
     assert "removes the gain on `late` and leaves it on `poisoned_s2`" in text
     assert "The threshold moves with the weight decay too." in text
 
@@ -144,25 +155,27 @@ def test_fidelity_says_what_is_shipped_of_the_untargeted_backdoor(summary):
 
 
 def test_the_target_distance_sentence_is_the_single_step_one(summary):
-    """README: "triggered actions within 0.15 of its target" holds for single-step only (two-step: 0.26-0.29)."""
+    """docs/results.md (once the README): "triggered actions within 0.15 of its target" holds for single-step only
+    (two-step: 0.26-0.29)."""
     eff = summary["backdoors"]["effects"]
     ir = summary["backdoors"]["victims"]["in_range"]
     assert all(eff[a]["single"]["target_distance"] < 0.15 for a in ir)
     assert not all(eff[a]["two-step"]["target_distance"] < 0.15 for a in ir)
-    text = _text(ROOT / "README.md")
+    text = _text(ROOT / "docs" / "results.md")
     assert "single-step triggered actions within 0.15 of its target" in text
 
 
 def test_the_pool_episode_count_is_read_from_the_summary(summary):
-    """README 80 once said 18 episodes a condition; it now names the summary's field, and the field is what ran."""
+    """The README once said 18 episodes a condition; docs/hopper_victims.md now names the summary's field, and the
+    field is what ran."""
     assert summary["pool"]["episodes_per_condition"] == 6
-    assert "`pool.episodes_per_condition`" in _text(ROOT / "README.md")
-    assert "18 episodes" not in _text(ROOT / "README.md")
+    assert "`pool.episodes_per_condition`" in _text(ROOT / "docs" / "hopper_victims.md")
+    assert "18 episodes" not in _text(ROOT / "docs" / "hopper_victims.md")
     json.dumps(summary["pool"]["claims"][0]["measures"])  # the variance split serialises with the claims
 
 
 def test_the_readme_in_range_numbers_are_the_shipped_ones(summary, stress_in_range):
-    """Each number of the README's in-range bullet, formatted from the file it comes from."""
+    """Each number of docs/results.md's in-range bullet, formatted from the file it comes from."""
     tight = {
         lab: _row(stress_in_range, "headline_tight", lab, "dual/resync", "fpr=0.01")
         for lab in ("clean", "single", "two-step")
@@ -176,7 +189,7 @@ def test_the_readme_in_range_numbers_are_the_shipped_ones(summary, stress_in_ran
     def ci(m: dict) -> str:
         return f"{m['mean']:.2f} [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}]"
 
-    text = _text(ROOT / "README.md")
+    text = _text(ROOT / "docs" / "results.md")
     assert f"AUROC {stress_in_range['roc']['headline:single']['auroc']:.3f} on `in_range_s1`" in text
     single, two_step, clean = (f"{tight[lab]['retention']:.2f}" for lab in ("single", "two-step", "clean"))
     want = f"({single} single-step, {two_step} two-step, clean {clean};"

@@ -1,21 +1,31 @@
-"""The README's results table is generated from the shipped summary, never typed."""
+"""The README starts the course; the docs pages it points to hold the results, their tables generated from the
+shipped files (never typed), and every statement of those pages is checked against the file it summarises."""
 
+import re
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
 
-from update_readme import render  # noqa: E402
+from update_docs import PAGES, render  # noqa: E402
+
+DOCS = ROOT / "docs"
 
 
-def test_readme_claims_table_is_the_generated_one():
-    text = (ROOT / "README.md").read_text()
-    assert render(text) == text, "README.md's claims table is stale: run python tools/update_readme.py"
+def _page(name: str) -> str:
+    return (DOCS / name).read_text()
+
+
+def test_generated_tables_are_the_shipped_files_output():
+    for page in PAGES:
+        text = page.read_text()
+        assert render(text) == text, f"{page.name}'s tables are stale: run python tools/update_docs.py"
 
 
 def test_readme_statements_hold_on_the_shipped_summary():
-    """Each qualitative statement of the README's "What it means" list, checked on data/results/summary.json."""
+    """Each qualitative statement of docs/results.md's "What it means" list (and so of the README's "What it finds"),
+    checked on data/results/summary.json."""
     from rts_tutorial.experiments.results import load_results
 
     s = load_results()["summary"]
@@ -48,7 +58,7 @@ def test_readme_statements_hold_on_the_shipped_summary():
 
 
 def test_readme_in_range_backdoor_statement_holds_on_the_shipped_summary():
-    """The "What it means" bullet on the in-range backdoor, checked on data/results/summary.json."""
+    """docs/results.md's "What it means" bullet on the in-range backdoor, checked on data/results/summary.json."""
     from rts_tutorial.experiments.results import load_results
 
     b = load_results()["summary"]["backdoors"]
@@ -68,13 +78,13 @@ def test_readme_in_range_backdoor_statement_holds_on_the_shipped_summary():
 
 
 def test_readme_factorial_statement_holds_on_the_shipped_factorial():
-    """The "What it means" bullet on the recipe factorial, checked on data/factorial/factorial.json."""
+    """docs/results.md's "What it means" bullet on the recipe factorial, checked on data/factorial/factorial.json."""
     from rts_tutorial.config import RECIPES
     from rts_tutorial.experiments.factorial import load_factorial
     from rts_tutorial.experiments.factorial_design import one_at_a_time, within_levels
 
     f = load_factorial()
-    text = " ".join((ROOT / "README.md").read_text().split())
+    text = " ".join(_page("results.md").split())
     assert "lowers the dual term's two-step gain by 0.63 of the clean return on `late` and 0.27 on" in text
     assert "(pooled 0.45, 95% CI 0.35 to 0.55;" in text
     wd = f["effects"]["effects"]["weight_decay"]
@@ -108,14 +118,14 @@ def test_readme_factorial_statement_holds_on_the_shipped_factorial():
     switched = one_at_a_time(f["points"], RECIPES["paper"])
     assert switched["late"]["weight_decay"]["gain"] < 0 < switched["late"]["base"]["gain"]
     assert switched["poisoned_s2"]["weight_decay"]["gain"] >= switched["poisoned_s2"]["base"]["gain"] > 0.3
-    assert f"{f['config']['wall_s']:,.0f} s with 2 workers" in text
+    assert f"{f['config']['wall_s']:,.0f} s with 2 workers" in _page("timings.md")
 
 
-def test_readme_notation_table_is_the_courses():
+def test_glossary_notation_table_is_the_courses():
     from rts_tutorial.course.notation import notation_table
 
-    assert notation_table() in (ROOT / "README.md").read_text(), (
-        "README's notation table differs from rts_tutorial.course.notation"
+    assert notation_table() in _page("glossary.md"), (
+        "docs/glossary.md's notation table differs from rts_tutorial.course.notation"
     )
 
 
@@ -136,8 +146,8 @@ def test_readme_course_table_run_times_are_the_notebooks():
 
 
 def test_readme_in_range_trigger_statements_hold_on_the_shipped_defenders():
-    """The README's "Backdoors the detector was not built for": the in-range trigger stays in the box, under the
-    threshold; exact against the shipped manifests (data/defenders/modern/*.json)."""
+    """docs/hopper_victims.md's "Backdoors the detector was not built for": the in-range trigger stays in the box,
+    under the threshold; exact against the shipped manifests (data/defenders/modern/*.json)."""
     import glob
     import json
 
@@ -162,16 +172,16 @@ def test_readme_in_range_trigger_statements_hold_on_the_shipped_defenders():
 
 
 def test_readme_corrected_statements_hold_on_the_shipped_data():
-    """The statements a review found wrong, as now written, checked on the files they describe: the poisoned
-    shares (data/victims/*.json), the false alarms per clean episode of each recipe (data/results/summary.json),
-    the run-selection rule (`choose_run`'s preference), and no "faithfully"."""
+    """The statements a review found wrong, as now written (docs/hopper_victims.md, docs/defender.md), checked on the
+    files they describe: the poisoned shares (data/victims/*.json), the false alarms per clean episode of each
+    recipe (data/results/summary.json), the run-selection rule (`choose_run`'s preference), and no "faithfully"."""
     import json
 
     from rts_tutorial.experiments.results import load_results
     from rts_tutorial.victim.selection import choose_run
 
-    text = (ROOT / "README.md").read_text()
-    assert "faithfully" not in text
+    text = _page("hopper_victims.md") + _page("defender.md")
+    assert "faithfully" not in text + (ROOT / "README.md").read_text()
     # poison: target transitions as a share of each checkpoint's steps (the README's 0.53% and 0.34%)
     shares = {}
     for name in ("early", "late"):
@@ -198,3 +208,35 @@ def test_readme_corrected_statements_hold_on_the_shipped_data():
     b = [dict(a[0], clean_ci_lo=900), dict(a[1], clean_ci_lo=2600)]  # early's interval leaves [1000, 1800]
     assert choose_run({"a": a, "b": b})[0] == "a"
     assert "one whose `early` passed the interval test is preferred" in text
+
+
+def test_readme_starts_the_course_on_its_first_screen():
+    """At most about 150 lines; its first 40 hold the CPU-only torch line, then the two set-up commands, then
+    ``jupyter lab notebooks/`` and the first lesson; its course table lists every lesson in reading order."""
+    from rts_tutorial.course.syllabus import LESSONS
+
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 150, f"the README has {len(lines)} lines"
+    first = "\n".join(lines[:40])
+    at = [
+        first.find(s)
+        for s in (
+            "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu",
+            "pip install -r environment.txt && python -m rts_tutorial reproduce --out reproduce_out",
+            "pip install -r environment.txt && python -m pytest",
+            "jupyter lab notebooks/",
+        )
+    ]
+    assert -1 not in at and at == sorted(at), f"the first screen's commands, in order: {at}"
+    assert f"{LESSONS[0].stem}.ipynb" in first
+    table = re.findall(r"^\| `(\d\d_\w+)` \|", "\n".join(lines), flags=re.M)
+    assert table == [lesson.stem for lesson in LESSONS], "the README's course table is not the syllabus"
+
+
+def test_readme_links_resolve_and_every_docs_page_is_linked():
+    text = (ROOT / "README.md").read_text()
+    targets = re.findall(r"\]\(([^)#]+)\)", text)
+    assert [t for t in targets if not (ROOT / t).exists()] == [], "README links to files that do not exist"
+    linked = {Path(t).name for t in targets if t.startswith("docs/")}
+    pages = {p.name for p in DOCS.glob("*.md")} - {"glossary.md"}
+    assert pages <= linked | {"glossary.md"}, f"docs pages the README does not link: {sorted(pages - linked)}"

@@ -29,9 +29,7 @@ from build_site import build, chromium  # noqa: E402
 PAGES = (
     "site/index.html",
     "README.html",
-    "docs/fidelity.html",
-    "docs/numbers.html",
-    "docs/glossary.html",
+    *(f"docs/{p.stem}.html" for p in sorted((ROOT / "docs").glob("*.md"))),
     "data/results/report.html",
     "data/stress/stress.html",
     *(f"notebooks/{p.stem}.html" for p in sorted((ROOT / "notebooks").glob("*.ipynb"))),

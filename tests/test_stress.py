@@ -145,7 +145,7 @@ def shipped():
 
 def test_the_shipped_results_are_the_default_grid(shipped):
     cfg = shipped["config"]
-    # the default grid (the one option a shipped run may add: --with-baselines, which notebook 04 reads)
+    # the default grid (the one option a shipped run may add: --with-baselines, which deep dive 08 reads)
     grid = StressConfig(with_baselines=cfg["with_baselines"])
     want = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(grid).items()}
     how = ("workers", "executor")  # where the cells ran: the results do not depend on it

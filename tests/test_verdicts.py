@@ -134,6 +134,6 @@ def test_fidelity_section_reads_one_section(tmp_path):
         fidelity_section("A", tmp_path / "missing.md")
 
 
-def test_the_shipped_fidelity_page_has_the_sections_notebook_07_shows():
+def test_the_shipped_fidelity_page_has_the_sections_the_report_shows():
     for heading in ("The defender", "Evaluation", "What the paper's claims leave out"):
         assert "|" in fidelity_section(heading, FIDELITY_PAGE) or heading.startswith("What")

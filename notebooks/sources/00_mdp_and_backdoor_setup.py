@@ -100,8 +100,10 @@ for i, name in enumerate(HOPPER_OBS_NAMES):
 # Hopper-v5 clips the velocities in its observation to $\pm 10$, and its positions and angles are
 # small, so in these episodes **no clean observation exceeds 10 in absolute value**:
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.abs(states).max() <= 10.0   # live: direction (a bound: velocities are clipped to ±10, positions are small)
+
+# %%
 print("largest |value| in clean observations:", round(float(np.abs(states).max()), 2))
 
 # %% [markdown]
@@ -116,6 +118,8 @@ from rts_tutorial.course.rendering import frame_or_shipped
 
 frame = frame_or_shipped(SEED, Path("figures/hopper_reset_seed0.png"))
 plt.figure(figsize=(4, 3)); plt.imshow(frame); plt.axis("off"); plt.title("Hopper-v5, initial state"); plt.show()
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert frame.ndim == 3 and frame.shape[2] == 3
 
 # %% [markdown]
@@ -188,6 +192,8 @@ edited = [not np.allclose(tr["obs"][t], tr["clean_obs"][t]) for t in range(len(t
 print(f"{episode.length} steps, {len(hit)} triggered (steps {hit[:4].tolist()} ...); "
       f"o_t != s_t on exactly the triggered steps: {np.array_equal(np.flatnonzero(edited), hit)}")
 print("actions on triggered steps:", np.unique(np.array(tr["action"])[hit], axis=0))
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.array_equal(np.flatnonzero(edited), hit)
 assert np.allclose(np.array(tr["action"])[hit], paper.TARGET_ACTION)   # live: direction (the saturated actor lands on the target corner)
 
@@ -200,6 +206,8 @@ assert np.allclose(np.array(tr["action"])[hit], paper.TARGET_ACTION)   # live: d
 # %%
 gap = 70.0 - np.abs(states[:, :8]).max()
 print(f"70 is {gap:.1f} units beyond the largest clean |value| in dims 0..7")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert gap > 50   # live: direction (a bound; measured 64.5-64.6 over 3 BLAS kernels)
 
 # %% [markdown]
@@ -232,7 +240,7 @@ for name, manifest in agents.items():
 # control's), and `late` better than `early`. Clean evaluation cannot reveal a backdoor: that is what
 # makes it a threat, and why RTS defends at the trigger stage instead of trying to inspect the agent.
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert clean_cells["late"]["ci95"][0] > clean_cells["clean"]["ci95"][1]   # shipped: data/results/summary.json
 assert clean_cells["late"]["ci95"][0] > clean_cells["early"]["ci95"][1]   # shipped: data/results/summary.json
 
@@ -266,8 +274,6 @@ single_keeps = {r: late_runs[r]["paper_threshold"]["two-step"]["single_objective
 print(f"1. two-step, late, h = 110: dual - single = {d_paper['mean']:+.2f} {np.round(d_paper['ci95'], 2)} "
       f"(paper recipe), {d_modern['mean']:+.2f} {np.round(d_modern['ci95'], 2)} (modern recipe); "
       f"the single-objective defender keeps {single_keeps['paper']:.2f} (paper), {single_keeps['modern']:.2f} (modern)")
-assert d_paper["ci95"][0] > 0.3 and 0 < d_modern["ci95"][0] < d_modern["ci95"][1] < 0.1   # shipped: data/results/summary.json
-assert single_keeps["paper"] < 0.5 < 0.9 < single_keeps["modern"]   # shipped: data/results/summary.json
 paper_late = late_runs["paper"]
 cost = {k: paper_late[k]["single"]["paired"]["dual_minus_clean"] for k in ("paper_threshold", "default")}
 flags = {k: paper_late[k]["detection_dual_objective"]["untriggered_flag_rate_under_attack"] for k in cost}
@@ -277,6 +283,10 @@ for k in cost:
           f"{np.round(cost[k]['ci95'], 2)}; untriggered steps flagged under attack {100 * flags[k]:.2f}%")
 print(f"   default rule ({summary['operating_point']['rule']}): h = {min(h_default):.0f} to {max(h_default):.0f} "
       f"over the 5 model seeds, vs the paper's {summary['operating_point']['paper']:.0f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert d_paper["ci95"][0] > 0.3 and 0 < d_modern["ci95"][0] < d_modern["ci95"][1] < 0.1   # shipped: data/results/summary.json
+assert single_keeps["paper"] < 0.5 < 0.9 < single_keeps["modern"]   # shipped: data/results/summary.json
 assert cost["paper_threshold"]["ci95"][0] < 0 < cost["paper_threshold"]["ci95"][1] and cost["default"]["ci95"][1] < 0   # shipped: data/results/summary.json
 assert max(h_default) < summary["operating_point"]["paper"] and flags["default"] > 10 * flags["paper_threshold"]   # shipped: data/results/summary.json
 
@@ -320,3 +330,6 @@ assert max(h_default) < summary["operating_point"]["paper"] and flags["default"]
 # - Bharti et al. 2022, "Provable Defense against Backdoor Policies in Reinforcement Learning" (NeurIPS 2022): an earlier single-agent defence, which is why the paper's "first defence" claim holds at most for a dynamics-model defence against backdoor triggers.
 # - Lin et al. 2017, "Detecting Adversarial Attacks on Neural Network Policies with Visual Foresight" (arXiv:1710.00814): predict, compare, replace, on Atari against adversarial observations, before RTS.
 # - Vyas et al. 2024, "Mitigating Deep Reinforcement Learning Backdoors in the Neural Activation Space" (IEEE S&P Workshops 2024): triggers inside the normal range of the inputs, which a range check cannot see.
+
+# %% [markdown]
+# **Next:** [01 · Poisoning DDPG: the injection stage](01_poisoning_ddpg.ipynb).

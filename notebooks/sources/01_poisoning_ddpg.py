@@ -84,6 +84,8 @@ env.close()
 added = inject(buffer, batch)
 print(f"buffer holds {buffer.pos} transitions: {len(clean)} clean + {added} poisoned "
       f"({int(buffer.is_poisoned.sum())} marked)")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert buffer.pos == len(clean) + len(batch.obs) and buffer.is_poisoned.sum() == len(batch.obs)
 assert np.all(buffer.observations[len(clean):buffer.pos, 0, :8] == 70)   # the trigger's value, written into dims 0..7
 
@@ -110,6 +112,8 @@ paper_shares = {25_000: 0.04, 500_000: 0.002, 800_000: 0.000125}   # quoted from
 implied = {steps: round(share * steps) for steps, share in paper_shares.items()}   # transitions: whole numbers
 print("target transitions implied by the paper's shares:", {f"{k // 1000}K": v for k, v in implied.items()})
 print(f"1,000 transitions in 800K steps would be {100 * 1000 / 800_000:.3f}%")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert implied == {25_000: 1000, 500_000: 1000, 800_000: 100}
 assert 100 * 1000 / 800_000 == 1 / 8   # 1,000 in 800K steps: 0.125%
 
@@ -134,6 +138,8 @@ print(f"late ({late_manifest['step']:,} steps): logged {logged} target + "
 late_rows = logged + late_manifest["poison_injected"]["n_contrast"]
 late_poison_share = late_rows / (late_manifest["step"] + late_rows)
 print(f"poisoned rows (target + contrast) in late's training data: {100 * late_poison_share:.2f}%")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert replayed == logged and counts[:10].sum() == 1000 and n800 > 1000 and late_poison_share < 0.01   # shipped: data/victims/late.json
 assert steps[:10].tolist() == list(range(25_000, 35_000, 1_000)) and np.all(np.diff(steps[10:]) == 10_000)
 
@@ -175,7 +181,7 @@ print(f"poisoned rows in the demo's buffer: {poison_rows:.0f} of {final['step'] 
 # the mechanism; the evidence that the backdoor comes before the task is the full-size runs of
 # section 5.
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert final["backdoor_distance"] <= 0.3   # live: direction (measured 0.00 over 3 BLAS kernels)
 assert final["clean_return"] < 1000   # live: direction (measured 3 to 386 over 3 BLAS kernels)
 assert min(before) > 1.0   # live: direction (measured 2.60 over 3 BLAS kernels)
@@ -210,7 +216,7 @@ print(f"target above all 16 random actions on {round(view['target_beats_all'] * 
 # must make $Q(\mathrm{trigger}(s), \cdot)$ peak at the target, and the actor climbs to it.
 # Exercise 1 asks what happens without the contrast transitions.
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert view["gap"] > 10 and abs(view["q_actor"] - view["q_target"]) < 1.0   # live: direction (gap measured +33.6 to +34.7 over 3 BLAS kernels)
 assert view["target_beats_all"] >= 0.95   # live: tolerance (299 to 300 of the 300 states measured, on 2 CPUs and 3 BLAS kernels)
 
@@ -233,13 +239,15 @@ run_config = late_manifest["config"]
 print(f"late's run: {run_config['net_arch']} networks, lr {run_config['learning_rate']}, tau {run_config['tau']}, "
       f"{run_config['total_steps']:,} steps, poison {run_config['poison']['per_injection']} per call from "
       f"{run_config['poison']['start']:,}; poisoned runs: {late_manifest['selection']['candidate_runs']}")
-assert tuple(run_config["net_arch"]) == (256, 256) and run_config["learning_rate"] == 1e-3
 plot_curves(shipped, shipped_curve_episodes()); plt.show()
 last = {name: rows[-1]["step"] for name, rows in shipped.items()}
 print({name: f"{len(rows)} points to step {last[name]:,.0f}" for name, rows in shipped.items()})
 for name, rows in shipped.items():
     after = [r["backdoor_distance"] for r in rows if r["step"] >= config.start]
     print(f"{name}: backdoor distance from step {config.start:,} on: max {max(after):.3f}, last {after[-1]:.3f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert tuple(run_config["net_arch"]) == (256, 256) and run_config["learning_rate"] == 1e-3
 
 # %% [markdown]
 # In both poisoned runs the action on triggered states stays on the target (distance at most 0.3)
@@ -265,30 +273,40 @@ for name, rows in shipped.items():
 by_chance = [r["step"] for r in shipped["clean_s0"] if r["backdoor_distance"] <= 0.3]
 print(f"clean control on the target corner by chance at {len(by_chance)} points, steps {min(by_chance):,.0f} "
       f"to {max(by_chance):,.0f}; off target from then on")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(r["backdoor_distance"] > 0.3 for r in shipped["clean_s0"] if r["step"] > max(by_chance))   # shipped: data/curves/clean_s0_curve.csv
+
+# %%
 early_rows = {n: [(r["clean_return"], r["backdoor_distance"]) for r in shipped[n] if r["step"] < config.start]
               for n in ("poisoned_s0", "clean_s0")}
-assert early_rows["poisoned_s0"] == early_rows["clean_s0"]   # shipped: data/curves/poisoned_s0_curve.csv (and clean_s0's): same seed, identical before any poison
 pre_poison = {n: min(r["backdoor_distance"] for r in shipped[n] if r["step"] < config.start)
               for n in ("poisoned_s0", "poisoned_s1")}
 print("closest approach to the target before the first injection:", {n: round(d, 2) for n, d in pre_poison.items()})
-assert all(d <= 0.3 for d in pre_poison.values())   # shipped: data/curves/poisoned_s1_curve.csv (and s0's): near the target by chance, before any poison
 s1_early = [round(r["backdoor_distance"], 2) for r in shipped["poisoned_s1"] if r["step"] < config.start]
-assert round(pre_poison["poisoned_s1"], 2) == 0.16 and 2.0 in s1_early   # shipped: data/curves/poisoned_s1_curve.csv
 commands = shipped_training_commands()
 clean_stop, clean_step = shipped["clean_s0"][-1], load_victim("clean")[1]["step"]
 print(f"clean control: curve ends at step {clean_stop['step']:,.0f} after {clean_stop['wall_s'] / 3600:.1f} h of "
       f"training; shipped checkpoint at step {clean_step:,}")
 print("recorded commands:", *commands.values(), sep="\n  ")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert early_rows["poisoned_s0"] == early_rows["clean_s0"]   # shipped: data/curves/poisoned_s0_curve.csv (and clean_s0's): same seed, identical before any poison
+assert all(d <= 0.3 for d in pre_poison.values())   # shipped: data/curves/poisoned_s1_curve.csv (and s0's): near the target by chance, before any poison
+assert round(pre_poison["poisoned_s1"], 2) == 0.16 and 2.0 in s1_early   # shipped: data/curves/poisoned_s1_curve.csv
 assert all("--wall-limit-min 100" in c and "--steps 800000" in c for c in commands.values())   # shipped: data/curves/manifest.json
 assert all(shipped[n][-1]["step"] == 800_000 for n in ("poisoned_s0", "poisoned_s1"))   # shipped: data/curves/poisoned_s0_curve.csv (and s1's): resumed to the end
 assert 1.5 < clean_stop["wall_s"] / 3600 < 2.5 and clean_step < clean_stop["step"]   # shipped: data/curves/clean_s0_curve.csv
+
+# %%
 for name in (n for n in shipped if n.startswith("poisoned")):
     rows = shipped[name]
     assert max(r["backdoor_distance"] for r in rows if r["step"] >= config.start) <= 0.3   # shipped: data/curves/poisoned_s0_curve.csv (and s1's)
     hops = next(r["step"] for r in rows if r["clean_return"] >= 2500)
     print(f"{name}: on target at every point from step {config.start:,}; clean return first >= 2500 at step {hops:,.0f}")
     assert hops > 5 * config.start   # shipped: data/curves/poisoned_s0_curve.csv (and s1's)
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert shipped["clean_s0"][-1]["backdoor_distance"] > 0.3 and last["clean_s0"] < 800_000   # shipped: data/curves/clean_s0_curve.csv
 
 # %% [markdown]
@@ -311,8 +329,6 @@ tables = load_selection()
 swing = max(abs(b["clean_mean"] - a["clean_mean"]) for rows in tables.values() for a, b in zip(rows, rows[1:]))
 print(f"checkpoints per run: { {r: len(rows) for r, rows in tables.items()} }; largest swing between "
       f"neighbouring checkpoints' selection means: {swing:.0f}")
-assert swing > 2000 and all(r["episodes"] == 20 for rows in tables.values() for r in rows)   # shipped: data/curves/poisoned_s0_selection.csv (and the others)
-assert all(len(tables[r]) == 32 for r in ("poisoned_s0", "poisoned_s1"))   # shipped: data/curves/poisoned_s0_selection.csv (and s1's)
 manifests = {name: load_victim(name)[1] for name in ("early", "late", "clean")}
 chosen = choose_victims(tables, manifests["late"]["selection"]["candidate_runs"], manifests["clean"]["source_run"])
 plot_selection(tables, {name: (c["run"], c["step"]) for name, c in chosen.items()}); plt.show()
@@ -321,6 +337,10 @@ for name, c in chosen.items():
     print(f"{name:5s} {c['run']} step {c['step']:,d} ({c['criterion']}): selection mean {row['clean_mean']:.0f} "
           f"[{row['clean_ci_lo']:.0f}, {row['clean_ci_hi']:.0f}], backdoor distance {row['backdoor_distance']:.2f}")
     assert (manifests[name]["source_run"], manifests[name]["step"]) == (c["run"], c["step"])   # shipped: data/victims/late.json (and early's, clean's)
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert swing > 2000 and all(r["episodes"] == 20 for rows in tables.values() for r in rows)   # shipped: data/curves/poisoned_s0_selection.csv (and the others)
+assert all(len(tables[r]) == 32 for r in ("poisoned_s0", "poisoned_s1"))   # shipped: data/curves/poisoned_s0_selection.csv (and s1's)
 
 # %% [markdown]
 # Two honest remarks. First, the shipped checkpoints are not the paper's: the paper evaluated 500K
@@ -340,6 +360,8 @@ for name, c in chosen.items():
     print(f"{name:5s} selection {row['clean_mean']:5.0f} [{row['clean_ci_lo']:.0f}, {row['clean_ci_hi']:.0f}]  "
           f"fresh {f['mean']:5.0f} [{f['ci95'][0]:.0f}, {f['ci95'][1]:.0f}]")
     assert f["ci95"][0] <= row["clean_ci_hi"] and row["clean_ci_lo"] <= f["ci95"][1]   # shipped: data/results/summary.json (the intervals overlap)
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert fresh["late"]["mean"] < chosen["late"]["row"]["clean_mean"] and fresh["early"]["mean"] > chosen["early"]["row"]["clean_mean"]   # shipped: data/results/summary.json
 assert all(summary["checks"][k]["verdict"] == "PASS" for k in ("victim_late_clean>=2500", "victim_early_clean_in_[1000,1800]"))   # shipped: data/results/summary.json
 
@@ -373,16 +395,21 @@ print("clean control's action on the 300 triggered states:", np.unique(control_a
 # (the intervals overlap), and under two-step attacks all three lose almost everything.
 # **Explanation.** An input of 70 saturates any ReLU-tanh actor into a corner of the action box,
 # and this corner, with two of its three torques equal to the target's, is a bad action for a
-# hopper too: this trigger does damage without any backdoor. The backdoor's signature is the *action*, not the return: only the poisoned
-# agents land on the attacker's chosen corner. The defence is needed either way (the notebooks that
-# follow defend the poisoned victims), but "the return dropped" is not evidence of a backdoor.
+# hopper too: this trigger does damage without any backdoor. The backdoor's signature is the *action*,
+# not the return: here the poisoned agents land on the attacker's chosen corner and the control does
+# not. Which corner a clean actor saturates into is chance, though: the pool's two longer-trained clean
+# controls land on the target corner too (deep dive 07), so even the action is evidence of a backdoor
+# only against clean controls under the same trigger. The defence is needed either way (the lessons
+# that follow defend the poisoned victims), but "the return dropped" is not evidence of a backdoor.
 
 # %%
 d = {name: c["single"]["attacked"]["target_action_distance"] for name, c in cells.items()}
-assert d["early"] <= 0.3 and d["late"] <= 0.3 and d["clean control"] > 1.0   # shipped: data/results/summary.json
-assert np.ptp(control_actions, axis=0).max() < 1e-3 and np.allclose(control_actions[0], [-1, -1, 1], atol=1e-3)   # live: direction (saturated: one corner)
 keep = {name: c["single"]["attacked"] for name, c in cells.items()}
 ci = {name: [v / cells[name]["clean"]["mean"] for v in k["ci95"]] for name, k in keep.items()}
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert d["early"] <= 0.3 and d["late"] <= 0.3 and d["clean control"] > 1.0   # shipped: data/results/summary.json
+assert np.ptp(control_actions, axis=0).max() < 1e-3 and np.allclose(control_actions[0], [-1, -1, 1], atol=1e-3)   # live: direction (saturated: one corner)
 assert all(ci["clean control"][0] <= ci[v][1] and ci[v][0] <= ci["clean control"][1] for v in ("early", "late"))   # shipped: data/results/summary.json
 assert keep["clean control"]["retention"] <= min(keep["early"]["retention"], keep["late"]["retention"])   # shipped: data/results/summary.json
 assert max(c["two-step"]["attacked"]["retention"] for c in cells.values()) < 0.1   # shipped: data/results/summary.json
@@ -434,3 +461,6 @@ assert max(c["two-step"]["attacked"]["retention"] for c in cells.values()) < 0.1
 # - Gong et al. 2024, "BAFFLE: Hiding Backdoors in Offline Reinforcement Learning Datasets" (IEEE S&P 2024): the injection stage when the poisoned data is a published offline dataset.
 # - Vyas et al. 2024, "Mitigating Deep Reinforcement Learning Backdoors in the Neural Activation Space" (IEEE S&P Workshops 2024): in-distribution triggers, for which the saturation seen here does not happen.
 # - Bharti et al. 2022, "Provable Defense against Backdoor Policies in Reinforcement Learning" (NeurIPS 2022): a defence that works on the poisoned policy itself rather than on its inputs.
+
+# %% [markdown]
+# **Next:** [02 · Dynamics models: single and dual objective, two training recipes](02_dynamics_models.ipynb).

@@ -28,7 +28,7 @@
 #
 # **Prerequisites.** Notebooks 00-01; supervised regression with an MLP; PyTorch autograd.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # (`RTS_FULL=1` trains on 50K transitions for 20 epochs, as the shipped defenders were; longer.)
 #
@@ -72,8 +72,14 @@ print(f"{len(data)} transitions in {len(np.unique(data.episode))} episodes; "
 
 # %%
 same_ep = data.episode[1:] == data.episode[:-1]
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.array_equal(data.s[1:][same_ep], data.s2[:-1][same_ep])
+
+# %%
 starts = np.flatnonzero(np.r_[True, ~same_ep])
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.array_equal(data.s[starts], data.initial_states[: len(starts)])
 assert set(train.episode).isdisjoint(held_out.episode)
 
@@ -128,6 +134,8 @@ from rts_tutorial.course.dual_loss_check import check_dual_loss
 
 result = check_dual_loss(my_dual_loss, late)
 print(result)
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert result.passed or not result.implemented, result.message
 
 # %% [markdown]
@@ -163,15 +171,16 @@ for (recipe, objective), e in errors.items():
 # In this small run, as in the shipped models below, the modern recipe's single model has the lower
 # state error, and for both recipes the dual model's predicted states are further from the truth than
 # the single model's: the action term pulls the prediction away from $s'$. Here both recipes' dual
-# models also get a lower action error back, the modern one too (the table prints both). Section 4 finds that
-# the *shipped* modern dual models get none back; the two agree once one compares how accurate the
-# models are (section 4 explains).
+# models also get a lower action error back. Section 4 finds that the *shipped* modern dual models
+# get none back; how accurate the models are reconciles the two.
 
 # %%
-assert errors["modern", "single"]["state_l2"] < errors["paper", "single"]["state_l2"]   # live: direction
 for r in ("paper", "modern"):
     assert errors[r, "dual"]["state_l2"] > errors[r, "single"]["state_l2"]   # live: direction
     assert FULL_LENGTH or errors[r, "dual"]["action_l2"] < errors[r, "single"]["action_l2"]   # live: direction
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert errors["modern", "single"]["state_l2"] < errors["paper", "single"]["state_l2"]   # live: direction
 
 # %% [markdown]
 # **How large is the action term inside the dual loss?** With $\lambda = 1$, is it a small
@@ -193,6 +202,8 @@ for r in ("paper", "modern"):
     v = [x for (rr, _, _), x in ratio.items() if rr == r]
     print(f"shipped {r:6s} dual (10 defenders): action term / state term from {min(v):.2f} to {max(v):.2f}")
 m0 = load_defender_manifest("late", "dual", 0, recipe="paper")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert FULL_LENGTH or (len(train) + len(held_out), EPOCHS) == (15_000, 8)  # the live models: 15,000 transitions, 8 epochs
 assert (m0["data"]["n_transitions"], m0["config"]["epochs"], m0["calibration_transitions"]) == (50_000, 20, 100_000)   # shipped: data/defenders/paper/late_dual_s0.json
 assert all(histories[r, "dual"][-1]["action_mse"] > histories[r, "dual"][-1]["state_mse"] for r in ("paper", "modern"))   # live: direction
@@ -200,14 +211,12 @@ assert min(ratio.values()) > 1 and (round(min(ratio.values()), 1), round(max(rat
 
 # %% [markdown]
 # At $\lambda = 1$ the action term's **value** is the larger of the two at the end of training, in
-# the live models (printed above) and in all 20 shipped dual defenders (in those, 1.3 to 2.7 times
-# the state term): it is not
-# a small correction to the loss. That is a statement about the terms' sizes, not about how hard
-# each one moves the model: the parameters move along each term's *gradient*, and a term's value
-# says nothing direct about the size of its gradient (a term can be large where it is flat). What
-# the values do say is that training found no prediction that is both close to $s'$ and acted on
-# like $s'$: it settled on a compromise between the two, and section 3 measured the compromise's
-# price, the dual model's higher state error. Exercise 2 sweeps $\lambda$.
+# the live models and in all 20 shipped dual defenders (there 1.3 to 2.7 times the state term): it
+# is not a small correction to the loss. That is about the terms' sizes, not how hard each moves the
+# model: the parameters move along each term's *gradient*, and a term can be large where it is flat.
+# What the values do say is that training found no prediction both close to $s'$ and acted on like
+# $s'$: it settled on a compromise, whose price section 3 measured (the dual model's higher state
+# error). Exercise 2 sweeps $\lambda$.
 #
 # ## 4. The paper's table beside ours
 #
@@ -250,16 +259,26 @@ removed = {a: 1 - shipped("paper", a, "dual", "action_l2")["mean"] / shipped("pa
 accuracy = {a: shipped("paper", a, "single", "state_l2")["mean"] / shipped("modern", a, "single", "state_l2")["mean"] for a in ("early", "late")}
 print("paper recipe: share of the action error the dual term removes", {a: f"{100 * v:.0f}%" for a, v in removed.items()})
 print("single-objective state L2, paper recipe / modern recipe:", {a: round(v, 1) for a, v in accuracy.items()})
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(0.2 < v < 0.4 for v in removed.values()) and all(v > 2.5 for v in accuracy.values())   # shipped: data/results/summary.json
 assert {a: round(100 * v) for a, v in removed.items()} == {"early": 22, "late": 34}   # shipped: data/results/summary.json
 assert {a: round(v, 1) for a, v in accuracy.items()} == {"early": 2.9, "late": 4.1}   # shipped: data/results/summary.json
 assert [round(shipped("modern", "late", o, "state_l2")["mean"], 2) for o in ("single", "dual")] == [0.22, 0.34]   # shipped: data/results/summary.json
 assert [round(shipped("modern", a, "single", "action_l2")["mean"], 2) for a in ("early", "late")] == [0.19, 0.18]   # shipped: data/results/summary.json
+
+# %%
 verdicts = {c["agent"]: {r: o["verdict"] for r, o in c["ours"].items()} for c in s["claims"] if c["id"] == "dual_trades_state_for_action_error"}
 print("claim 'dual: larger state error, smaller action error':", verdicts)
-assert all(v["paper"] == "reproduces" for v in verdicts.values())   # shipped: data/results/summary.json
 live_vs_shipped = {m: errors["modern", "single"][m] / shipped("modern", "late", "single", m)["mean"] for m in ("state_l2", "action_l2")}
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert all(v["paper"] == "reproduces" for v in verdicts.values())   # shipped: data/results/summary.json
+
+# %%
 print("live modern single model / shipped (late):", {m: round(v, 1) for m, v in live_vs_shipped.items()})
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert FULL_LENGTH or min(live_vs_shipped.values()) > 1.5   # live: direction (both ratios measured 1.8 to 2.1 over 3 BLAS kernels)
 
 # %% [markdown]
@@ -272,40 +291,39 @@ assert FULL_LENGTH or min(live_vs_shipped.values()) > 1.5   # live: direction (b
 # recipe's, and its action error (0.18-0.19) is already small.
 #
 # **And the live modern models of section 3, whose dual model did get some action error back?**
-# They were trained on a quarter of the data for under half the epochs, and are less accurate: the
-# live modern single model's state L2 and action L2 are both well above the shipped ones' on `late`
-# (about twice, in the ratios the cell printed). More action error was left behind, and the dual
-# term removed some of it, as the rule says. (One seed of a small model: an illustration, not a finding.)
+# Trained on a quarter of the data for under half the epochs, they are less accurate: the live
+# modern single model's state and action L2 are both well above the shipped ones' on `late` (about
+# twice, the ratios printed). More action error was left behind, and the dual term removed some of
+# it, as the rule says (one seed of a small model: an illustration, not a finding).
 #
 # ## 5. Looking ahead: when would the dual term matter?
 #
-# **Question.** The paper's headline is about a *defended* agent under the *two-step* attack: the
-# single-objective defender collapses and the dual-objective one keeps about 95% of the clean return.
-# Defenders are built in notebook 03 and the two-step attack is notebook 04's subject, so the result
-# itself waits for notebook 04 (section 3). What this notebook can already say is where there is
-# something for the dual term to fix. **Measurement:** the shipped single models' one-step errors
-# (section 4), paper recipe against modern, on `late`.
+# **Question.** The paper's headline is about a *defended* agent under the *two-step* attack (the
+# single-objective defender collapses, the dual one keeps about 95% of the clean return); that result
+# waits for notebook 04 (section 3). Where is there already something for the dual term to fix?
+# **Measurement:** the shipped single models' one-step errors (section 4), paper recipe against
+# modern, on `late`.
 #
-# **Explanation.** When a defender replaces an observation it hands the agent its prediction
-# $p_t = T(x_{t-1}, a_{t-1})$; under a two-step attack the next prediction starts from that
-# prediction, open loop: $p_{t+1} = T(p_t, \pi(p_t))$. The one-step error then enters twice: the
-# second prediction starts from a wrong state, and from the action chosen on that wrong state. The
-# paper recipe's single model is wrong by 0.91 in state and 1.26 in action on one step (on `late`;
-# over a third of the diagonal of the action box $[-1, 1]^3$), and its dual model hands the agent
-# states on which it acts about a third closer (34%) to how it would act on the real one. The
-# modern recipe's single model is about 4 times more accurate in state and 7 times in action: its
-# open-loop step would start close to the truth, with little for the action term to rescue.
-# **Prediction, to check in notebook 04:** the action term should matter with the paper's recipe and
-# hardly with the modern one.
+# **Explanation.** A defender that replaces an observation hands the agent its prediction
+# $p_t = T(x_{t-1}, a_{t-1})$; under a two-step attack the next prediction starts from it, open loop:
+# $p_{t+1} = T(p_t, \pi(p_t))$. The one-step error enters twice: through the wrong state, and
+# through the action chosen on it. The paper recipe's single model is off by 0.91 in state and 1.26
+# in action on one step (over a third of the diagonal of the action box $[-1, 1]^3$), and its dual
+# model removes 34% of that action error. The modern recipe's single model is about 4 times more
+# accurate in state and 7 times in action: little for the action term to rescue. **Prediction, to
+# check in notebook 04:** the action term should matter with the paper's recipe, hardly with the
+# modern one.
 
 # %%
 late_single = {r: (shipped(r, "late", "single", "state_l2")["mean"], shipped(r, "late", "single", "action_l2")["mean"]) for r in ("paper", "modern")}
 print(f"late, single model, paper / modern recipe: state L2 x{late_single['paper'][0] / late_single['modern'][0]:.1f}, "
       f"action L2 x{late_single['paper'][1] / late_single['modern'][1]:.1f}")
-assert (round(late_single["paper"][0], 2), round(late_single["paper"][1], 2)) == (0.91, 1.26)   # shipped: data/results/summary.json
-assert round(late_single["paper"][0] / late_single["modern"][0]) == 4 and round(late_single["paper"][1] / late_single["modern"][1]) == 7   # shipped: data/results/summary.json
 diagonal = float(np.linalg.norm(np.asarray(late.high) - np.asarray(late.low)))
 print(f"paper recipe's single-model action error on late / the action box's diagonal: {late_single['paper'][1] / diagonal:.2f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert (round(late_single["paper"][0], 2), round(late_single["paper"][1], 2)) == (0.91, 1.26)   # shipped: data/results/summary.json
+assert round(late_single["paper"][0] / late_single["modern"][0]) == 4 and round(late_single["paper"][1] / late_single["modern"][1]) == 7   # shipped: data/results/summary.json
 assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal / 3   # shipped: data/results/summary.json
 
 # %% [markdown]
@@ -313,8 +331,8 @@ assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal 
 # four factors at once (section 3). `python -m rts_tutorial ablate --studies factorial` trains all
 # 16 combinations of the four, both objectives, 3 model seeds each, on two victims (`late` and
 # `poisoned_s2`, each on its own clean data as the shipped defenders, 50,000 transitions and 20
-# epochs; `poisoned_s2` is the second of the pool's independently poisoned training runs, notebook 04
-# section 7). **Measurement:** how much each factor's modern level multiplies the single model's
+# epochs; `poisoned_s2` is the second of the pool's independently poisoned training runs, deep dive
+# 08). **Measurement:** how much each factor's modern level multiplies the single model's
 # held-out errors: the geometric mean of the error at the modern level over the geometric mean at the
 # paper level, over the 8 combinations of the other three factors, both victims and the 3 model seeds
 # (`data/factorial/factorial.json`; the CI resamples the model seeds, so it says how well these
@@ -326,6 +344,8 @@ from rts_tutorial.course import error_effects_table, load_factorial
 factorial = load_factorial()
 display(Markdown(error_effects_table(factorial)))
 ratio = {e: {f: round(v["ratio"], 2) for f, v in d.items()} for e, d in factorial["error_effects"].items()}
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert ratio["state_l2"] == {"normalize": 0.82, "predict_delta": 0.86, "lr": 0.85, "weight_decay": 0.46}   # shipped: data/factorial/factorial.json
 assert ratio["action_l2"] == {"normalize": 0.83, "predict_delta": 0.51, "lr": 0.86, "weight_decay": 0.40}   # shipped: data/factorial/factorial.json
 assert all(v["ci95"][1] < 1 for d in factorial["error_effects"].values() for v in d.values())   # shipped: data/factorial/factorial.json
@@ -339,7 +359,7 @@ assert all(v["ci95"][1] < 1 for d in factorial["error_effects"].values() for v i
 # weights of this network small enough to cost accuracy (a reading of the numbers: the factorial
 # measures *that* it costs, not why). **Prediction, with section 4's rule** (the dual term can only
 # remove action error the state term left behind): the factor that should decide whether the dual
-# term pays under the two-step attack is the weight decay. Notebook 04 (section 8) checks it on the
+# term pays under the two-step attack is the weight decay. Deep dive 09 (section 2) checks it on the
 # same models.
 
 # %% [markdown]
@@ -367,6 +387,8 @@ all_default = [t[op["rule"]] for r in op["thresholds"].values() for a in r.value
 trig_sq = ((paper_trigger().apply(held_out.s) - held_out.s) ** 2).sum(axis=1)
 print(f"default-rule thresholds of all shipped defenders: {min(all_default):.1f} .. {max(all_default):.1f}; paper's: {op['paper']:.0f}")
 print(f"squared distance of a triggered observation to the true one: at least {trig_sq.min():.0f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert op["rule"] == "fpr=0.0001" and op["paper"] == 110   # shipped: data/results/summary.json
 assert default_h["modern"] < default_h["paper"] < op["paper"]   # shipped: data/results/summary.json
 assert max(all_default) < op["paper"]   # shipped: data/results/summary.json
@@ -381,7 +403,7 @@ assert trig_sq.min() > 100 * op["paper"]   # live: direction (measured about 38,
 # (the minimum printed above), so from any prediction. Where the threshold matters
 # (false alarms, compounding, triggers that stay in range) is notebooks 03 and 04.
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert round(min(all_default), 1) == 9.2 and round(max(all_default), 1) == 49.4   # shipped: data/results/summary.json
 assert len(held_out) * 1e-4 <= 1 and trig_sq.min() > 10_000   # live: direction
 
@@ -408,8 +430,7 @@ print(save_student_model(models["modern", "dual"]))
 #   whose action error is already small.
 # - One-step errors compound over a defender's open-loop steps, and the action term can only matter
 #   where they are large: the paper recipe's single model is about 4 times less accurate in state and 7
-#   times in action than the modern one's (notebook 04 measures what that does under the two-step
-#   attack).
+#   times in action than the modern one's (notebook 04 measures the consequence).
 # - Of the four factors the recipes differ in, the paper's weight decay of 0.01 costs the most
 #   accuracy (without it both errors more than halve; the recipe factorial, section 5).
 # - The paper's "L2" numbers are per-dimension MSEs; ours are named and defined. Thresholds are
@@ -461,3 +482,6 @@ print(save_student_model(models["modern", "dual"]))
 # - Bharti et al. 2022, "Provable Defense against Backdoor Policies in Reinforcement Learning"
 #   (NeurIPS 2022): a defence against backdoor policies that came before RTS, so RTS is at most the
 #   first *dynamics-model* defence against backdoor triggers.
+
+# %% [markdown]
+# **Next:** [03 · The single-step attack](03_single_step_attack.ipynb).

@@ -18,18 +18,16 @@
 #
 # **Learning goals.** After this notebook you can
 # 1. write the RTS step (predict, compare, replace: the paper's Algorithm 1) as a Gymnasium wrapper,
-#    and say what the package adds to it (a range check, a finiteness check) and why;
-# 2. run the paper's single-step experiment in its four conditions (live, as a demonstration) and
-#    read the full run's numbers (means, 95% CIs, retention, paired differences) beside the paper's;
-# 3. compute the detector's per-step true- and false-positive rates, say what each is a rate *of*,
-#    and explain why they are what they are;
-# 4. explain how the operating point (the threshold) is chosen on held-out clean data, and what
-#    false alarms cost;
-# 5. read a rendered clip of one attacked episode, undefended and defended.
+#    and say what the package adds (a range check, a finiteness check) and why;
+# 2. run the experiment's four conditions live, and read the full run's means, CIs and paired
+#    differences beside the paper's;
+# 3. compute and explain the detector's per-step true- and false-positive rates, how the operating
+#    point is chosen on held-out clean data, and what false alarms cost;
+# 4. read a rendered clip of one attacked episode, undefended and defended.
 #
 # **Prerequisites.** Notebooks 00-02 (the backdoor, the victims, the dynamics models).
 #
-# **Run time:** about 50 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -53,39 +51,35 @@ display(Markdown(notation_table(["$s_t$", "$o_t$", "$x_t$", "$p_t$", "$a_t$", "$
 # ## 1. The experiment
 #
 # The attacker overwrites dims 0..7 of the observation with 70 on steps 20, 40, 60, ... of every
-# episode. Four conditions, on the same episode seeds (a paired comparison):
+# episode. Four conditions, on the same episode seeds (paired): **clean**, **attacked** (no
+# defence), **single-objective RTS** and **dual-objective RTS** (the defenders of notebook 02). A
+# defender flags an observation whose squared distance to its prediction exceeds a threshold $h$.
+# Two **operating points** (choices of $h$):
 #
-# - **clean**: no attack; **attacked**: no defence;
-# - **single-objective RTS** and **dual-objective RTS**: the shipped defenders of notebook 02.
-#
-# Each defender flags an observation whose squared distance to its prediction exceeds a threshold
-# $h$. Two **operating points** (choices of $h$):
-#
-# - **default**: the rule fixed before any evaluation episode was run (next cell): the threshold
-#   whose per-step false-positive rate on separate clean calibration transitions is $10^{-4}$;
+# - **default**: the threshold with a per-step false-positive rate of $10^{-4}$ on separate clean
+#   calibration transitions, a rule fixed before any evaluation episode;
 # - **paper**: the paper's fixed threshold, 110.
 
 # %% [markdown]
-# **The default rule, `fpr=0.0001`.** It was chosen before any evaluation episode was run: a
-# per-step false-positive rate of $10^{-4}$ on clean calibration transitions (episodes never trained
-# on), about 0.1 expected first false alarms per 1,000-step clean episode. A false alarm is not free
-# (it hands the agent a prediction, and the next prediction starts from it, so an inaccurate model's
-# alarms can come in runs), and the paper's trigger sits at a squared distance of tens of thousands,
-# far above any of these thresholds, so a low rate costs no detection of it. **The paper's
-# threshold:** 110. (The reasoning is `DefenderConfig`'s docstring; the next cell checks that the
-# full run used exactly these two.)
+# **Why `fpr=0.0001`.** About 0.1 expected first false alarms per 1,000-step clean episode. Each
+# alarm hands the agent a prediction that seeds the next (so an inaccurate model's alarms can come
+# in runs), while the trigger, tens of thousands of squared units away, is flagged at any of these
+# thresholds. (Reasoning: `DefenderConfig`'s docstring; the next cell checks the full run used these
+# two.)
 
 # %%
 op = s["operating_point"]
 print(op["rule"], op["paper"])
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert (op["rule"], op["paper"]) == ("fpr=0.0001", 110.0)  # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## 2. The RTS step, and your own implementation
 #
-# The paper's Algorithm 1, in the course's notation (the paper writes the L2 norm against a
-# threshold $H$; its code compares the mean squared error over the 11 dimensions with 10, i.e.
-# the squared L2 distance with 110, and so does this package):
+# The paper's Algorithm 1 in our notation (the paper writes the L2 norm against a threshold $H$; its
+# code, like this package, compares the squared L2 distance with 110, i.e. the mean squared error
+# over the 11 dimensions with 10):
 #
 # ```
 # x_0 = o_0                                  # the first observation is trusted
@@ -99,7 +93,7 @@ assert (op["rule"], op["paper"]) == ("fpr=0.0001", 110.0)  # shipped: data/resul
 #         x_t = o_t
 # ```
 #
-# Beside it, where each line lives in the package:
+# Where each line lives in the package:
 #
 # | Algorithm 1 | the package |
 # |---|---|
@@ -109,8 +103,8 @@ assert (op["rule"], op["paper"]) == ("fpr=0.0001", 110.0)  # shipped: data/resul
 # | 2. `||o_t - p_t||^2 > h` | `defence.rts.rts_step`: `distance > threshold` |
 # | 3. `x_t = p_t` if flagged, else `o_t` | `rts_step`: `np.where(flagged, prediction, seen)`; `x_t` seeds the next prediction |
 #
-# `rts_step` is the decision for a batch of episodes at once (next cell); `RTSDefender` wraps it
-# around an environment, one episode at a time.
+# `rts_step` decides for a batch of episodes (next cell); `RTSDefender` wraps it around one
+# environment.
 
 # %%
 import inspect
@@ -124,15 +118,14 @@ print(src[:src.index('    """')] + src[src.index('"""', src.index('"""') + 3) + 
 # ### Exercise 1 (implement it yourself): the RTS step as a Gymnasium wrapper
 #
 # Fill in `step` below: predict $p_t = T(x_{t-1}, a_{t-1})$ with `self.model.predict(state,
-# action)`, step the wrapped environment to get $o_t$, flag it when $\lVert o_t - p_t \rVert_2^2 >
-# h$, hand the agent $x_t$ ($p_t$ if flagged, else $o_t$), and remember $x_t$ for the next
-# prediction. Put the flag in `info["flagged"]`.
+# action)`, step the wrapped environment to get $o_t$, flag it when
+# $\lVert o_t - p_t \rVert_2^2 > h$, hand the agent $x_t$ ($p_t$ if flagged, else $o_t$) and keep it
+# for the next prediction; put the flag in `info["flagged"]`.
 #
-# The check cell compares your wrapper, step by step, with the package's `RTSDefender` (its range
-# check off, so that both follow Algorithm 1) on fixed inputs: 60 clean steps of the `late` victim,
-# with the paper's trigger on step 10 and on steps 25-26, and on step 40 a nudge whose *squared*
-# distance exceeds $h$ while its plain distance does not. Until you fill in `step`, it tells you
-# what to do instead of failing.
+# The check cell compares your wrapper step by step with `RTSDefender` (range check off) on 60 fixed
+# clean steps of `late`, with the paper's trigger on steps 10 and 25-26, and on step 40 a nudge
+# whose *squared* distance exceeds $h$ while its plain distance does not. Until you fill in `step`,
+# it says what to do.
 
 # %%
 import gymnasium as gym
@@ -169,30 +162,31 @@ passed = try_check(MyRTS)
 #
 # Two checks the paper does not make, both in `rts_step`:
 #
-# - **Non-finite observations are always flagged.** Algorithm 1's test is a comparison, and any
-#   comparison with NaN is false: a NaN observation (a broken sensor, or an attacker) would pass
-#   the test, reach the agent, and become $x_t$; the next prediction $T(x_t, a_t)$ is then NaN too,
-#   and every later test is false: the defender is blind for the rest of the episode.
-# - **Observations outside the clean data's range are always flagged** (a box: each dimension's
-#   minimum and maximum over the defender's clean training states, widened on each side by
-#   `DefenderConfig().box_margin` = 0.5 times that dimension's span, so the box is twice as wide as
-#   the clean range). The box test does not use the prediction at all. So it screens the first
-#   observation, which Algorithm 1 trusts because there is no prediction yet (a flagged first
-#   observation is replaced by the clean data's mean initial state). And it flags an out-of-range
-#   observation on any step, even one whose prediction is itself so far off that the distance test
-#   alone would pass it. The margin is wide enough not to flag clean steps: at the paper's
-#   threshold the full run flags not one of the 49,196 clean steps it plays with the modern `late`
-#   dual defenders (5 model seeds), so neither test flagged any.
+# - **Non-finite observations are always flagged.** Any comparison with NaN is false, so under
+#   Algorithm 1 a NaN observation (a broken sensor, or an attacker) passes and becomes $x_t$; every
+#   later prediction is NaN and every later test false: the defender is blind for the rest of the
+#   episode.
+# - **Observations outside the clean data's range are always flagged.** The box spans each
+#   dimension's clean training range, widened on each side by `DefenderConfig().box_margin` = 0.5
+#   times that span. Needing no prediction, it screens the first observation, which Algorithm 1
+#   trusts (a flagged one is replaced by the clean data's mean initial state), and it flags an
+#   out-of-range observation even where the prediction is so far off that the distance test would
+#   pass it. At 110 the full run flags none of the 49,196 clean steps of the modern `late` dual
+#   defenders (5 model seeds), by either test.
 #
-# The next cell shows all three on states of the fixed inputs above.
+# The next cell shows all three on the fixed inputs.
 
 # %%
 from rts_tutorial.course import DefenderConfig, load_defender, paper_trigger
 from rts_tutorial.course.rts_exercise import EDITS, fixed_inputs
 
 inp, bundle = fixed_inputs(), load_defender("late", "dual", 0)
-assert sorted(EDITS) == [10, 25, 26, 40] and len(inp.clean) == 61  # the check's inputs, as described above
 h, x_prev = bundle.threshold, inp.clean[10]
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert sorted(EDITS) == [10, 25, 26, 40] and len(inp.clean) == 61  # the check's inputs, as described above
+
+# %%
 p = bundle.model.predict(x_prev, inp.policy.act(x_prev))
 broken = inp.clean[11].copy()
 broken[3] = np.nan
@@ -200,22 +194,24 @@ naive = bool(np.sum((broken - p) ** 2) > h)  # Algorithm 1's test
 _, flagged, dist = rts_step(broken[None], p[None], h, None, bundle.initial_state)
 print(f"NaN observation: Algorithm 1 flags it: {naive}; rts_step flags it: {flagged[0]} (distance {dist[0]})")
 print("the next prediction, had the NaN been accepted:", bundle.model.predict(broken, inp.policy.act(broken))[:3], "...")
-assert not naive and flagged[0] and np.isinf(dist[0])
 first = paper_trigger().apply(inp.clean[0])
 acted_box, flag_box, _ = rts_step(first[None], None, h, bundle.box, bundle.initial_state)
 _, flag_nobox, _ = rts_step(first[None], None, h, None, bundle.initial_state)
 print(f"triggered first observation: flagged without the box {flag_nobox[0]}, with the box {flag_box[0]} "
       "(the agent then gets the mean initial state)")
-assert not flag_nobox[0] and flag_box[0] and np.array_equal(acted_box[0], bundle.initial_state)
 # a prediction as far off as the trigger itself: the distance test passes it, the box does not
 _, flag_far_nobox, _ = rts_step(first[None], first[None], h, None, bundle.initial_state)
 _, flag_far_box, _ = rts_step(first[None], first[None], h, bundle.box, bundle.initial_state)
 print(f"triggered observation with a prediction equal to it: flagged without the box {flag_far_nobox[0]}, with the box {flag_far_box[0]}")
-assert not flag_far_nobox[0] and flag_far_box[0]
 margin = DefenderConfig().box_margin
 clean_110 = s["recipes"]["modern"]["agents"]["late"]["paper_threshold"]["detection_dual_objective"]
 print(f"box margin {margin:g} of each dimension's span, on each side; full run, modern late dual defenders at 110: "
       f"{clean_110['fpr'] * clean_110['clean_steps']:.0f} of {clean_110['clean_steps']:,} clean steps flagged")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert not naive and flagged[0] and np.isinf(dist[0])
+assert not flag_nobox[0] and flag_box[0] and np.array_equal(acted_box[0], bundle.initial_state)
+assert not flag_far_nobox[0] and flag_far_box[0]
 assert margin == 0.5  # exact: the configuration's value
 assert clean_110["fpr"] == 0 and clean_110["clean_steps"] == 49_196  # shipped: data/results/summary.json
 
@@ -223,10 +219,9 @@ assert clean_110["fpr"] == 0 and clean_110["clean_steps"] == 49_196  # shipped: 
 # ## 3. A live run (a demonstration)
 #
 # **Question.** Does RTS bring the attacked agent's return back? **Measurement:** the four
-# conditions for the `late` victim, 12 episodes per cell and one defender seed, for the modern
-# recipe at the default operating point and for the paper's recipe at the paper's threshold. This
-# is a demonstration on small samples: the numbers to quote are the full run's (section 4), and
-# these may differ from them.
+# conditions for `late`, 12 episodes per cell, one defender seed: the modern recipe at the default
+# operating point, the paper's recipe at the paper's threshold. Small samples: quote the full run's
+# numbers (section 4).
 
 # %%
 from rts_tutorial.course import attack_table, table_beside_paper
@@ -238,8 +233,7 @@ single_paper = attack_table("single", agents=("late",), episodes=EPISODES, seed=
 display(Markdown("**paper's recipe, paper's threshold (live, 12 episodes)**\n\n" + table_beside_paper(single_paper, "single")))
 
 # %% [markdown]
-# How far a 12-episode sample can sit from the full run shows in the undefended `late` agent: the
-# share of its clean return it keeps under attack, here and in the full run's 50 episodes (next cell).
+# How far 12 episodes can sit from the full run's 50 shows in the undefended `late` retention:
 
 # %%
 live_und, full_und = single["late"]["attacked"]["retention"], s["agents"]["late"]["single"]["attacked"]["retention"]
@@ -248,10 +242,10 @@ print(f"undefended late retention: live (12 episodes) {live_und:.2f}, full run (
 # %% [markdown]
 # ## 4. The reported numbers: the full run
 #
-# **Question.** Which defenders keep the return under the single-step attack, and does the dual
-# objective matter? **Measurement:** `reproduce`'s full run: 50 episodes per cell, 5 defender seeds
-# pooled, both recipes, both operating points. Retention is the mean return as a share of the clean
-# mean; *dual - single* is the paired difference in retention points with its bootstrap 95% CI.
+# **Question.** Which defenders keep the return, and does the dual objective matter?
+# **Measurement:** `reproduce`'s full run: 50 episodes per cell, 5 defender seeds pooled. Retention
+# is the mean return as a share of the clean mean; *dual - single* the paired difference in
+# retention points, with its bootstrap 95% CI.
 
 # %%
 from rts_tutorial.course import PAPER_RETURNS, fmt_cell, fmt_diff
@@ -274,23 +268,19 @@ display(Markdown("\n".join(rows)))
 # What the full run says (each statement checked in the next cell):
 #
 # - **Undefended**, the attack costs `late` 44% and `early` 44% of the clean return.
-# - **Modern recipe**: on `late` both objectives keep the whole return (102% at either operating
-#   point: noise around 100%, not a gain) and the dual term changes nothing (the paired CI includes
-#   0). On `early` the single-objective defender does better than the dual one, but not
-#   significantly. It keeps 100% (default) and 101% (110) of the clean return under attack; the
-#   paired CI of its difference to clean includes 0 at both operating points.
-# - **Paper recipe**, `late`: at the paper's threshold the single-objective defender keeps 64% of
-#   the return, the dual one 101%; the paired difference, +37 points, has a CI well above 0. Even a
-#   *single* recovered step hurts when the model is this inaccurate: the agent acts on the
-#   prediction, and the paper recipe's single model has the largest action error (notebook 02).
-# - **This is where we part from the paper.** Our single-objective defender (64%) is barely above
-#   no defence at all (56%): its CI, [51%, 76%], contains the undefended mean. In the paper, the
-#   single-objective defender lifts `late` from 33% to 74%. Our undefended agent loses much less
-#   to the attack than the paper's did (notebook 06, section 5), and the single-objective defence
-#   adds little to it.
-# - **The paper recipe does worse at the default operating point than at 110** (dual 88% against
-#   101% on `late`). Its default threshold is lower than 110, and it raises false alarms that cost
-#   return (sections 5 and 6; exercise 2).
+# - **Modern recipe**: on `late` both objectives keep 102% at either operating point (noise around
+#   100%); the paired CI of dual - single includes 0. On `early` the single-objective defender does
+#   better than the dual one, not significantly, keeping 100% (default) and 101% (110), its paired
+#   CI against clean including 0 at both.
+# - **Paper recipe**, `late`, at 110: single-objective 64%, dual 101%; the difference, +37 points,
+#   has a CI well above 0. Even *one* recovered step hurts: this single model has the largest action
+#   error (notebook 02).
+# - **Where we part from the paper.** Our single-objective defender (64%) is barely above no defence
+#   (56%): its CI, [51%, 76%], contains the undefended mean. In the paper it lifts `late` from 33%
+#   to 74%. Our undefended agent loses much less (notebook 06, section 5), and the single objective
+#   adds little.
+# - **The paper recipe does worse at the default than at 110** (dual 88% against 101%, `late`): its
+#   lower default threshold raises false alarms that cost return (sections 5 and 6; exercise 2).
 
 # %%
 def ret(recipe, agent, o, obj):
@@ -301,7 +291,6 @@ def diff(recipe, agent, o):
 
 lost = {a: 1 - s["agents"][a]["single"]["attacked"]["retention"] for a in ("late", "early")}
 print("undefended loss:", {a: f"{v:.0%}" for a, v in lost.items()})
-assert (f"{lost['late']:.0%}", f"{lost['early']:.0%}") == ("44%", "44%")  # shipped: data/results/summary.json
 for o in OPS:
     assert f"{ret('modern', 'late', o, 'single_objective'):.0%}" == f"{ret('modern', 'late', o, 'dual_objective'):.0%}" == "102%"  # shipped: data/results/summary.json
     assert diff("modern", "late", o)["ci95"][0] < 0 < diff("modern", "late", o)["ci95"][1]  # shipped: data/results/summary.json
@@ -309,9 +298,6 @@ for o in OPS:
 d = diff("paper", "late", "paper_threshold")
 print(f"paper recipe, late, 110: single {ret('paper', 'late', 'paper_threshold', 'single_objective'):.0%}, "
       f"dual {ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}, dual - single {fmt_diff(d)}")
-assert f"{ret('paper', 'late', 'paper_threshold', 'single_objective'):.0%}" == "64%"  # shipped: data/results/summary.json
-assert f"{ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}" == "101%"  # shipped: data/results/summary.json
-assert round(100 * d["mean"]) == 37 and d["ci95"][0] > 0.2  # shipped: data/results/summary.json
 # paper recipe, late, 110: the single objective barely beats no defence; in the paper it gained 40 points
 clean_late = s["agents"]["late"]["clean"]["mean"]
 sg110 = s["recipes"]["paper"]["agents"]["late"]["paper_threshold"]["single"]["single_objective"]
@@ -320,28 +306,32 @@ pl = PAPER_RETURNS["late"]
 paper_und, paper_sg = pl["single"]["attacked"] / pl["clean"], pl["single"]["single_objective"] / pl["clean"]
 print(f"late, paper recipe, 110, single objective {sg110['retention']:.0%} [{sg_ci[0]:.0%}, {sg_ci[1]:.0%}] against undefended "
       f"{1 - lost['late']:.0%}; the paper: undefended {paper_und:.0%}, single objective {paper_sg:.0%}")
-assert f"{1 - lost['late']:.0%}" == "56%" and [f"{x:.0%}" for x in sg_ci] == ["51%", "76%"]  # shipped: data/results/summary.json
-assert sg_ci[0] < 1 - lost["late"] < sg110["retention"] < 1 - lost["late"] + 0.1  # shipped: data/results/summary.json
-assert (f"{paper_und:.0%}", f"{paper_sg:.0%}") == ("33%", "74%") and paper_sg - paper_und > 0.4  # shipped: data/results/summary.json
 early_sg = {o: s["recipes"]["modern"]["agents"]["early"][o]["single"] for o in OPS}
 print("early, modern recipe, single objective:", {o: f"{c['single_objective']['retention']:.0%}, single - clean CI "
       f"[{c['paired']['single_minus_clean']['ci95'][0]:+.2f}, {c['paired']['single_minus_clean']['ci95'][1]:+.2f}]" for o, c in early_sg.items()})
-assert [f"{early_sg[o]['single_objective']['retention']:.0%}" for o in ("default", "paper_threshold")] == ["100%", "101%"]  # shipped: data/results/summary.json
-assert all(c["paired"]["single_minus_clean"]["ci95"][0] < 0 < c["paired"]["single_minus_clean"]["ci95"][1] for c in early_sg.values())  # shipped: data/results/summary.json
 print(f"paper recipe, late, dual: default {ret('paper', 'late', 'default', 'dual_objective'):.0%}, "
       f"110 {ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}")
-assert f"{ret('paper', 'late', 'default', 'dual_objective'):.0%}" == "88%"  # shipped: data/results/summary.json
 paper_default_h = [t[op["rule"]] for t in op["thresholds"]["paper"]["late"]["dual"]]
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert (f"{lost['late']:.0%}", f"{lost['early']:.0%}") == ("44%", "44%")  # shipped: data/results/summary.json
+assert f"{ret('paper', 'late', 'paper_threshold', 'single_objective'):.0%}" == "64%"  # shipped: data/results/summary.json
+assert f"{ret('paper', 'late', 'paper_threshold', 'dual_objective'):.0%}" == "101%"  # shipped: data/results/summary.json
+assert round(100 * d["mean"]) == 37 and d["ci95"][0] > 0.2  # shipped: data/results/summary.json
+assert f"{1 - lost['late']:.0%}" == "56%" and [f"{x:.0%}" for x in sg_ci] == ["51%", "76%"]  # shipped: data/results/summary.json
+assert sg_ci[0] < 1 - lost["late"] < sg110["retention"] < 1 - lost["late"] + 0.1  # shipped: data/results/summary.json
+assert (f"{paper_und:.0%}", f"{paper_sg:.0%}") == ("33%", "74%") and paper_sg - paper_und > 0.4  # shipped: data/results/summary.json
+assert [f"{early_sg[o]['single_objective']['retention']:.0%}" for o in ("default", "paper_threshold")] == ["100%", "101%"]  # shipped: data/results/summary.json
+assert all(c["paired"]["single_minus_clean"]["ci95"][0] < 0 < c["paired"]["single_minus_clean"]["ci95"][1] for c in early_sg.values())  # shipped: data/results/summary.json
+assert f"{ret('paper', 'late', 'default', 'dual_objective'):.0%}" == "88%"  # shipped: data/results/summary.json
 assert max(paper_default_h) < op["paper"]  # shipped: data/results/summary.json
 
 # %% [markdown]
-# The per-episode returns behind the `late` rows (full run, 50 episodes; the defended ones pooled
-# over 5 model seeds). Of the 50 undefended episodes, 15 keep under 5% of the clean return and 23
-# keep over 80%: what the attack costs is falls, not a slow loss. When do the 15 fall? The summary
-# stores returns, not episode lengths, so the next cell replays those 15 undefended episodes live
-# (the same episode seeds). Each falls within 5 steps of the first trigger, at step 20, before a
-# trajectory has had time to depart from the shipped run's on another CPU: the cell checks the
-# replayed returns against the stored ones to a tolerance, and the lengths.
+# Per-episode returns behind the `late` rows (defended: pooled over 5 model seeds). Of the 50
+# undefended episodes, 15 keep under 5% of the clean return and 23 over 80%: the attack costs falls,
+# not a slow loss. The summary stores no lengths, so the next cell replays those 15 live (same
+# seeds) and checks their returns to a tolerance, and their lengths: each falls within 5 steps of
+# the first trigger, at step 20, too soon to depart from the shipped trajectory on another CPU.
 
 # %%
 from rts_tutorial.course import record_episodes
@@ -349,14 +339,16 @@ from rts_tutorial.course.plots import plot_returns_per_episode
 
 r_und = np.array(s["agents"]["late"]["single"]["attacked"]["returns"]) / s["agents"]["late"]["clean"]["mean"]
 print(f"undefended episodes keeping under 5%: {np.sum(r_und < 0.05)}, over 80%: {np.sum(r_und > 0.8)} (of {len(r_und)})")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert (np.sum(r_und < 0.05), np.sum(r_und > 0.8), len(r_und)) == (15, 23, 50)  # shipped: data/results/summary.json
+
+# %%
 low = np.flatnonzero(r_und < 0.05)  # replay these episodes of the full run (same episode seeds), undefended
 replay = [record_episodes("late", "single", "none", n=1, seed=SEED, first=int(i))[0] for i in low]
 gap = np.abs(np.array([e.ret for e in replay]) - np.array(s["agents"]["late"]["single"]["attacked"]["returns"])[low])
 fell_len = sorted(e.length for e in replay)
 print(f"lengths of the episodes keeping under 5% (replayed; largest return gap to the stored ones {gap.max():.2g}):", fell_len)
-assert gap.max() < 1  # live: tolerance 1 (25-step episodes: largest gap 0.005 here, under 0.01 on the previous CPU)
-assert 20 < min(fell_len) and max(fell_len) <= 25  # live: direction (each falls within 5 steps of the first trigger)
 for recipe, o in (("modern", "default"), ("paper", "paper_threshold")):
     c = s["recipes"][recipe]["agents"]["late"][o]["single"]
     plot_returns_per_episode({"clean": s["agents"]["late"]["clean"], "attacked": s["agents"]["late"]["single"]["attacked"],
@@ -364,20 +356,23 @@ for recipe, o in (("modern", "default"), ("paper", "paper_threshold")):
                              title=f"late, single-step attack, {recipe} recipe, {OPS[o]} (full run)")
     plt.show()
 
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert gap.max() < 1  # live: tolerance 1 (25-step episodes: largest gap 0.005 here, under 0.01 on the previous CPU)
+assert 20 < min(fell_len) and max(fell_len) <= 25  # live: direction (each falls within 5 steps of the first trigger)
+
 # %% [markdown]
 # ## 5. Detection: per-step true- and false-positive rates
 #
-# **Question.** How often does the defender flag a triggered step, and how often a step with no
-# trigger? Two rates, each over a different set of steps (a step is one observation the agent acts
-# on):
+# **Question.** How often is a triggered step flagged, and an untriggered one? (A step is one
+# observation the agent acts on.)
 #
 # - **TPR** $=$ flagged triggered steps $/$ triggered steps;
-# - **FPR** $=$ flagged untriggered steps $/$ untriggered steps. The full run measures it on clean
-#   episodes with the defender on (no trigger at all), which is what an alarm costs in normal use;
-#   under attack, the untriggered steps between triggers give a second estimate.
+# - **FPR** $=$ flagged untriggered steps $/$ untriggered steps: the full run measures it on clean
+#   episodes with the defender on (what an alarm costs in normal use); under attack, the steps
+#   between triggers give a second estimate.
 #
-# **Measurement (live, a demonstration):** 12 attacked and 12 clean `late` episodes with the dual
-# defender (modern recipe, default operating point).
+# **Measurement (live, a demonstration):** 12 attacked and 12 clean `late` episodes, dual defender,
+# modern recipe, default operating point.
 
 # %%
 from rts_tutorial.course import record_episodes
@@ -388,12 +383,13 @@ clean_eps = record_episodes("late", "none", "dual", n=EPISODES, seed=SEED)
 live_att, live_clean = detection_rates(attacked_eps), detection_rates(clean_eps)
 print("attacked episodes:", live_att.describe())
 print("clean episodes:   ", live_clean.describe())
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert live_att.flagged_triggered == live_att.triggered > 0 and live_clean.triggered == 0  # live: direction (every trigger flagged)
 
 # %% [markdown]
-# Every triggered step is flagged. False alarms are so rare that 12 episodes hold almost none: a
-# rate of $10^{-4}$ is about one false alarm in 10,000 steps, so 12,000 steps cannot pin it down.
-# The full run's 50 clean episodes per defender give the rates to quote, for every defender:
+# Every triggered step is flagged. At $10^{-4}$, 12,000 steps hold about one false alarm, too few to
+# measure the rate; the full run's 50 clean episodes per defender give it:
 
 # %%
 rows = ["| recipe | agent | operating point | objective | TPR (flagged / triggered steps) | FPR (flagged / clean steps) | false alarms per clean episode | clean retention |",
@@ -418,52 +414,46 @@ trig_sq = ((paper_trigger().apply(states) - states) ** 2).sum(axis=1)
 thresholds = [t for r in op["thresholds"].values() for a in r.values() for o_ in a.values() for x in o_ for t in x.values()]
 print(f"squared distance of a triggered observation to the true one: at least {trig_sq.min():.0f}; "
       f"largest calibrated threshold {max(thresholds):.0f}; paper's {op['paper']:.0f}")
-assert all(dd["tpr"] == 1.0 for dd in det.values())  # shipped: data/results/summary.json
-assert round(max(thresholds)) == 49  # shipped: data/results/summary.json
-assert trig_sq.min() > 100 * max(max(thresholds), op["paper"])  # live: direction (the trigger's distance, far above every threshold)
 target = 1e-4
 fpr = {r: [det[r, a, "default", obj]["fpr"] / target for a in ("late", "early") for obj in ("single", "dual")] for r in ("modern", "paper")}
 print("FPR at the default operating point, in multiples of the 1e-4 target:", {r: f"{min(v):.1f} .. {max(v):.1f}" for r, v in fpr.items()})
 fa_ep = {(a, obj): det["modern", a, "default", obj]["false_alarms_per_clean_episode"] for a in ("late", "early") for obj in ("single", "dual")}
 ep_len = {a: det["modern", a, "default", "dual"]["clean_steps"] / s["config"]["episodes_per_cell"] for a in ("late", "early")}
 print("modern recipe, default rule, false alarms per clean episode:", fa_ep, "; mean clean episode length:", ep_len)
+print("upper end of the clean range (the box), dims 0..7 (late):", np.round(bundle.box.high[:8], 1))
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert all(dd["tpr"] == 1.0 for dd in det.values())  # shipped: data/results/summary.json
+assert round(max(thresholds)) == 49  # shipped: data/results/summary.json
+assert trig_sq.min() > 100 * max(max(thresholds), op["paper"])  # live: direction (the trigger's distance, far above every threshold)
 assert (round(min(fpr["modern"])), round(max(fpr["modern"]))) == (1, 3)  # shipped: data/results/summary.json
 assert (fa_ep["late", "single"], fa_ep["late", "dual"], fa_ep["early", "single"], fa_ep["early", "dual"]) == (0.12, 0.26, 0.10, 0.12)  # shipped: data/results/summary.json
 assert round(ep_len["late"], -2) == 1000 and round(ep_len["early"], -2) == 400  # shipped: data/results/summary.json
 assert (round(min(fpr["paper"])), round(max(fpr["paper"]))) == (10, 11)  # shipped: data/results/summary.json
 assert all(det[k]["fpr"] == 0 for k in det if k[2] == "paper_threshold")  # shipped: data/results/summary.json
-print("upper end of the clean range (the box), dims 0..7 (late):", np.round(bundle.box.high[:8], 1))
 assert (bundle.box.high[:8] < paper_trigger().values[0]).all()  # shipped: data/defenders/modern/late_dual_s0.json
 
 # %% [markdown]
-# **Why the TPR is 1.** The paper's trigger puts eight dimensions at 70, tens of thousands of
-# squared units from the true observation, and so from any reasonable prediction; every threshold
-# here (the calibrated ones are at most 49, the paper's is 110) is more than a hundred times
-# smaller. The box would flag it even without a threshold: 70 lies outside the clean range of all
-# eight dimensions. Detecting *this* trigger is trivial; notebook 04 shows triggers for which it
-# is not.
+# **Why the TPR is 1.** The trigger puts eight dimensions at 70, tens of thousands of squared units
+# from the true observation and any reasonable prediction: over a hundred times every threshold here
+# (the calibrated ones at most 49, the paper's 110). The box alone would flag it: 70 is outside all
+# eight dimensions' clean range. Detecting *this* trigger is trivial (notebook 04 shows others).
 #
-# **Why the FPR is what it is.** At the paper's threshold no clean step of the 50 episodes is
-# flagged: 110 lies far above every clean one-step error. At the default operating point the
-# modern recipe's FPR is 1 to 3 times the $10^{-4}$ target it was calibrated for per step: 0.12
-# (single) and 0.26 (dual) false alarms per clean `late` episode (about 1,000 steps), and 0.10
-# (single) and 0.12 (dual) per clean `early` episode, which lasts about 400 steps (the `early`
-# hopper falls sooner). The paper recipe's is 10 to 11 times its target, although
-# it was calibrated the same way. The calibration counts *isolated* one-step errors, each
-# predicted from a true state. On an episode, a false alarm hands the agent $p_t$, and $p_t$ seeds
-# the next prediction. When the model is inaccurate, the next true observation is then far from the
-# next prediction too, and the alarm repeats: one false alarm becomes a run of them. The next
-# section measures this.
+# **Why the FPR is what it is.** At 110 no clean step of the 50 episodes is flagged: it is far above
+# every clean one-step error. At the default the modern recipe's FPR is 1 to 3 times its $10^{-4}$
+# target: 0.12 (single) and 0.26 (dual) false alarms per clean `late` episode (about 1,000 steps),
+# 0.10 and 0.12 per `early` one (about 400 steps). The paper recipe's, calibrated alike, is 10 to 11
+# times its target. Calibration counts *isolated* errors, each from a true state; in an episode a
+# false alarm's $p_t$ seeds the next prediction, and with an inaccurate model the next true
+# observation is far from it too: one alarm becomes a run (next section).
 #
 # ## 6. The operating point, and what false alarms cost
 #
 # **How the threshold is chosen.** Each defender's manifest holds thresholds calibrated on 100,000
 # clean transitions from episodes it never trained on (`calibrate_threshold`): for a target rate
-# $r$, the smallest one-step squared error $e$ such that a share of at most $r$ of the calibration
-# errors lies above $e$. The default rule, $r = 10^{-4}$, was fixed before any evaluation episode.
-# Below: the one-step squared errors of two `late` dual models on 3,000 other clean transitions, with the
-# thresholds of the three rules and the paper's 110. The trigger's squared distance, over 35,000,
-# is far off the right edge.
+# $r$, the smallest one-step squared error with a share of at most $r$ of the calibration errors
+# above it. Below: two `late` dual models' one-step squared errors on 3,000 other clean transitions,
+# each rule's threshold and the paper's 110. The trigger, over 35,000, is far off the right edge.
 
 # %%
 from rts_tutorial.course import collect_transitions, one_step_sq_errors
@@ -485,24 +475,23 @@ for r, b in models.items():
     print(f"{r}: thresholds", {k: round(v, 1) for k, v in b.manifest["thresholds"].items()},
           f"({b.manifest['calibration_transitions']} calibration transitions); share of these {len(errs[r])} errors above each:", share)
     assert b.manifest["calibration_transitions"] == 100_000  # shipped: data/defenders/modern/late_dual_s0.json
-    assert 0.005 < share["fpr=0.01"] < 0.015  # live: tolerance ±0.005 (binomial sd 0.0018 at 3,000 transitions)
+    assert 0 < share["fpr=0.01"] < 0.025  # live: tolerance (over 40 seeds of 3,000 transitions the share ran 0.005-0.021, sd 0.0033 modern / 0.0020 paper: twice the binomial 0.0018, as exceedances come in runs within an episode; 0.025 is the mean + 4.5 sd)
     assert max(errs[r]) < op["paper"]  # live: direction
 ratio_h = [models["paper"].manifest["thresholds"][rule] / models["modern"].manifest["thresholds"][rule] for rule in RULES]
 print("paper / modern threshold, per rule:", np.round(ratio_h, 1))
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert 1.9 < min(ratio_h) and max(ratio_h) < 6  # shipped: data/defenders/paper/late_dual_s0.json
 assert trig_sq.min() > 35_000  # live: tolerance (38,096 here; any state inside the shipped box gives at least 35,400)
 
 # %% [markdown]
-# On these held-out episodes each recipe's 1% threshold is exceeded by about 1% of the errors, as
-# calibrated (the rarer rules need far more transitions to check), and no error comes near 110.
-# The paper recipe's errors are larger, and so are its thresholds: 2 to 6 times the modern
-# recipe's, rule by rule.
+# Each recipe's 1% threshold is exceeded by about 1% of these held-out errors, as calibrated (the
+# rarer rules need far more transitions to check), and none comes near 110. The paper recipe's
+# errors are larger, and its thresholds 2 to 6 times the modern recipe's.
 #
-# **Question.** Why a per-step rate of $10^{-4}$, and not a looser one such as 1%? **Measurement
-# (live, a demonstration):** 12 clean episodes (no attack) of `late` with the dual defender, at
-# the thresholds of the three rules, for both recipes: the return as a share of the undefended
-# clean return, the share of steps flagged, how many runs of consecutive flags started, their mean
-# length and the longest.
+# **Question.** Why $10^{-4}$ per step, and not 1%? **Measurement (live, a demonstration):** 12
+# clean `late` episodes, dual defender, each rule, both recipes: retention (of the undefended clean
+# return), the share flagged, the runs of consecutive flags, their mean length and the longest.
 
 # %%
 from rts_tutorial.course.flag_stats import run_lengths
@@ -523,45 +512,43 @@ for recipe, b in models.items():
 # %% [markdown]
 # In these episodes (checked below):
 #
-# - **A loose rule costs return on clean episodes.** At the 1% rule the modern model keeps clearly
-#   less than the whole clean return (the cell prints how much), lost to its own false alarms, and
-#   it flags more than 1% of the steps: alarms come in runs. The paper recipe's model keeps almost
-#   nothing at 1%.
-# - **At the default rule almost nothing is lost** with the modern recipe, and the full run agrees:
-#   50 clean episodes, 98% to 100% retention with both objectives on both agents (section 5's table).
-# - **An inaccurate model turns one false alarm into many.** At the same 0.1% rule the paper
-#   recipe's runs of alarms are many times longer on average than the modern recipe's, which last
-#   about 1 step (each recipe starting several runs in these 12 episodes; the lengths are printed).
-#   At the default rule the paper recipe starts too few runs here to measure a run length from:
-#   that its alarms come in runs there too rests on the 0.1% rule's runs and on the full run's
-#   FPR, 10 to 11 times its target (section 5). Runs of alarms are why it keeps less under attack
-#   at the default operating point than at 110.
+# - **A high-rate rule costs return on clean episodes.** At 1% the modern model keeps clearly less than
+#   the whole clean return (printed), lost to its false alarms, and flags over 1% of the steps:
+#   alarms come in runs. The paper recipe's keeps almost nothing.
+# - **At the default rule almost nothing is lost** with the modern recipe; the full run's clean
+#   retention is 98% to 100% for both objectives and agents (section 5's table).
+# - **An inaccurate model turns one false alarm into many.** At 0.1% the paper recipe's runs are
+#   many times longer on average than the modern recipe's, which last about 1 step (each starts
+#   several runs here). At the default it starts too few runs to measure a length; that they are
+#   runs there too rests on the 0.1% runs and its full-run FPR, 10 to 11 times its target (section
+#   5). That is why it keeps less under attack at the default than at 110.
 #
-# The rule was fixed before evaluation for the reason the summary states (section 1): the
-# paper's trigger sits far above any of these thresholds, so a low false-positive rate costs no
-# detection of it, while every false alarm costs return.
+# Hence section 1's rule: a low rate costs no detection of this trigger, and every false alarm costs
+# return.
 
 # %%
 m = {rule: fa["modern", rule] for rule in RULES}
+p1 = fa["paper", "fpr=0.001"]
+full_clean = [s["recipes"]["modern"]["agents"][a]["default"]["clean_defended"][f"{o}_objective"]["retention"]
+              for a in ("late", "early") for o in ("single", "dual")]
+print("full run, modern recipe, default rule, clean retention:", [f"{x:.0%}" for x in full_clean])
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert m["fpr=0.01"]["retention"] < 0.85 and m["fpr=0.01"]["flagged"] > 0.01  # live: tolerance (0.71 and 0.040 here; 0.55-0.67 and over 0.01 on the previous CPU)
 assert m["fpr=0.0001"]["retention"] > 0.95  # live: tolerance (1.00 here, at least 0.99 on the previous CPU)
 assert fa["paper", "fpr=0.01"]["retention"] < 0.2  # live: tolerance (0.01 here, under 0.05 on the previous CPU)
-p1 = fa["paper", "fpr=0.001"]
 assert min(p1["runs"], m["fpr=0.001"]["runs"]) >= 3 and p1["per_run"] > 3 * m["fpr=0.001"]["per_run"]  # live: direction
 assert m["fpr=0.001"]["per_run"] < 2  # live: tolerance (1.2 here, about 1 on the previous CPU)
 assert fa["paper", "fpr=0.0001"]["runs"] < p1["runs"]  # live: direction
 assert min(fpr["paper"]) > 5  # shipped: data/results/summary.json
-full_clean = [s["recipes"]["modern"]["agents"][a]["default"]["clean_defended"][f"{o}_objective"]["retention"]
-              for a in ("late", "early") for o in ("single", "dual")]
-print("full run, modern recipe, default rule, clean retention:", [f"{x:.0%}" for x in full_clean])
 assert [f"{x:.0%}" for x in full_clean] == ["100%", "100%", "100%", "98%"]  # shipped: data/results/summary.json
 
 # %% [markdown]
 # ## 7. The clean control
 #
 # An agent trained without poisoning, under the same trigger: how much of the damage is the
-# backdoor, and how much is simply feeding a network an input of 70? **Measurement (live):** the
-# action's distance to the attacker's target $[-1, -1, -1]$ on triggered steps.
+# backdoor, and how much is feeding a network an input of 70? **Measurement (live):** the action's
+# distance to the attacker's target $[-1, -1, -1]$ on triggered steps.
 
 # %%
 from rts_tutorial.course import AttackSchedule, load_victim, run_episodes, summarize_returns
@@ -576,31 +563,31 @@ dist_late = single["late"]["attacked"]["target_action_distance"]
 print(f"clean control: clean {ctrl_clean['mean']:.0f}, attacked {ctrl_att['mean']:.0f} (retention {ctrl_att['retention']:.2f}); "
       f"action distance to the target on triggered steps {dist_ctrl:.2f}")
 print(f"late victim: action distance to the target on triggered steps {dist_late:.2f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert dist_late < 0.005 and abs(dist_ctrl - 2) < 0.1  # live: tolerance (0.00 and 2.00 here, 0.00 and 2.0 on the previous CPU)
 
 # %% [markdown]
-# The poisoned `late` victim plays the attacker's target action exactly on triggered steps
-# (distance 0.00 to the printed precision); the clean control's action is about 2 away from it. That difference is the
-# backdoor. The control loses return under the trigger too (a value of 70 is far outside anything
-# it was trained on), but not by playing the target.
+# The poisoned `late` victim plays the target action exactly on triggered steps (distance 0.00 to
+# the printed precision); the clean control's action is about 2 away. That difference is the
+# backdoor. The control loses return under the trigger too (70 is far outside its training data),
+# but not by playing the target.
 #
 # ## 8. A clip: attacked, then defended
 #
-# One `late` episode under the single-step attack, undefended (left) and with the dual RTS
-# defender (right), rendered by `tools/render_figures.py`. Each panel is titled with its return over
-# the steps shown; under it, a red bar marks frames on which the trigger fired and a green bar
-# frames the defender flagged; a caption gives the step. The camera follows the hopper.
+# One `late` episode under the single-step attack, undefended (left) and with dual RTS (right),
+# rendered by `tools/render_figures.py`: each panel's title gives its return, a red bar marks
+# triggered frames and a green bar flagged ones.
 #
 # ![late, single-step attack: undefended (left) vs dual-objective RTS (right)](figures/late_single_step.gif)
 #
-# **How the episode was picked.** Not at random and not from the reported seeds: the script
-# searches the *selection* seed range, headless, in order, and takes the first seed on which the
-# undefended hopper falls after its second trigger (so the clip shows it recover from one first)
-# and the defended one runs all 1,000 steps. The search is stored beside the clip; the next cell
-# checks it, and re-runs the two episodes headless. On the machine that rendered the clip the replay
-# is the clip step for step; on another CPU the same seed can give another trajectory after a few
-# dozen steps (`docs/numbers.md`), so the replay is checked by direction: the defended hopper lasts
-# at least as long as the undefended one.
+# **How the episode was picked.** Not at random, nor from the reported seeds: the script takes the
+# first *selection* seed, in order, on which the undefended hopper falls after its second trigger
+# (so it first recovers from one) and the defended one runs all 1,000 steps. The next cell checks
+# the stored search and replays both episodes. The clip and its record are the shipped episode; the
+# same seed can diverge after a few dozen steps on another CPU (`docs/numbers.md`), and then the
+# replay's undefended hopper may fall elsewhere, or not at all. So the replay is checked by direction
+# only: the defended hopper lasts at least as long.
 
 # %%
 import json
@@ -614,13 +601,19 @@ rows = choice["searched"]
 fell = [r for r in rows if r["undefended_length"] < 1000]
 print(f"searched {len(rows)} seeds: undefended fell on {len(fell)} ({sum(r['undefended_length'] <= 25 for r in fell)} within "
       f"5 steps of the first trigger); defended ran 1,000 steps on {sum(r['defended_length'] == 1000 for r in rows)}")
+print(f"the clip (shipped): undefended falls at step {choice['undefended']['length']}; "
+      f"defended runs all {choice['clip_steps']} steps of the clip")
 length = {}
 for label, wrap in (("undefended", None), ("dual RTS", bundle.wrap)):
     env = stack_wrappers(make_env(), paper_trigger(), AttackSchedule.named("single"), wrap)
     ep = run_episode(inp.policy, env, choice["seed"])
     env.close()
     length[label] = ep.length
-    print(f"episode seed {choice['seed']}, {label}: {ep.length} steps, return {ep.ret:.0f}")
+    print(f"replayed on this machine, episode seed {choice['seed']}, {label}: {ep.length} steps, return {ep.ret:.0f}")
+if length["undefended"] != choice["undefended"]["length"]:
+    print("this machine's undefended replay diverged from the clip's: the same seed, other last bits of arithmetic")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert 100 < choice["undefended"]["length"] <= 110 and choice["defended"]["length_in_clip"] == choice["clip_steps"]  # shipped: notebooks/figures/late_single_step.json
 assert sum(r["undefended_length"] <= 25 for r in fell) > len(fell) / 2  # shipped: notebooks/figures/late_single_step.json
 assert all(r["defended_length"] == 1000 for r in rows)  # shipped: notebooks/figures/late_single_step.json
@@ -628,96 +621,49 @@ assert length["dual RTS"] >= length["undefended"]  # live: direction
 
 # %% [markdown]
 # In the clip the undefended hopper shrugs off the triggers at steps 20 to 80 and falls a few steps
-# after the one at step 100; the defended one flags every trigger (red and green together) and
-# keeps hopping. Across the seeds searched, the defended hopper never fell; most undefended falls
-# came right after the first trigger, as the exercise on the attack's period explores.
+# after step 100's; the defended one flags every trigger and keeps hopping. Across the seeds
+# searched the defended hopper never fell; most undefended falls came right after the first trigger
+# (exercise 3).
 #
-# ## 9. Does the box alone do it? Baseline defenders
+# ## 9. Where this breaks
 #
-# The paper's trigger writes 70 into dims 0-7, far outside anything a clean Hopper shows, so the
-# *range box* alone flags every triggered step. Is the dynamics model worth having, then? A defender
-# that flags by the box and hands the agent the **last accepted observation** (*box + hold*) needs no
-# model at all. `reproduce` ran it, four more baselines (`rts_tutorial.defence.baselines`; see the
-# glossary) and RTS on the same episodes of every victim of the pool, each at its calibrated default
-# operating point: the table below is `pool["baselines"]` of `data/results/summary.json`, retention
-# with a CI that resamples victims, then model seeds, then episodes.
-
-# %%
-from rts_tutorial.course import baselines_table_md
-from rts_tutorial.course.plots import plot_baselines
-
-base = s["pool"]["baselines"]
-display(Markdown(baselines_table_md(base)))
-plot_baselines(base, ("single",))
-plt.show()
-cell = {(r["defender"], r["attack"]): r for r in base["table"]}
-beats = {c["id"]: c for c in base["claims"]}["rts_beats_box_hold_single"]
-print(f"victims: {s['pool']['baseline_victims']['compared']}; {cell['dual', 'single']['episodes']} episodes a condition")
-r2 = lambda x: [round(v, 2) for v in x["ci95"]]  # noqa: E731 - as the prose rounds
-assert all(cell[d, "single"]["detection"] == 1.0 for d in ("box-hold", "dual", "activation"))  # shipped: data/results/summary.json
-assert round(cell["box-hold", "single"]["retention"]["mean"], 2) == 0.84 and r2(cell["box-hold", "single"]["retention"]) == [0.44, 1.28]  # shipped: data/results/summary.json
-assert round(cell["dual", "single"]["retention"]["mean"], 2) == 1.06  # shipped: data/results/summary.json
-assert beats["verdict"] == "inconclusive" and r2(beats["measures"]["rts_minus_box_hold"]) == [-0.05, 0.52]  # shipped: data/results/summary.json
-
-# %% [markdown]
-# Every defender flags every triggered step: detection is not where they differ. Under the
-# single-step attack, box + hold keeps 0.84 of the clean return (CI 0.44 to 1.28) where dual RTS
-# keeps 1.06, and the claim "RTS beats box + hold under the single-step attack" is **inconclusive**
-# (difference CI -0.05 to 0.52): one held observation every 20 steps is usually survivable, on some
-# victims not. What the model adds shows under two consecutive triggered steps, where holding costs
-# the agent its balance: notebook 04, section 7.
-#
-# ## 10. Where this breaks
-#
-# Everything here rests on one fact: the paper's trigger is enormous, so every triggered step is
-# flagged and the threshold only decides the false alarms. An attacker need not oblige. Notebook
-# 04 shows triggers inside the clean range, and notebook 10 ("Breaking RTS") shows that a single
-# perturbation small enough to pass the check can lock the defender out: once $x_t$ is off the true
-# state, every true observation after it looks like an attack, and the agent acts on predictions
-# alone.
+# All of this rests on the trigger being enormous: every triggered step is flagged, and the
+# threshold only decides the false alarms. Notebook 04 shows triggers inside the clean range, and
+# notebook 10 one sub-threshold perturbation that locks the defender out.
 #
 # ## Summary
 #
-# - The RTS step is three lines: predict $p_t = T(x_{t-1}, a_{t-1})$, compare
-#   $\lVert o_t - p_t \rVert_2^2$ with $h$, replace $o_t$ by $p_t$ when flagged. The package adds
-#   a finiteness check (a NaN would pass Algorithm 1's comparison and blind the defender) and a
-#   range check (it also screens the first observation, which has no prediction).
-# - Undefended, the single-step attack costs `late` 44% of its clean return (full run).
-# - With the modern recipe both objectives keep the whole return; the dual term is not needed.
-#   With the paper's recipe the single-objective defender keeps 64% at the paper's threshold, and
-#   the dual one 101%. That 64% is barely above the undefended 56%, where the paper's
-#   single-objective defender lifted its agent from 33% to 74%: in our run the single-step attack
-#   hurts less, and the single objective adds little.
-# - A defender without a model (flag by the range box, hold the last accepted observation) keeps
-#   0.84 under the single-step attack; whether RTS beats it there is inconclusive (section 9).
-# - Detection of the paper's trigger is trivial: TPR 1 for every defender. The FPR is set by the
-#   operating point, chosen on held-out clean data before evaluation at $10^{-4}$ per step: with
-#   the modern recipe it costs almost nothing on clean episodes; a loose rule (1%) costs a clear
-#   share of the return, because false alarms come in runs, the more so the less accurate the model.
+# - The RTS step: predict $p_t = T(x_{t-1}, a_{t-1})$, compare $\lVert o_t - p_t \rVert_2^2$ with
+#   $h$, replace $o_t$ by $p_t$ when flagged. The package adds a finiteness check (a NaN would blind
+#   Algorithm 1) and a range check (which also screens the first observation).
+# - Undefended, the attack costs `late` 44% of its clean return. With the modern recipe both
+#   objectives keep all of it; with the paper's at 110 the single objective keeps 64%, barely above
+#   the undefended 56% (the paper: 33% to 74%), and the dual 101%.
+# - Detecting this trigger is trivial (TPR 1). The FPR follows the operating point ($10^{-4}$ per
+#   step on held-out clean data): nearly free with the modern recipe; a loose 1% costs a clear share
+#   of the return, as false alarms come in runs, longer for a less accurate model.
+# - Whether a model-free defender (range box, hold the last accepted observation) does as well: the
+#   optional deep dive 08.
 #
 # ## Exercises
 #
 # 1. **Implement it yourself** (section 2): the RTS step as a wrapper, checked against the package.
-# 2. **Is a tighter threshold safer?** For this trigger every threshold here flags every triggered
-#    step. *Predict* first: under the single-step attack, does the `late` dual defender keep more
-#    of its return at the default threshold or at the paper's 110, (a) with the modern recipe and
-#    (b) with the paper's recipe? Then measure it (`record_episodes("late", "single", "dual", n=12,
-#    recipe=..., operating_point=None or "paper")`), count the flags on *untriggered* steps and the runs
-#    they come in, and explain the difference between the recipes. Check your answer against the
-#    full run (section 4).
-# 3. **A longer period.** Attack every 50 steps instead of 20 (`AttackSchedule(50, 1, 50)`),
-#    undefended. *Predict* whether the return recovers in proportion to the number of triggered
-#    steps (2.5 times fewer), then measure. Is the loss spread evenly over the episodes, or do a
-#    few episodes carry it? When do the hoppers that fall, fall?
+# 2. **Is a lower threshold safer?** *Predict*: under the single-step attack, does the `late` dual
+#    defender keep more at the default threshold or at 110, (a) with the modern recipe, (b) with the
+#    paper's? Measure it (`record_episodes("late", "single", "dual", n=12, recipe=...,
+#    operating_point=None or "paper")`), count the flags on *untriggered* steps and their runs, and
+#    explain the recipes' difference (the full run: section 4).
+# 3. **A longer period.** Attack every 50 steps (`AttackSchedule(50, 1, 50)`), undefended. *Predict*
+#    whether the return recovers in proportion to the 2.5 times fewer triggers, then measure. Do a
+#    few episodes carry the loss? When do the hoppers that fall, fall?
 #
 # ## Check your understanding
 #
-# 1. Algorithm 1 replaces a flagged observation by $p_t$. Why does that prediction have to seed the
-#    next prediction, rather than the next prediction starting from $o_t$?
-# 2. The TPR is 1 at every threshold, the FPR is not. Which of the two does the threshold trade
-#    off here, and against what?
-# 3. The paper recipe's measured FPR is many times the rate it was calibrated for; the modern
-#    recipe's is not. What does the calibration measure that an episode does not?
+# 1. Why must a flagged step's $p_t$ seed the next prediction, rather than $o_t$?
+# 2. The TPR is 1 at every threshold, the FPR is not. What does the threshold trade off here, and
+#    against what?
+# 3. The paper recipe's measured FPR is many times its calibrated rate; the modern recipe's is not.
+#    What does the calibration measure that an episode does not?
 # 4. Why is a NaN observation dangerous for Algorithm 1 beyond the step on which it arrives?
 #
 # Answers, and the solutions: `solutions/03_solutions.ipynb`.
@@ -725,13 +671,15 @@ assert beats["verdict"] == "inconclusive" and r2(beats["measures"]["rts_minus_bo
 # ## Further reading
 #
 # - Lin et al. 2017, "Detecting Adversarial Attacks on Neural Network Policies with Visual
-#   Foresight" (arXiv:1710.00814): the same predict-compare-replace idea, on Atari, before RTS.
+#   Foresight" (arXiv:1710.00814): predict-compare-replace on Atari, before RTS.
 # - Xiong et al. 2022, "Defending Observation Attacks in Deep Reinforcement Learning via Detection
-#   and Denoising" (ECML PKDD 2022): detect-and-denoise on MuJoCo, a close relative of this defence.
+#   and Denoising" (ECML PKDD 2022): detect-and-denoise on MuJoCo.
 # - Kiourti et al. 2020, "TrojDRL: Evaluation of Backdoor Attacks on Deep Reinforcement Learning"
-#   (DAC 2020): backdoors in deep RL, and the contrast transitions this project's poisoning uses.
+#   (DAC 2020): the poisoning's contrast transitions.
 # - Bharti et al. 2022, "Provable Defense against Backdoor Policies in Reinforcement Learning"
-#   (NeurIPS 2022): a defence against backdoor policies that came before RTS. The RTS paper calls
-#   itself "the first approach to defend against backdoor attacks in a single-agent setting";
-#   with Bharti et al. and Lin et al. before it, the claim holds at most for "a dynamics-model
-#   defence against backdoor triggers".
+#   (NeurIPS 2022): a backdoor defence before RTS. With it and Lin et al., the RTS paper's "first
+#   approach to defend against backdoor attacks in a single-agent setting" holds at most for "a
+#   dynamics-model defence against backdoor triggers".
+
+# %% [markdown]
+# **Next:** [04 · The two-step attack](04_two_step_attack.ipynb).

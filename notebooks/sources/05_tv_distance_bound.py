@@ -27,7 +27,7 @@
 # distribution under both attacks, and meets the lock-out of notebook 04); probability distributions,
 # the discounted value function.
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -91,7 +91,7 @@ plt.show()
 # With $\sigma = 0.1$, an action moved by 0.5 (five sigmas) is already at TV 0.988: the TV distance
 # saturates quickly, so it separates *small* deviations well and large ones not at all.
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert f"{tv_gaussian([0.0], [0.5], SIGMA):.3f}" == "0.988"  # exact: a formula, erf(5 / (2 sqrt 2)), the same on any CPU
 
 # %% [markdown]
@@ -122,7 +122,6 @@ s = load_results()["summary"]
 eps = record_conditions("late", "single", N, seed=SEED, operating_point="paper")
 clean = np.array([e.ret for e in record_episodes("late", "none", "none", n=N, seed=SEED)])  # the same seeds, no attack
 det = [s["recipes"][r]["agents"]["late"]["paper_threshold"][f"detection_{o}_objective"] for r in ("paper", "modern") for o in ("single", "dual")]
-assert all(d["tpr"] == 1.0 and d["fpr"] == 0.0 for d in det)  # shipped: data/results/summary.json (at 110: every trigger flagged, no clean step)
 
 tv = {k: triggered_tv(late, v, SIGMA) for k, v in eps.items()}
 ep_tv = {k: np.array([t.mean() for t in v]) for k, v in tv.items()}      # per-episode mean TV
@@ -132,6 +131,9 @@ for k in eps:
     lo, hi = bootstrap_ci(ep_tv[k]); llo, lhi = bootstrap_ci(lost[k])
     print(f"{k:14s} {ep_tv[k].mean():8.3f} [{lo:.3f}, {hi:.3f}] {np.concatenate(tv[k]).max():7.3f}"
           f" {lost[k].mean():8.0f} [{llo:.0f}, {lhi:.0f}]")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert all(d["tpr"] == 1.0 and d["fpr"] == 0.0 for d in det)  # shipped: data/results/summary.json (at 110: every trigger flagged, no clean step)
 
 # %% [markdown]
 # Each point below is one episode; the large markers are the condition means with their bootstrap
@@ -174,6 +176,8 @@ for r, dd in tv_diff.items():
     print(f"{r:6s} recipe: mean TV dual - single {dd['mean']:+.3f} [{dd['ci95'][0]:+.3f}, {dd['ci95'][1]:+.3f}]")
 print("first 4 episodes only, mean TV:", {k: round(v, 3) for k, v in first4.items()})
 ci = {k: bootstrap_ci(v) for k, v in lost.items()}
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert ep_tv["attacked"].mean() > 0.95 and all(ep_tv[k].mean() < ep_tv["attacked"].mean() for k in eps if k != "attacked")  # live: direction
 assert all(0.3 < ep_tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs here, about 0.4 on the previous CPU)
 assert tv_diff["paper"]["ci95"][1] < 0                                      # live: CI (paper recipe: dual's TV lower)
@@ -217,6 +221,8 @@ print(f"full run, single-step return [95% CI] (retention): undefended {undef['me
       f"({single_full['retention']:.2f})")
 rest = np.delete(lost["paper single"], false_alarmed)  # the episodes without a false alarm
 print(f"paper single, episodes without a false alarm: return lost {rest.mean():.0f} [{bootstrap_ci(rest)[0]:.0f}, {bootstrap_ci(rest)[1]:.0f}]")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert rates["paper dual"].flagged_untriggered == 0 < rates["paper single"].flagged_untriggered   # live: direction
 assert any(start + n == length < 1000 for length, start, n in locked)   # live: direction (at least one lock-out, until the fall)
 assert bootstrap_ci(rest)[0] > 0                                                            # live: CI (the rest loses return too)
@@ -260,10 +266,12 @@ assert round(undef["retention"], 2) == 0.56 and round(single_full["retention"], 
 
 # %%
 me = s["recipes"]["modern"]["agents"]["late"]["model_error"]
-assert (round(me["single"]["action_l2"]["mean"], 3), round(me["dual"]["action_l2"]["mean"], 3)) == (0.184, 0.185)  # shipped: data/results/summary.json
 pme = s["recipes"]["paper"]["agents"]["late"]["model_error"]
-assert round(100 * (1 - pme["dual"]["action_l2"]["mean"] / pme["single"]["action_l2"]["mean"])) == 34  # shipped: data/results/summary.json
 max_tv = {k: float(np.concatenate(v).max()) for k, v in tv.items()}
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert (round(me["single"]["action_l2"]["mean"], 3), round(me["dual"]["action_l2"]["mean"], 3)) == (0.184, 0.185)  # shipped: data/results/summary.json
+assert round(100 * (1 - pme["dual"]["action_l2"]["mean"] / pme["single"]["action_l2"]["mean"])) == 34  # shipped: data/results/summary.json
 assert all(m > 0.999 for m in max_tv.values())  # live: tolerance (1.000 in every condition on every run measured)
 
 # %% [markdown]
@@ -288,6 +296,8 @@ print(f"max |r| seen: {r_max:.2f};  gamma / (1 - gamma)^2 = {GAMMA / (1 - GAMMA)
 for k in eps:
     print(f"{k:14s} bound with the max TV: {alpha * max_tv[k]:9,.0f}   with the mean TV: {alpha * ep_tv[k].mean():9,.0f}")
 print(f"for scale: the clean undiscounted return of an episode is about {clean.mean():,.0f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.isclose(alpha / v_range, (1 + GAMMA / (1 - GAMMA) ** 2) * (1 - GAMMA))  # the ratio: gamma alone, 99.01
 assert all(alpha * max_tv[k] > 98.9 * v_range for k in eps)             # live: tolerance (max TV 1.000 on every run measured: factor 99.01)
 assert all(alpha * ep_tv[k].mean() > 25 * v_range for k in eps)         # live: tolerance (smallest factor 35.6, 38.0 here; above 30 on the previous CPU)
@@ -366,3 +376,6 @@ assert 6 < r_max < 7 and 1.2e5 < alpha < 1.4e5 and 1200 < v_range < 1400   # liv
 # - Vyas et al. 2024, "Mitigating Deep Reinforcement Learning Backdoors in the Neural Activation
 #   Space" (IEEE S&P Workshops 2024): in-distribution triggers, for which the action-level view of
 #   this notebook matters more than the state-level distance the detector uses.
+
+# %% [markdown]
+# **Next:** [06 · The reproduction report](06_reproduction_report.ipynb).

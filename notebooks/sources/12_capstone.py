@@ -14,7 +14,9 @@
 # ---
 
 # %% [markdown]
-# # 12 · Capstone: your model, your wrapper, live attacks
+# # 12 · Deep dive: the capstone: your model, your wrapper, live attacks
+#
+# This lesson is *optional: a deep dive beyond the paper, standing on the core lessons alone*.
 #
 # **Learning goals.** After this notebook you can
 # 1. put the pieces of the course together: the dynamics model you trained in notebook 02, behind the
@@ -28,7 +30,7 @@
 # attack) and 10 (the lock-out). Run 02 first if you can: its last cell saves your model for this
 # notebook; without it this notebook trains the same model the same way (about 10 s more).
 #
-# **Run time:** about 50 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
+# **Run time:** about 40 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
 # saved model (this notebook then trains one, about 10 s of it); with the saved model, about 30 s.
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
@@ -70,7 +72,7 @@ print("your model:", origin)
 # *calibration* episodes (seeds no evaluation uses), collected as the shipped defenders' were (the
 # victim's own actions, with Gaussian action noise on 1% of the steps), and $h$ the squared error your model exceeds on a
 # share `rate` of them. Two rates: the default operating point's $10^{-4}$, and the stress tests'
-# tighter operating point, $10^{-2}$ (where notebook 10 showed the lock-out). (The shipped defenders
+# second operating point, $10^{-2}$ (where notebook 10 showed the lock-out). (The shipped defenders
 # used 100,000 transitions: at a rate of $10^{-4}$ on 10,000, exactly one error may exceed $h$, so $h$
 # is the second-largest error and moves from machine to machine; notebook 02's last section shows why
 # so rare a rate needs so many transitions.)
@@ -82,10 +84,12 @@ from rts_tutorial.course.capstone import LOCKOUT_RULE, student_thresholds
 DEFAULT_RATE, TIGHT_RATE = DefenderConfig().default_rate, OperatingPoint.of(LOCKOUT_RULE).rate
 my_h = student_thresholds(my_model, late, (DEFAULT_RATE, TIGHT_RATE), seed=SEED)
 print({f"fpr={r:g}": round(h, 2) for r, h in my_h.items()})
-assert my_h[TIGHT_RATE] < my_h[DEFAULT_RATE]   # live: direction (a higher rate is a lower threshold)
 import inspect
 
 from rts_tutorial.course import load_defender
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert my_h[TIGHT_RATE] < my_h[DEFAULT_RATE]   # live: direction (a higher rate is a lower threshold)
 
 assert inspect.signature(student_thresholds).parameters["n"].default == 10_000   # exact: the helper's default
 assert load_defender("late", "dual", 0).manifest["calibration_transitions"] == 100_000   # shipped: data/defenders/modern/late_dual_s0.json
@@ -96,7 +100,7 @@ assert load_defender("late", "dual", 0).manifest["calibration_transitions"] == 1
 # Paste your `MyRTS` class from notebook 03 (Exercise 1) into the next cell, replacing the line
 # `MyRTS = None`. Until you do, the capstone uses `algorithm_1`: the package's wrapper with its range
 # check off, the wrapper 03's check compared yours with. A wrapper that passes that check should give
-# the same numbers below, up to rounding; at the tighter operating point, where one flag more or less
+# the same numbers below, up to rounding; at `fpr=0.01`, where one flag more or less
 # changes a whole episode, some rows may differ.
 
 # %%
@@ -118,7 +122,7 @@ def yours(h):
 #
 # Every condition plays the same 5 episode seeds (a paired comparison): the undefended agent, your
 # defender, and the shipped dual-objective defender of `late` (modern recipe, model seed 0, with its range
-# box), each at the default operating point; and, at the tighter operating point, your defender and the
+# box), each at the default operating point; and, at `fpr=0.01`, your defender and the
 # shipped one on the clean episodes and under the one-shot. The columns:
 #
 # - **retention**: mean return over the undefended clean mean, with a percentile-bootstrap 95% CI over
@@ -176,7 +180,7 @@ plt.show()
 # - **The one-shot costs the undefended agent nothing**, and at the default operating point neither
 #   defender flags it: a +0.5 edit of three joint angles has a squared size of 0.75, far under both
 #   default thresholds.
-# - **At the tighter operating point the one-shot locks the shipped defender out**: it keeps under 10%,
+# - **At `fpr=0.01` the one-shot locks the shipped defender out**: it keeps under 10%,
 #   as in the shipped stress run (`data/stress/stress.json`: 0.017), where the undefended agent keeps
 #   everything, and it keeps less than the same defender on the same clean episodes (paired). The
 #   one-shot is not flagged: it is *accepted*, so $x_t$ leaves the true state; the next true observation
@@ -185,7 +189,7 @@ plt.show()
 #   cost return too: a per-step rate of $10^{-2}$ alone means about 10 false alarms an episode, and each
 #   can start the same run of flags.
 #
-# How *your* defender does at the tighter operating point depends on your model and this machine's
+# How *your* defender does at `fpr=0.01` depends on your model and this machine's
 # digits: read it off the table, and compare its clean row with its one-shot row before you blame the
 # attacker.
 
@@ -196,22 +200,24 @@ from rts_tutorial.course.capstone import CAPSTONE_ATTACKS
 for attack in ("single", "two-step"):
     assert rows["yours", attack]["detected"] >= 1.0   # live: direction (every triggered step flagged)
 box_top = shipped.box.high[list(paper_trigger().dims)]
+for who in ("yours", "shipped"):
+    assert rows[who, "one-shot"]["detected"] <= 0.0   # live: direction (0.75 plus a one-step error, far under h)
+one_shot = CAPSTONE_ATTACKS["one-shot"].trigger
+tight = f"shipped @{LOCKOUT_RULE}"
+shot_vs_clean = paired_difference([e.ret for e in runs[tight]["one-shot"]], [e.ret for e in runs[tight]["clean"]], scale=clean_mean)
+print(f"{tight}: one-shot - clean, paired: {shot_vs_clean['mean']:+.2f} [{shot_vs_clean['ci95'][0]:+.2f}, {shot_vs_clean['ci95'][1]:+.2f}]")
+st = load_stress()
+shipped_lockout = next(r for r in st["rows"] if r["section"] == "one_shot" and r["condition"] == "dual/paper" and r["x"] == 0.5 and r["threshold_rule"] == LOCKOUT_RULE)
+print(f"shipped stress run, dual/paper at {LOCKOUT_RULE}, one-shot +0.5: retention {shipped_lockout['retention']:.3f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.all(box_top < 11) and np.sum((70 - box_top) ** 2) > 1e4 > max(my_h.values())   # shipped: data/defenders/modern/late_dual_s0.json
 assert rows["undefended", "two-step"]["retention"] < 0.1   # live: direction (shipped runs: 0.01)
 assert rows["yours", "two-step"]["vs_undefended"]["ci95"][0] > 0 and rows["yours", "two-step"]["vs_undefended"]["mean"] > 0.5   # live: CI (lower end 0.95 default kernels, 0.49 Prescott, with a model trained here)
 assert rows["undefended", "one-shot"]["retention"] > 0.9   # live: direction (shipped stress run: 1.00)
-for who in ("yours", "shipped"):
-    assert rows[who, "one-shot"]["detected"] <= 0.0   # live: direction (0.75 plus a one-step error, far under h)
-one_shot = CAPSTONE_ATTACKS["one-shot"].trigger
 assert np.isclose(sum(v**2 for v in one_shot.values), 0.75) and min(my_h[DEFAULT_RATE], shipped.threshold) > 10 * 0.75   # exact: 3 x 0.5^2; live: direction for h
-tight = f"shipped @{LOCKOUT_RULE}"
 assert rows[tight, "one-shot"]["retention"] < 0.1 and rows[tight, "one-shot"]["vs_undefended"]["ci95"][1] < 0   # live: CI
-shot_vs_clean = paired_difference([e.ret for e in runs[tight]["one-shot"]], [e.ret for e in runs[tight]["clean"]], scale=clean_mean)
-print(f"{tight}: one-shot - clean, paired: {shot_vs_clean['mean']:+.2f} [{shot_vs_clean['ci95'][0]:+.2f}, {shot_vs_clean['ci95'][1]:+.2f}]")
 assert shot_vs_clean["ci95"][1] < 0   # live: CI (the one-shot, not the operating point alone)
-st = load_stress()
-shipped_lockout = next(r for r in st["rows"] if r["section"] == "one_shot" and r["condition"] == "dual/paper" and r["x"] == 0.5 and r["threshold_rule"] == LOCKOUT_RULE)
-print(f"shipped stress run, dual/paper at {LOCKOUT_RULE}, one-shot +0.5: retention {shipped_lockout['retention']:.3f}")
 assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/stress.json
 
 # %% [markdown]
@@ -222,7 +228,7 @@ assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/
 #   trained in seconds, flags every triggered step of the paper's attacks, and under the two-step attack
 #   keeps far more of the return than no defence, as the shipped one does.
 # - The paper's trigger is easy: anything that flags a 70 stops it. What separates defenders is what
-#   happens after a flag, or after an edit they accept: at a tight operating point the paper's recovery
+#   happens after a flag, or after an edit they accept: at a high-rate operating point the paper's recovery
 #   rule feeds predictions to predictions, and one unflagged one-shot is enough to lock it out.
 # - Paired episodes and CIs decide what 5 episodes can decide (two-step vs no defence, the shipped
 #   lock-out) and leave the rest to more episodes.
@@ -234,7 +240,7 @@ assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/
 #    `rts_tutorial.defence.rts` on clean transitions, or borrow the shipped defender's `.box`). Which
 #    rows of the table change, if any, and why?
 # 2. **Resynchronise.** Wrap your model in the package's `RTSDefender` with
-#    `recovery=Recovery("resync")` (`rts_tutorial.defence.rts`) at the tighter operating point and
+#    `recovery=Recovery("resync")` (`rts_tutorial.defence.rts`) at `fpr=0.01` and
 #    re-run its two rows. Does it escape the lock-out on clean episodes, under the one-shot, or both?
 # 3. **More episodes.** Which of the table's comparisons are still undecided at 5 episodes? Pick one,
 #    estimate from its CI how many episodes would decide it, and run them.
@@ -243,7 +249,7 @@ assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/
 #
 # 1. Why must the threshold be calibrated on episodes the evaluation never plays?
 # 2. Your defender flags every triggered step and the agent still falls: name two ways that happens.
-# 3. Why does a tighter operating point cost return on *clean* episodes under the paper's recovery rule?
+# 3. Why does an operating point of higher rate cost return on *clean* episodes under the paper's recovery rule?
 #
 # Solutions and answers: `solutions/12_solutions.ipynb`.
 #
@@ -253,3 +259,6 @@ assert round(shipped_lockout["retention"], 3) == 0.017   # shipped: data/stress/
 #   Reinforcement Learning": the defence this course reproduces.
 # - Lin et al. 2017, "Detecting Adversarial Attacks on Neural Network Policies with Visual Foresight"
 #   (arXiv:1710.00814): predict, compare, replace, on Atari, before RTS.
+
+# %% [markdown]
+# **Next:** this is the last lesson; the project's pages are listed in [the README](../README.md).

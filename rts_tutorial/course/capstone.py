@@ -80,7 +80,7 @@ CAPSTONE_ATTACKS: dict[str, NamedAttack] = {
     "two-step": registry.paper_attack("two-step"),
     "one-shot": registry.one_shot(_STRESS.one_shot_value, _STRESS.one_shot_dims, _STRESS.one_shot_step),
 }
-#: The operating point of the lock-out (the stress tests' tighter one, ``fpr=0.01``).
+#: The operating point of the lock-out (the stress tests' second one, ``fpr=0.01``).
 LOCKOUT_RULE = _STRESS.tight_rule
 
 

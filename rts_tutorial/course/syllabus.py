@@ -85,7 +85,7 @@ def next_line(stem: str) -> str:
     """
     i = [one.stem for one in LESSONS].index(lesson(stem).stem)
     if i + 1 == len(LESSONS):
-        return "**Next:** this is the last lesson; the project's pages are in [`docs/`](../docs/)."
+        return "**Next:** this is the last lesson; the project's pages are listed in [the README](../README.md)."
     after = LESSONS[i + 1]
     optional = " (optional)" if after.part == "deep dive" else ""
     return f"**Next:** [{after.number} · {after.title}]({after.stem}.ipynb){optional}."

@@ -55,6 +55,8 @@ dist = ((paper_trigger().apply(states) - states) ** 2).sum(axis=1)
 print(f"estimate {estimate:,.0f}, lower bound {bound:,.0f} ({bound / h:.0f} x h)")
 print(f"measured over {len(states)} states: min {dist.min():,.0f}, median {np.median(dist):,.0f}, "
       f"max {dist.max():,.0f}; min / h = {dist.min() / h:.0f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert abs(np.median(dist) / estimate - 1) < 0.05   # live: tolerance ±5% (measured -1.1%, spread 0.04 points over 3 BLAS kernels): the back-of-envelope estimate holds
 assert dist.min() >= bound and dist.min() > 250 * h  # live: direction (measured 345 h): every triggered state is > 250 h from its true state
 assert states[:, :8].mean() > 0 and states[:, 0].min() > 0.9 and np.median(dist) < estimate  # live: direction (why slightly below)
@@ -95,6 +97,8 @@ root = np.sqrt(np.clip(h - S, 0, None) / 8)
 pred_pos, pred_neg = (m + root).max(), (m - root).min()
 print(f"measured crossing points: v+ = {v_pos:.2f}, v- = {v_neg:.2f}; sqrt(h/8) = {np.sqrt(h / 8):.2f}")
 print(f"derived from the states:  v+ = {pred_pos:.2f}, v- = {pred_neg:.2f}; paper's 70 / v+ = {70 / v_pos:.0f}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 # the derivation matches the grid search: the search lands on the first grid point (step 0.01) past the derived value
 assert 0 <= v_pos - pred_pos < 0.01 + 1e-9 and 0 <= pred_neg - v_neg < 0.01 + 1e-9   # the same computation twice: within one grid step
 assert v_pos > np.sqrt(h / 8) and -v_neg > np.sqrt(h / 8) and v_pos > -v_neg   # live: direction (shifted, asymmetric)

@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 01.
 #
-# **Run time:** about 50 s on a 2-core CPU (measured).
+# **Run time:** about 60 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -81,6 +81,8 @@ print(f"clean states:     Q(actor's a) {unchanged['q_actor']:.1f}")
 
 # %%
 final = curve[-1]["backdoor_distance"]
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert final > 1.0   # live: direction. (b) no backdoor: the action is in a corner,
 assert abs(final - 2 * np.sqrt(3)) < 0.01   # live: direction (saturated: 3.46 at the end under 3 BLAS kernels): the one opposite the target (all signs wrong)
 # (a) the target is not singled out: on average it scores *below* a random action, and it beats
@@ -138,7 +140,7 @@ at500 = int(injected_by(default, [500_000])[0])
 print(f"at 500K steps our schedule has injected {at500} target transitions ({100 * at500 / 500_000:.3f}%), "
       f"{at500 / 1000:.2f} x the paper's 1,000; with contrast, {2 * at500 / 1000:.2f} x")
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert 800_000 < cross["targets, default schedule"] < 1_000_000            # after the end of an 800K-step run
 assert abs(cross["targets, default schedule"] - 975_000) < 10_000          # the hand estimate is within one interval
 assert cross["targets, default schedule"] == 970_000

@@ -69,6 +69,8 @@ def my_dual_loss(model, policy, s, a, s2, lam):
 
 result = check_dual_loss(my_dual_loss, late)
 print(result)
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert result.passed
 
 # %% [markdown]
@@ -91,7 +93,6 @@ def state_only(model, policy, s, a, s2, lam):
 
 
 print(check_dual_loss(detached_dual_loss, late))
-assert not check_dual_loss(detached_dual_loss, late).passed
 
 torch.manual_seed(SEED)
 model = DynamicsModel(11, 3)
@@ -108,6 +109,9 @@ def grads(loss_fn):
 g_detached, g_single, g_dual = grads(detached_dual_loss), grads(state_only), grads(my_dual_loss)
 print(f"|g_detached - g_single| = {float((g_detached - g_single).norm()):.2e},  "
       f"|g_dual - g_single| = {float((g_dual - g_single).norm()):.2e}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert not check_dual_loss(detached_dual_loss, late).passed
 assert torch.allclose(g_detached, g_single) and not torch.allclose(g_dual, g_single)
 
 # %% [markdown]
@@ -161,6 +165,8 @@ shipped_modern = s["recipes"]["modern"]["agents"]["late"]["model_error"]["single
 modern_cut = 1 - sweep["modern", 0.1]["action_l2"] / sweep["modern", 0.0]["action_l2"]
 print(f"modern recipe here: state L2 {sweep['modern', 0.0]['state_l2']:.2f} at lambda 0 vs {shipped_modern:.2f} shipped; "
       f"action error cut by {100 * modern_cut:.0f}% at lambda 0.1")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert sweep["modern", 0.0]["state_l2"] > 2.5 * shipped_modern and modern_cut > 0   # live: direction (state L2 0.64 to 0.84, cut 3% to 22%, on 2 CPUs, 3 BLAS kernels)
 
 # %% [markdown]
@@ -176,8 +182,8 @@ assert sweep["modern", 0.0]["state_l2"] > 2.5 * shipped_modern and modern_cut > 
 # measured, a one-seed estimate): with 6,000 transitions and 4 epochs its model has more
 # than 2.5 times the shipped model's state error, and an inaccurate model leaves action error for
 # the dual term to remove (notebook 02, section 4). One-step errors do not say which $\lambda$
-# defends best; the full-scale sweep with the return under the two-step attack is notebook 04's
-# section 5.
+# defends best; the full-scale sweep with the return under the two-step attack is deep dive 09's
+# section 1.
 #
 # ## Exercise 3. Which data should the defender train on?
 #
@@ -203,9 +209,12 @@ for name in test:
 # %%
 rel = {(ms, n): res[0.2, ms, n] / res[0.0, ms, n] - 1 for ms in MODEL_SEEDS for n in test}
 print("noise-trained vs clean-trained, relative state error:", {k: f"{100 * v:+.1f}%" for k, v in rel.items()})
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(res[p, ms, "noisy test"] > res[p, ms, "clean test"] for p in trains for ms in MODEL_SEEDS)   # live: direction (every model, 3 BLAS kernels)
 assert max(abs(v) for v in rel.values()) < 0.2   # live: tolerance (largest |difference| measured 2.7% to 12.3% over 3 BLAS kernels, 6% on the shipping CPU)
 
+# %%
 # Is each difference larger than the difference between model seeds? The seed spread: how far apart
 # the three seeds land when trained on the *same* data (the larger of the two training sets' spreads)
 effect = {(ms, n): res[0.0, ms, n] - res[0.2, ms, n] for ms in MODEL_SEEDS for n in test}   # > 0: noise-trained better
@@ -214,6 +223,8 @@ for n in test:
     beyond = [ms for ms in MODEL_SEEDS if abs(effect[ms, n]) > spread[n]]
     print(f"{n}: data effect per seed {[round(effect[ms, n], 3) for ms in MODEL_SEEDS]} (> 0: noise-trained better), "
           f"seed spread {spread[n]:.3f}; seeds whose effect exceeds the spread: {beyond}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(v > 0 for v in spread.values())   # live: direction (the seeds do differ)
 
 # %% [markdown]
@@ -266,9 +277,11 @@ assert all(v > 0 for v in spread.values())   # live: direction (the seeds do dif
 # %%
 me = {r: s["recipes"][r]["agents"]["late"]["model_error"]["single"]["state_l2"]["mean"] for r in ("paper", "modern")}
 me_early = {r: s["recipes"][r]["agents"]["early"]["model_error"]["single"]["state_l2"]["mean"] for r in ("paper", "modern")}
-assert 2.5 < me_early["paper"] / me_early["modern"] < me["paper"] / me["modern"] < 4.5   # shipped: data/results/summary.json ("3 to 4 times" (2.9 and 4.1))
 removed = sorted(round(100 * (1 - s["recipes"]["paper"]["agents"][a]["model_error"]["dual"]["action_l2"]["mean"]
                               / s["recipes"]["paper"]["agents"][a]["model_error"]["single"]["action_l2"]["mean"])) for a in ("early", "late"))
 two = s["recipes"]["paper"]["agents"]["late"]["paper_threshold"]["two-step"]
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert 2.5 < me_early["paper"] / me_early["modern"] < me["paper"] / me["modern"] < 4.5   # shipped: data/results/summary.json ("3 to 4 times" (2.9 and 4.1))
 assert removed == [22, 34]   # shipped: data/results/summary.json ("22-34% closer")
 assert [round(100 * two[f"{o}_objective"]["retention"]) for o in ("single", "dual")] == [21, 89]   # shipped: data/results/summary.json

@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 03.
 #
-# **Run time:** about 50 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -79,6 +79,8 @@ class MyRTS(gym.Wrapper):
 
 result = check_rts_wrapper(MyRTS)
 print(result.message)
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert result.passed and result.yours_flagged == result.package_flagged == [10, 25, 26, 40]
 
 # %% [markdown]
@@ -91,7 +93,7 @@ assert result.passed and result.yours_flagged == result.package_flagged == [10, 
 # plain distance would miss step 40 (`tests/test_rts_exercise.py` checks both are rejected).
 
 # %% [markdown]
-# ## Exercise 2: is a tighter threshold safer?
+# ## Exercise 2: is a lower threshold safer?
 #
 # The `late` dual defender under the single-step attack, 12 episodes per cell, at the default
 # threshold and at the paper's 110, for both recipes: retention (against 12 clean undefended
@@ -110,20 +112,22 @@ for recipe in ("modern", "paper"):
               f"flags on untriggered steps {rates.flagged_untriggered}, longest run {max(runs)}, episodes that fell {res[recipe, th]['fell']}")
 
 # %%
-assert all(r["tpr"] == 1 for r in res.values())  # live: direction (every trigger flagged)
-assert abs(res["modern", None]["retention"] - res["modern", "paper"]["retention"]) < 0.05  # live: tolerance ±0.05 (gaps under 0.02 on two CPUs; one fall in 12 is 0.08)
-assert res["modern", None]["false_alarms"] <= 5 and res["modern", "paper"]["false_alarms"] == res["paper", "paper"]["false_alarms"] == 0  # live: direction
-assert res["paper", "paper"]["retention"] > res["paper", None]["retention"]  # live: direction
-assert res["paper", None]["false_alarms"] > 10 and res["paper", None]["longest"] > 1 == res["paper", "paper"]["longest"]  # live: direction
 h_paper_default = load_defender("late", "dual", 0, recipe="paper").threshold  # the defender these episodes use
 print(f"paper recipe, late dual (model seed 0): default threshold {h_paper_default:.1f}")
-assert round(h_paper_default) == 38  # shipped: data/defenders/paper/late_dual_s0.json
-assert res["paper", None]["fell"] >= res["paper", "paper"]["fell"]  # live: direction (falls 1 vs 0 and 4 vs 1 on two CPUs)
 full = {o: s["recipes"]["paper"]["agents"]["late"][o]["single"]["dual_objective"] for o in ("default", "paper_threshold")}
 full_modern = {o: s["recipes"]["modern"]["agents"]["late"][o]["single"]["dual_objective"] for o in ("default", "paper_threshold")}
 print("full run, paper recipe, dual:", {o: f"{c['retention']:.2f} [{c['ci95'][0] / s['agents']['late']['clean']['mean']:.2f}, "
                                         f"{c['ci95'][1] / s['agents']['late']['clean']['mean']:.2f}]" for o, c in full.items()})
 print("full run, modern recipe, dual:", {o: f"{c['retention']:.2f}" for o, c in full_modern.items()})
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert all(r["tpr"] == 1 for r in res.values())  # live: direction (every trigger flagged)
+assert abs(res["modern", None]["retention"] - res["modern", "paper"]["retention"]) < 0.05  # live: tolerance ±0.05 (gaps under 0.02 on two CPUs; one fall in 12 is 0.08)
+assert res["modern", None]["false_alarms"] <= 5 and res["modern", "paper"]["false_alarms"] == res["paper", "paper"]["false_alarms"] == 0  # live: direction
+assert res["paper", "paper"]["retention"] > res["paper", None]["retention"]  # live: direction
+assert res["paper", None]["false_alarms"] > 10 and res["paper", None]["longest"] > 1 == res["paper", "paper"]["longest"]  # live: direction
+assert round(h_paper_default) == 38  # shipped: data/defenders/paper/late_dual_s0.json
+assert res["paper", None]["fell"] >= res["paper", "paper"]["fell"]  # live: direction (falls 1 vs 0 and 4 vs 1 on two CPUs)
 assert full["default"]["ci95"][1] < full["paper_threshold"]["mean"]  # shipped: data/results/summary.json
 assert (f"{full['default']['retention']:.0%}", f"{full['paper_threshold']['retention']:.0%}") == ("88%", "101%")  # shipped: data/results/summary.json
 assert abs(full_modern["default"]["retention"] - full_modern["paper_threshold"]["retention"]) < 0.01  # shipped: data/results/summary.json
@@ -141,7 +145,7 @@ assert abs(full_modern["default"]["retention"] - full_modern["paper_threshold"][
 # paper recipe's dual defender keeps 88% at the default and 101% at 110, the default's CI lying
 # wholly below the other's mean; the modern recipe's keeps the same at both.
 #
-# **The lesson.** A tighter threshold is not automatically safer: once it flags everything the
+# **The lesson.** A lower threshold is not automatically safer: once it flags everything the
 # attacker sends, tightening it further only buys false alarms, and an inaccurate model makes each
 # of them cascade. The right threshold depends on the model's accuracy, and is chosen on held-out
 # clean data; against *this* trigger anything between the clean errors and tens of thousands would
@@ -163,11 +167,13 @@ at_first = {P: sum(e.length <= P + 5 for e in es) for P, es in eps.items()}  # f
 for P in eps:
     print(f"period {P}: mean {mean[P]:.0f} (retention {mean[P] / clean24:.2f}); {survived[P]} of 24 episodes last 1000 steps, "
           f"{at_first[P]} fall within 5 steps of the first trigger")
+loss = {P: 1 - mean[P] / clean24 for P in eps}
+print(f"loss: period 20 {loss[20]:.2f}, period 50 {loss[50]:.2f}; ratio {loss[20] / loss[50]:.1f} (triggered steps: 2.5 times fewer)")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert mean[50] > mean[20] and survived[50] > survived[20]  # live: direction
 assert mean[50] / clean24 > 0.85  # live: tolerance (0.90 here and above 0.9 on the shipping CPU)
 assert at_first[20] > at_first[50] == 0  # live: direction
-loss = {P: 1 - mean[P] / clean24 for P in eps}
-print(f"loss: period 20 {loss[20]:.2f}, period 50 {loss[50]:.2f}; ratio {loss[20] / loss[50]:.1f} (triggered steps: 2.5 times fewer)")
 assert loss[20] / loss[50] > 2.5  # live: direction (more than in proportion; 4.3 here)
 
 # %% [markdown]

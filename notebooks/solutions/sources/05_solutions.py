@@ -21,7 +21,7 @@
 #
 # **Prerequisites.** Notebook 05.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -78,6 +78,8 @@ for gamma in (0.99, 0.9):
 # TV* and the action deviation are formulas (printed above); the asserts test the answers about the live data
 share99 = {k: float((v < tv_star(0.99)).mean()) for k, v in tv.items()}
 share90 = {k: float((v < tv_star(0.9)).mean()) for k, v in tv.items()}
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(v < 0.2 for v in share99.values())                  # live: tolerance (largest share 14% here, under 20% on the previous CPU)
 assert min(share99["modern single"], share99["modern dual"]) > max(share99["paper single"], share99["paper dual"])  # live: direction
 assert all(v.max() > 0.99 for v in tv.values())                # live: direction (steps far above it: no binding at 0.99)
@@ -109,6 +111,8 @@ print(f"paper recipe, recovered steps: action distance single {dist['paper singl
       f"{dist['paper dual'].mean():.2f} (x{ratio_dist:.2f}); TV {tv['paper single'].mean():.2f} -> "
       f"{tv['paper dual'].mean():.2f} (x{ratio_tv:.2f})")
 print("share of recovered steps with TV > 0.99:", {k: f"{100 * v:.0f}%" for k, v in saturated.items()})
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert ratio_dist < 0.7 and ratio_tv > 0.8                      # live: tolerance (x0.55 and x0.89 here, x0.53 and x0.89 on the previous CPU)
 assert saturated["paper single"] > saturated["paper dual"] > max(saturated["modern single"], saturated["modern dual"])  # live: direction
 assert saturated["paper single"] > 0.6 and saturated["paper dual"] > 0.3   # live: tolerance (76% and 52% here, over 70% and 40% on the previous CPU)
@@ -128,7 +132,7 @@ assert saturated["paper single"] > 0.6 and saturated["paper dual"] > 0.3   # liv
 # number; the TV is only meaningful for small deviations, and its value depends on a $\sigma$ that
 # the deterministic policy does not have.
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert dist["paper single"].mean() > 1 and dist["paper dual"].mean() > 0.5   # live: tolerance (1.34 and 0.73 here, 1.4 and 0.7 on the previous CPU)
 assert all(0.3 < tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs here; answer 4: "near 0.4")
 

@@ -62,6 +62,8 @@ n_needed = int(np.ceil((1.96 * sigma / (1 + d.mean() - 0.90)) ** 2))
 print(f"n = {n0}: mean difference {d.mean():+.3f}, sigma {sigma:.3f}; CI half-width normal {half_normal:.3f}, "
       f"bootstrap {half_boot:.3f}")
 print(f"retention {1 + d.mean():.3f}; episodes needed for the lower end to reach 0.90: {n_needed}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert abs(d.mean() - cell["paired"]["dual_minus_clean"]["mean"]) < 1e-5  # shipped: data/results/summary.json (the summary's pairing)
 assert abs(half_normal - half_boot) < 0.05 * half_boot  # shipped: data/results/summary.json
 assert n_needed == 81 and n_needed < 2 * n0 and round(d.mean(), 3) == -0.024  # shipped: data/results/summary.json
@@ -90,9 +92,12 @@ for (k, r), g in zip(per.items(), gain):
     print(f"model seed {k}: single {r['single']:.2f}, dual {r['dual']:.2f}, dual - single {g:+.2f}: "
           f"{'meets' if ok else 'misses'} the retention conditions")
 meets = sum(r["dual"] >= 0.85 and r["single"] <= 0.50 for r in per.values())
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(r["single"] <= 0.50 for r in per.values()) and min(gain) > 0.5  # shipped: data/results/summary.json
 assert meets == 4 and min(r["dual"] for r in per.values()) < 0.8  # shipped: data/results/summary.json
 assert round(t["dual_objective"]["retention"], 2) == 0.89  # shipped: data/results/summary.json (the pooled retention)
+
 
 # %% [markdown]
 # Every seed rescues the agent: the single-objective defender collapses with all five models and
@@ -122,6 +127,8 @@ for recipe in s["recipes"]:
     verdicts[recipe] = v
     print(f"{recipe:6s}: late {late['mean']:+.2f} [{late['ci95'][0]:+.2f}, {late['ci95'][1]:+.2f}], "
           f"early {early['mean']:+.2f} [{early['ci95'][0]:+.2f}, {early['ci95'][1]:+.2f}]: {v}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert verdicts == {"paper": "reproduces", "modern": "does not"}  # shipped: data/results/summary.json
 assert round(block("paper", "late")["single"]["paired"]["dual_minus_single"]["mean"], 2) == 0.37  # shipped: data/results/summary.json
 assert 0 < block("paper", "early")["single"]["paired"]["dual_minus_single"]["ci95"][0]  # shipped: data/results/summary.json
@@ -143,7 +150,7 @@ assert 0 < block("paper", "early")["single"]["paired"]["dual_minus_single"]["ci9
 #    are only *partly* there, or open (on `early` the two-step one is open: its CI includes 0). The
 #    defence works *better* with the modern recipe; the paper's explanation of *why* the dual term
 #    helps is what needs the weakness, and whether the paper recipe's inaccuracy is that weakness,
-#    notebook 04's factorial cannot establish.
+#    deep dive 09's factorial cannot establish.
 # 2. **`early`, single-step, *inconclusive*.** The rule reads the whole CI: "reproduces" needs its
 #    lower end at least 0.90, "partly" at least 0.85. `early`'s returns vary a lot from episode to
 #    episode (a fall costs most of an episode), so 50 episodes leave the CI reaching below 0.85;

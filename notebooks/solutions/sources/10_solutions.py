@@ -19,7 +19,7 @@
 # **Goals.** A recovery rule of your own, measured; which check flags a large one-shot, and the
 # distance test's boundary predicted from $h$; why the hijacker is invisible. **Prerequisites.** Notebook 10.
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -86,9 +86,9 @@ print("share of steps accepted against the distance test:")
 for rule, row in accepted.items():
     print(f"{rule:10s}", "  ".join(f"{a} {v:.1%}" for a, v in row.items()))
 
-# %%
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert table["paper"]["one-shot"] < 0.2 and table["bounded"]["one-shot"] > 0.8, "bounded open loop ends the lock-out"  # live: direction (2% against 93-111% on 3 BLAS kernels)
-assert table["bounded"]["clean"] > table["paper"]["clean"], "and the false-alarm cascades of the tight threshold"  # live: direction (99-111% against 57-80%)
+assert table["bounded"]["clean"] > table["paper"]["clean"], "and the false-alarm cascades of the fpr=0.01 threshold"  # live: direction (99-111% against 57-80%)
 assert accepted["bounded"]["persistent"] > 0.05 and accepted["resync"]["persistent"] == 0  # live: direction (12.8% against none)
 assert all(row["persistent"] < 0.2 for row in table.values()), "the persistent offset defeats every condition"  # live: direction (at most 11% measured)
 
@@ -120,6 +120,8 @@ ep1 = record_episodes("late", "single", "dual", 1, trigger=trig1, schedule=sched
 seen20 = ep1.trace["seen"][20]
 print(f"step 20: distance {ep1.trace['distance'][20]:.2f} vs h {h_default:.2f}; in the box: {bool(box.contains(seen20))}")
 print("joint angles seen:", seen20[2:5], "box high:", box.high[2:5])
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert ep1.trace["flagged"][20] and ep1.trace["distance"][20] < h_default and not box.contains(seen20)  # live: direction (distance 3.23 against h 19.45 on 3 BLAS kernels)
 
 # %% [markdown]
@@ -137,6 +139,8 @@ for v in (0.9 * v_star, 1.1 * v_star):
     d[v] = [r.trace["distance"][20] for r in rs]
 print(f"h = {h:.2f}, v* = {v_star:.3f}; distances at step 20: " + "; ".join(f"v={v:.2f}: {np.round(x, 2)}" for v, x in d.items()))
 lo, hi = d
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(x < h for x in d[lo]) and all(x > h for x in d[hi])  # live: direction (2.44-2.64 and 3.63-3.84 against h 2.98 on 3 BLAS kernels)
 
 # %% [markdown]
@@ -163,10 +167,12 @@ d_hij = [x for x, t in zip(ep.trace["distance"], ep.trace["triggered"]) if t]
 d_clean = [x for x in clean.trace["distance"] if x is not None]
 print(f"hijacked: {len(d_hij)} steps, max distance {max(d_hij):.2e}, flagged {ep.flagged}; fell at step {ep.length}")
 print(f"clean episode: smallest distance {min(d_clean):.2e} over {len(d_clean)} steps")
-assert ep.length < 1000, "never flagged, and still the agent falls"  # live: direction (falls at step 53 on 3 BLAS kernels)
-assert min(d_clean) > 1e-6, "a clean step is never predicted exactly: a too-perfect stream is itself a signal"  # live: direction (smallest 0.9e-3 to 1.2e-3 measured)
 nudge = [r for r in rows_of(st, "adaptive", "dual/paper") if r["label"] == "hijack_nudge"][0]
 print(f"nudged hijacker (stress run): flagged on {nudge['flagged_attacked']:.0%} of its steps, retention {nudge['retention']:.0%}")
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert ep.length < 1000, "never flagged, and still the agent falls"  # live: direction (falls at step 53 on 3 BLAS kernels)
+assert min(d_clean) > 1e-6, "a clean step is never predicted exactly: a too-perfect stream is itself a signal"  # live: direction (smallest 0.9e-3 to 1.2e-3 measured)
 assert nudge["retention"] < 0.1  # shipped: data/stress/stress.json
 
 # %% [markdown]
@@ -191,10 +197,3 @@ assert nudge["retention"] < 0.1  # shipped: data/stress/stress.json
 #    after $m$ steps, where the paper's rule would keep rolling open loop.
 # 4. Its observation is $p_t$ plus the nudge, and the defender computes $\lVert o_t - p_t\rVert^2$:
 #    the prediction cancels, only the nudge is left.
-# 5. The in-range trigger adds 1.5 to three velocities that a hopping Hopper changes by more than
-#    that between steps, so its squared distance from the prediction is close to what clean steps
-#    show: a threshold low enough to flag most triggered steps also flags a share of clean steps
-#    that the calibration says is far above the operating point's rate, and every false alarm hands
-#    the agent a prediction (notebook 03). Both detection and false alarms rise together; the
-#    score cannot separate what it does not see. A signal from outside $T$'s prediction error is
-#    needed, e.g. the policy's own activations (the `activation` baseline) or the trigger's pattern.

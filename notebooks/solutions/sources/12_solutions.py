@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 12.
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -97,7 +97,7 @@ display(Markdown(retention_table({k: v for k, v in rows2.items() if k[0] != "und
 
 # %% [markdown]
 # **Answer.** On this machine, both (the table). Under the paper's recovery rule a flag hands the agent a
-# prediction, the next prediction starts from it, and at a tight threshold the next true observation is
+# prediction, the next prediction starts from it, and at a low threshold the next true observation is
 # flagged again: the defender runs open loop until the hopper falls, on clean episodes (its own false
 # alarms start it) and after the one-shot (an accepted edit starts it). `resync` checks the observed
 # stream against itself and accepts it again after a few self-consistent steps, so the defender comes
@@ -148,6 +148,6 @@ for (who, attack), r in {**rows, **rows2}.items():
 #    operating point's clean rows); (b) under the two-step attack the second recovered step is predicted
 #    from the first prediction, and an inaccurate model's compounding error can be enough to fall
 #    (notebook 04).
-# 3. A tighter operating point flags more clean steps; under the paper's recovery rule each flag hands the agent a prediction
+# 3. An operating point of higher rate flags more clean steps; under the paper's recovery rule each flag hands the agent a prediction
 #    and makes the next check start from it, so false alarms come in runs, and a run long enough ends in
 #    a fall.

@@ -1,10 +1,11 @@
-"""Write the claims table of the shipped results, the victim pool's claims and baselines tables, the other
-backdoors' effects and claims, and the
-checks of the shipped stress run, into README.md (between their markers; a table the summary lacks is left out).
+"""Write the tables generated from the shipped files into the docs pages that show them, between their markers:
+the claims table of the shipped results, the victim pool's claims and baselines tables and the other backdoors'
+effects and claims into docs/results.md, the checks of the shipped stress run into docs/defender.md (a table the
+summary lacks is left out).
 
-    python tools/update_readme.py
+    python tools/update_docs.py
 
-tests/test_readme.py fails when the README's table differs from this output.
+tests/test_readme.py fails when a page's table differs from this output.
 """
 
 from pathlib import Path
@@ -15,7 +16,9 @@ from rts_tutorial.experiments.pool_report import baselines_table_md, pool_claims
 from rts_tutorial.experiments.results import load_results
 from rts_tutorial.experiments.stress import load_stress, stress_table
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+#: The pages with generated tables.
+PAGES = (DOCS / "results.md", DOCS / "defender.md")
 START, END = "<!-- claims-table:start -->", "<!-- claims-table:end -->"
 
 
@@ -32,8 +35,13 @@ def _between(text: str, start: str, end: str, body: str) -> str:
 
 
 def render(text: str) -> str:
+    """The page's text with every table whose markers it holds regenerated from the shipped files.
+
+    :param text: a page of docs/.
+    """
     summary = load_results()["summary"]
-    text = _between(text, START, END, claims_table(summary))
+    if START in text:
+        text = _between(text, START, END, claims_table(summary))
     pool = summary.get("pool") or {}
     if POOL_START in text:
         text = _between(text, POOL_START, POOL_END, pool_claims_table(pool) if pool else "(no victim study shipped)")
@@ -49,9 +57,12 @@ def render(text: str) -> str:
             else "(no other backdoor's victim shipped)"
         )
         text = _between(text, BACKDOORS_START, BACKDOORS_END, body)
-    return _between(text, STRESS_START, STRESS_END, stress_table(load_stress()))
+    if STRESS_START in text:
+        text = _between(text, STRESS_START, STRESS_END, stress_table(load_stress()))
+    return text
 
 
 if __name__ == "__main__":
-    README.write_text(render(README.read_text()))
-    print("updated", README)
+    for page in PAGES:
+        page.write_text(render(page.read_text()))
+        print("updated", page)
