@@ -17,7 +17,7 @@ RETIRED = {
     r"\block[- ]in\b": "lock-out",
     r"\blocked in\b": "locked out",
     r"\bfaithfully reproduc": "reproduces, with the differences of docs/fidelity.md",
-    r"\b(?:tight|tighter|tightest|loose|looser|loosest)[- ](?:operating points?|rules?|thresholds?|points?|ones?)\b": (
+    r"\b(?:tight(?:er|est)?|loos(?:e|er|est))\*?[-\s#]+(?:operating points?|rules?|thresholds?|points?|ones?|1%)": (
         "the rate: fpr=0.01; 'a lower threshold' / 'a higher rate' for the direction"
     ),
     r"\btight-threshold": "a low threshold",

@@ -26,7 +26,7 @@
 # **Prerequisites.** Notebook 00 (notation, threat model); DDPG in outline: an actor $\pi(s)$, a
 # critic $Q(s, a)$ trained on Bellman targets from a replay buffer, the actor ascending $Q(s, \pi(s))$.
 #
-# **Run time:** about 50 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -150,7 +150,7 @@ assert steps[:10].tolist() == list(range(25_000, 35_000, 1_000)) and np.all(np.d
 # 1 clean episode, 1 attacked episode, and the distance
 # $\lVert \pi(\mathrm{trigger}(s)) - a_\text{target} \rVert_2$ averaged over the states of a clean
 # episode (0 means the backdoor fires exactly). The shipped victims were trained by
-# `python -m rts_tutorial train-victim` for 800K steps, which takes hours on 2 CPU cores (README).
+# `python -m rts_tutorial train-victim` for 800K steps, which takes hours on 2 CPU cores ([timings](../docs/timings.md)).
 
 # %%
 from rts_tutorial.course.injection import demo_victim_config, plot_curves, run_curve_episodes, train_quietly
@@ -224,8 +224,8 @@ assert view["target_beats_all"] >= 0.95   # live: tolerance (299 to 300 of the 3
 # ## 5. The shipped victims: how they were trained and chosen
 #
 # Three full-size runs were trained (SB3 DDPG, 256-256 networks, Adam 1e-3, the schedule above; the
-# paper's 400-300 networks and learning rates were changed for training time on 2 CPU cores, README
-# "How the victims are made"): two poisoned runs (seeds 0 and 1) and one clean control run. Their
+# paper's 400-300 networks and learning rates were changed for training time on 2 CPU cores,
+# [docs/hopper_victims.md](../docs/hopper_victims.md)): two poisoned runs (seeds 0 and 1) and one clean control run. Their
 # learning curves were logged while they trained, each point a mean over a few episodes on seeds of
 # their own (the count is read from each run's recorded command); the curve manifest's hash is
 # checked on load.

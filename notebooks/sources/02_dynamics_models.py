@@ -332,7 +332,7 @@ assert round(removed["late"], 2) == 0.34 and late_single["paper"][1] > diagonal 
 # 16 combinations of the four, both objectives, 3 model seeds each, on two victims (`late` and
 # `poisoned_s2`, each on its own clean data as the shipped defenders, 50,000 transitions and 20
 # epochs; `poisoned_s2` is the second of the pool's independently poisoned training runs, deep dive
-# 08). **Measurement:** how much each factor's modern level multiplies the single model's
+# 07). **Measurement:** how much each factor's modern level multiplies the single model's
 # held-out errors: the geometric mean of the error at the modern level over the geometric mean at the
 # paper level, over the 8 combinations of the other three factors, both victims and the 3 model seeds
 # (`data/factorial/factorial.json`; the CI resamples the model seeds, so it says how well these

@@ -243,9 +243,10 @@ print(f"undefended late retention: live (12 episodes) {live_und:.2f}, full run (
 # ## 4. The reported numbers: the full run
 #
 # **Question.** Which defenders keep the return, and does the dual objective matter?
-# **Measurement:** `reproduce`'s full run: 50 episodes per cell, 5 defender seeds pooled. Retention
-# is the mean return as a share of the clean mean; *dual - single* the paired difference in
-# retention points, with its bootstrap 95% CI.
+# **Measurement:** `reproduce`'s full run: 50 episodes per cell (10 for each of 5 defender seeds,
+# pooled). Retention is the mean return as a share of the clean mean; *dual - single* the paired
+# difference in retention points, with its bootstrap 95% CI, and P(better) the share of the paired
+# episodes on which the first does better (ties half; the [glossary](../docs/glossary.md)).
 
 # %%
 from rts_tutorial.course import PAPER_RETURNS, fmt_cell, fmt_diff
@@ -357,7 +358,7 @@ for recipe, o in (("modern", "default"), ("paper", "paper_threshold")):
     plt.show()
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert gap.max() < 1  # live: tolerance 1 (25-step episodes: largest gap 0.005 here, under 0.01 on the previous CPU)
+assert gap.max() < 1  # live: tolerance 1 (25-step episodes: largest gap 0.005 on one CPU, under 0.01 on another)
 assert 20 < min(fell_len) and max(fell_len) <= 25  # live: direction (each falls within 5 steps of the first trigger)
 
 # %% [markdown]
@@ -482,7 +483,7 @@ print("paper / modern threshold, per rule:", np.round(ratio_h, 1))
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert 1.9 < min(ratio_h) and max(ratio_h) < 6  # shipped: data/defenders/paper/late_dual_s0.json
-assert trig_sq.min() > 35_000  # live: tolerance (38,096 here; any state inside the shipped box gives at least 35,400)
+assert trig_sq.min() > 35_000  # live: tolerance (38,096 on one CPU; any state inside the shipped box gives at least 35,400)
 
 # %% [markdown]
 # Each recipe's 1% threshold is exceeded by about 1% of these held-out errors, as calibrated (the
@@ -534,11 +535,11 @@ full_clean = [s["recipes"]["modern"]["agents"][a]["default"]["clean_defended"][f
 print("full run, modern recipe, default rule, clean retention:", [f"{x:.0%}" for x in full_clean])
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert m["fpr=0.01"]["retention"] < 0.85 and m["fpr=0.01"]["flagged"] > 0.01  # live: tolerance (0.71 and 0.040 here; 0.55-0.67 and over 0.01 on the previous CPU)
-assert m["fpr=0.0001"]["retention"] > 0.95  # live: tolerance (1.00 here, at least 0.99 on the previous CPU)
-assert fa["paper", "fpr=0.01"]["retention"] < 0.2  # live: tolerance (0.01 here, under 0.05 on the previous CPU)
+assert m["fpr=0.01"]["retention"] < 0.85 and m["fpr=0.01"]["flagged"] > 0.01  # live: tolerance (0.71 and 0.040 on one CPU; 0.55-0.67 and over 0.01 on another)
+assert m["fpr=0.0001"]["retention"] > 0.95  # live: tolerance (1.00 on one CPU, at least 0.99 on another)
+assert fa["paper", "fpr=0.01"]["retention"] < 0.2  # live: tolerance (0.01 on one CPU, under 0.05 on another)
 assert min(p1["runs"], m["fpr=0.001"]["runs"]) >= 3 and p1["per_run"] > 3 * m["fpr=0.001"]["per_run"]  # live: direction
-assert m["fpr=0.001"]["per_run"] < 2  # live: tolerance (1.2 here, about 1 on the previous CPU)
+assert m["fpr=0.001"]["per_run"] < 2  # live: tolerance (1.2 on one CPU, about 1 on another)
 assert fa["paper", "fpr=0.0001"]["runs"] < p1["runs"]  # live: direction
 assert min(fpr["paper"]) > 5  # shipped: data/results/summary.json
 assert [f"{x:.0%}" for x in full_clean] == ["100%", "100%", "100%", "98%"]  # shipped: data/results/summary.json
@@ -565,13 +566,14 @@ print(f"clean control: clean {ctrl_clean['mean']:.0f}, attacked {ctrl_att['mean'
 print(f"late victim: action distance to the target on triggered steps {dist_late:.2f}")
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert dist_late < 0.005 and abs(dist_ctrl - 2) < 0.1  # live: tolerance (0.00 and 2.00 here, 0.00 and 2.0 on the previous CPU)
+assert dist_late < 0.005 and abs(dist_ctrl - 2) < 0.1  # live: tolerance (0.00 and 2.00 on one CPU, 0.00 and 2.0 on another)
 
 # %% [markdown]
-# The poisoned `late` victim plays the target action exactly on triggered steps (distance 0.00 to
-# the printed precision); the clean control's action is about 2 away. That difference is the
-# backdoor. The control loses return under the trigger too (70 is far outside its training data),
-# but not by playing the target.
+# The poisoned `late` victim plays the target action exactly on triggered steps (distance 0.00);
+# this clean control's action is about 2 away. That is the backdoor's signature against this control
+# only: the pool's two other clean controls saturate onto the target corner too (notebook 01,
+# section 6). The control also loses return (70 is far outside its training data), but not by
+# playing the target.
 #
 # ## 8. A clip: attacked, then defended
 #
@@ -581,13 +583,11 @@ assert dist_late < 0.005 and abs(dist_ctrl - 2) < 0.1  # live: tolerance (0.00 a
 #
 # ![late, single-step attack: undefended (left) vs dual-objective RTS (right)](figures/late_single_step.gif)
 #
-# **How the episode was picked.** Not at random, nor from the reported seeds: the script takes the
-# first *selection* seed, in order, on which the undefended hopper falls after its second trigger
-# (so it first recovers from one) and the defended one runs all 1,000 steps. The next cell checks
-# the stored search and replays both episodes. The clip and its record are the shipped episode; the
-# same seed can diverge after a few dozen steps on another CPU (`docs/numbers.md`), and then the
-# replay's undefended hopper may fall elsewhere, or not at all. So the replay is checked by direction
-# only: the defended hopper lasts at least as long.
+# **How the episode was picked.** The first *selection* seed on which the undefended hopper falls
+# after its second trigger and the defended one runs all 1,000 steps. The next cell checks the stored
+# search and replays both episodes; on another CPU the same seed can diverge after a few dozen steps
+# (`docs/numbers.md`), so the replay's undefended hopper may fall elsewhere or not at all, and the
+# replay is checked by direction only.
 
 # %%
 import json
@@ -640,7 +640,7 @@ assert length["dual RTS"] >= length["undefended"]  # live: direction
 #   objectives keep all of it; with the paper's at 110 the single objective keeps 64%, barely above
 #   the undefended 56% (the paper: 33% to 74%), and the dual 101%.
 # - Detecting this trigger is trivial (TPR 1). The FPR follows the operating point ($10^{-4}$ per
-#   step on held-out clean data): nearly free with the modern recipe; a loose 1% costs a clear share
+#   step on held-out clean data): nearly free with the modern recipe; a rate of 1% costs a clear share
 #   of the return, as false alarms come in runs, longer for a less accurate model.
 # - Whether a model-free defender (range box, hold the last accepted observation) does as well: the
 #   optional deep dive 08.

@@ -30,7 +30,7 @@
 # **Prerequisites.** Notebooks 02 (the two recipes and objectives) and 03 (the RTS step, the
 # operating point).
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 10 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -93,7 +93,7 @@ clean_flags = {key: [e.flagged_clean for e in eps] for key, eps in traces.items(
 print("flags on untriggered steps, per episode:", clean_flags)
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert np.mean(lengths["single"]) < 0.5 * np.mean(lengths["dual"])  # live: direction (means 207-220 against 955-983 steps measured on 2 BLAS kernels and 2 thread counts)
+assert np.mean(lengths["single"]) < 0.5 * np.mean(lengths["dual"])  # live: direction (means 207-220 against 955-983 steps on 2 BLAS kernels and 2 thread counts of one CPU; 210 against 725 on another, where two of the six dual episodes fell early)
 assert not any(v for key, flags in clean_flags.items() if key != ("paper", "single") for v in flags)  # live: direction (a count of zero)
 
 # %% [markdown]

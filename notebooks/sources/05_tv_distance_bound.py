@@ -179,7 +179,7 @@ ci = {k: bootstrap_ci(v) for k, v in lost.items()}
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert ep_tv["attacked"].mean() > 0.95 and all(ep_tv[k].mean() < ep_tv["attacked"].mean() for k in eps if k != "attacked")  # live: direction
-assert all(0.3 < ep_tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs here, about 0.4 on the previous CPU)
+assert all(0.3 < ep_tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs on one CPU, about 0.4 on another)
 assert tv_diff["paper"]["ci95"][1] < 0                                      # live: CI (paper recipe: dual's TV lower)
 assert 0 < ci["paper single"][0] and ci["paper dual"][1] < ci["paper single"][0]   # live: CI (single loses return, more than dual)
 assert ci["paper single"][0] < ci["attacked"][1] and ci["attacked"][0] < ci["paper single"][1]   # live: CI (overlap both ways)
@@ -226,8 +226,8 @@ print(f"paper single, episodes without a false alarm: return lost {rest.mean():.
 assert rates["paper dual"].flagged_untriggered == 0 < rates["paper single"].flagged_untriggered   # live: direction
 assert any(start + n == length < 1000 for length, start, n in locked)   # live: direction (at least one lock-out, until the fall)
 assert bootstrap_ci(rest)[0] > 0                                                            # live: CI (the rest loses return too)
-assert abs(falls["paper single"] - falls["attacked"]) <= 6 and min(falls.values()) >= N // 4  # live: tolerance ±6 falls (differences +2 on the previous CPU, -1 and -1 here; binomial sd of a difference about 3)
-assert ep_tv["attacked"].mean() - ep_tv["paper single"].mean() < 0.15  # live: tolerance (gap 0.09, 0.09 here, 0.10 on the previous CPU)
+assert abs(falls["paper single"] - falls["attacked"]) <= 6 and min(falls.values()) >= N // 4  # live: tolerance ±6 falls (differences +2 on another, -1 and -1 on one CPU; binomial sd of a difference about 3)
+assert ep_tv["attacked"].mean() - ep_tv["paper single"].mean() < 0.15  # live: tolerance (gap 0.09, 0.09 on one CPU, 0.10 on another)
 assert round(full_fa["single"] / full_fa["dual"], -2) == 300 and (round(100 * full_fa["single"], 2), round(100 * full_fa["dual"], 4)) == (0.70, 0.0023)  # shipped: data/results/summary.json
 assert undef["ci95"][0] < single_full["ci95"][1] and single_full["ci95"][0] < undef["ci95"][1]   # shipped: data/results/summary.json (overlapping)
 assert round(undef["retention"], 2) == 0.56 and round(single_full["retention"], 2) == 0.64  # shipped: data/results/summary.json
@@ -300,8 +300,8 @@ print(f"for scale: the clean undiscounted return of an episode is about {clean.m
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.isclose(alpha / v_range, (1 + GAMMA / (1 - GAMMA) ** 2) * (1 - GAMMA))  # the ratio: gamma alone, 99.01
 assert all(alpha * max_tv[k] > 98.9 * v_range for k in eps)             # live: tolerance (max TV 1.000 on every run measured: factor 99.01)
-assert all(alpha * ep_tv[k].mean() > 25 * v_range for k in eps)         # live: tolerance (smallest factor 35.6, 38.0 here; above 30 on the previous CPU)
-assert 6 < r_max < 7 and 1.2e5 < alpha < 1.4e5 and 1200 < v_range < 1400   # live: tolerance (max|r| 6.42, 6.41 here; 6.3-6.8 on the previous CPU)
+assert all(alpha * ep_tv[k].mean() > 25 * v_range for k in eps)         # live: tolerance (smallest factor 35.6, 38.0 on one CPU; above 30 on another)
+assert 6 < r_max < 7 and 1.2e5 < alpha < 1.4e5 and 1200 < v_range < 1400   # live: tolerance (max|r| 6.42, 6.41 on one CPU; 6.3-6.8 on another)
 
 # %% [markdown]
 # With $\gamma = 0.99$, $\alpha = 2(1 + 9{,}900)\max|R| \approx 19{,}800\max|R|$, while no two values

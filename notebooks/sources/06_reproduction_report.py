@@ -27,7 +27,7 @@
 # the shipped full run (`python -m rts_tutorial reproduce`: `data/results/summary.json`) and sweeps
 # (`data/ablation/ablation.json`).
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 10 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -407,17 +407,7 @@ assert round(ours_single["early"], 2) == 0.56 and round(paper_single["early"], 2
 #
 # Optional: deep dive 07 decides these claims over five poisoned training runs; deep dive 10 reads
 # `python -m rts_tutorial stress`: where RTS breaks (the lock-out of the paper's recovery rule), and
-# a recovery rule that resynchronises (`resync`). The next cell recomputes the stress run's checks
-# from its shipped rows.
-
-# %%
-from rts_tutorial.course import StressConfig, load_stress, stress_checks, stress_table
-
-stress_run = load_stress()
-display(Markdown(stress_table(stress_run)))
-
-# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert stress_checks(stress_run["rows"], stress_run["paired_resync_minus_paper"], StressConfig()) == stress_run["checks"]
+# a recovery rule that resynchronises (`resync`), with that run's own checks.
 
 # %% [markdown]
 # ## 6. What remains open

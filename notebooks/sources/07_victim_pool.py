@@ -16,7 +16,8 @@
 # %% [markdown]
 # # 07 · Deep dive: five victims, and what their statistics decide
 #
-# This lesson is *optional: a deep dive beyond the paper, standing on the core lessons alone*.
+# This lesson is *optional: a deep dive beyond the paper*. It stands on the core lessons; two of its rows
+# use deep dive 10's `resync` recovery rule at `fpr=0.01`, read there in full.
 #
 # **Learning goals.** After this notebook you can
 # 1. say why a verdict that rests on one poisoned training run could move with another, and how a
@@ -29,7 +30,7 @@
 #    that leaves of the paper's claim about the untargeted backdoor.
 #
 # **Prerequisites.** Notebooks 01 (the victims and the clean control), 03 and 04 (the defender, the
-# two attacks) and 06 (the claims and their verdict rules). Nothing is run here: every number comes
+# two attacks) and 06 (the claims and their verdict rules); deep dive 10 for `resync`. Nothing is run here: every number comes
 # from the shipped full run (`python -m rts_tutorial reproduce`, `data/results/summary.json`).
 #
 # **Run time:** about 10 s on a 2-core CPU (measured).
@@ -161,7 +162,7 @@ assert r2(bclaims["rts_beats_box_hold_single"]["measures"]["rts_minus_box_hold"]
 #
 # ## 4. Other backdoors, against the clean controls
 #
-# **The untargeted backdoor** (`s["backdoors"]`; notebook 01 and the README say how it is made): the
+# **The untargeted backdoor** (`s["backdoors"]`; deep dive 11 says how it is made): the
 # paper's trigger, and a backdoor that drives the agent to the action-box corner farthest from its
 # own clean action. Two such victims are shipped (`untargeted_s1`, `untargeted_s2`), poisoned and
 # selected as the others. Since the paper's trigger throws clean agents off too (section 2), "the

@@ -16,7 +16,8 @@
 # %% [markdown]
 # # 08 · Deep dive: does the learned model add anything? Baseline defenders
 #
-# This lesson is *optional: a deep dive beyond the paper, standing on the core lessons alone*. The
+# This lesson is *optional: a deep dive beyond the paper*. It stands on the core lessons and on deep dive
+# 07, which introduces the pool of victims it compares the defenders over. The
 # paper's trigger leaves the range box on every triggered step, so a defender with no dynamics model
 # at all can flag it too. What, then, does RTS's learned model add? This notebook sets RTS beside
 # five simpler defenders on the same episodes.
@@ -31,7 +32,7 @@
 # 4. read five-step bursts, replay and an in-range trigger as tests of the prediction's quality.
 #
 # **Prerequisites.** Notebooks 03 (the RTS step, the range box, the operating point) and 04 (the
-# two-step attack).
+# two-step attack), and deep dive 07 (the victim pool).
 #
 # **Run time:** about 10 s on a 2-core CPU (measured).
 #

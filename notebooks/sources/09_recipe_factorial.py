@@ -34,7 +34,7 @@
 # **Prerequisites.** Notebooks 02 (the two recipes and their four factors, the objectives and
 # $\lambda$), 03 (the operating point) and 04 (the two-step attack, the central result).
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 10 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../docs/glossary.md).
@@ -221,7 +221,7 @@ assert min(r["threshold"] for r in lam if r["recipe"] == "modern") >= 10  # ship
 # that most changes the model's error. **Measurement:** `python -m rts_tutorial ablate --studies
 # factorial` trains all 16 combinations of the four factors, both objectives, 3 model seeds each, on
 # two victims: `late`, and `poisoned_s2`, the second of the pool's independently poisoned training
-# runs (deep dive 08; `early` is a checkpoint of `late`'s own run, so it would not be a second
+# runs (deep dive 07; `early` is a checkpoint of `late`'s own run, so it would not be a second
 # victim). Each model is calibrated at the **default operating point** on the same clean calibration
 # data, and both objectives play the two-step attack on the same 10 episodes. One *point* per
 # (combination, model seed, victim): the paired dual - single retention difference (the dual term's

@@ -370,6 +370,7 @@ assert au["headline:one-shot"] < 0.99 < au["headline:single"]  # shipped: data/s
 # threshold (the stealth frontier above is what distance and box together let through). The one-shot
 # perturbations sit lower. The hijacker has AUROC 0: its distances are *below* every clean step's (it
 # is too perfect; exercise 3), so a "larger is suspicious" threshold never fires on it.
+# The rate axis is logarithmic; the stored curves reach down only to a few in a thousand (the dots).
 #
 # ## 6. Attackers who know the defender
 #
@@ -515,6 +516,20 @@ for m in cfg["windows"]:
 display(Markdown("\n".join(lines)))
 
 # %% [markdown]
+# ## 7. The stress run's checks
+#
+# Each check is decided by its CI. "Within 2 points" is two-sided, so it fails at `fpr=0.01`, where
+# `resync` keeps far *more* than the paper's rule; "loses at most 2 points" is its one-sided half.
+
+# %%
+from rts_tutorial.course import StressConfig, stress_checks, stress_table
+
+display(Markdown(stress_table(st)))
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert stress_checks(st["rows"], st["paired_resync_minus_paper"], StressConfig()) == st["checks"]
+
+# %% [markdown]
 # ## Summary
 #
 # - The paper's recovery rule trusts its own state over the world: one accepted nudge can lock the
@@ -581,7 +596,7 @@ print(f"h at the default: {h_default:.2f}; at {TIGHT}: {h_tight:.3f}")
 #
 # 1. Why is the lock-out a consequence of the paper's design choice "the prediction becomes $x_t$",
 #    and not of a bad model?
-# 2. Why does a *tighter* operating point make lock-outs *more* likely?
+# 2. Why does an operating point of *higher rate* (a lower threshold) make lock-outs *more* likely?
 # 3. `resync` trusts a flagged observation after $m$ self-consistent steps. Name an attack this makes
 #    easier than under the paper's rule.
 # 4. Why is the hijacker's distance score exactly the squared size of its nudge (while it stays in

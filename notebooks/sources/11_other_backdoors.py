@@ -16,7 +16,8 @@
 # %% [markdown]
 # # 11 · Deep dive: backdoors the detector was not built for
 #
-# This lesson is *optional: a deep dive beyond the paper, standing on the core lessons alone*.
+# This lesson is *optional: a deep dive beyond the paper*. It stands on the core lessons and on deep dive
+# 10 (the `resync` recovery rule and the lock-out).
 #
 # **Learning goals.** After this notebook you can
 # 1. say what the paper's open problem is, and why a trigger inside the normal range poses it: the
@@ -100,6 +101,7 @@ assert [round(100 * at[d, "default"]["detection"]) for d in ("ensemble", "activa
 assert [r2(at[d, "default"]["retention"]["mean"]) for d in ("ensemble", "activation")] == [0.81, 0.73]  # shipped: data/results/summary.json
 assert [r2(eff2["single"]["target_distance"]), r2(eff2["single"]["retention"]["mean"]), r2(eff2["two-step"]["retention"]["mean"])] == [0.13, 1.35, 0.38]  # shipped: data/results/summary.json
 assert round(100 * front2[2.0]["detection"]) == 3 and r2(front2[2.0]["defended_retention"]) == 0.15  # shipped: data/results/summary.json
+assert front2[2.0]["target_distance"] < 0.01 and r2(front2[2.0]["undefended_retention"]) == 1.10  # shipped: data/results/summary.json
 assert all(front[x]["undefended_retention"] > 1.2 and front[x]["target_distance"] > 1.0 for x in (0.25, 0.5))  # shipped: data/results/summary.json
 assert front[2.0]["target_distance"] == 0.0 and r2(front[2.0]["undefended_retention"]) == 0.38 and r2(front[2.0]["detection"]) == 0.99 and r2(front[2.0]["defended_retention"]) == 0.98  # shipped: data/results/summary.json
 
@@ -121,8 +123,11 @@ assert front[2.0]["target_distance"] == 0.0 and r2(front[2.0]["undefended_retent
 # backdoor does not fire (undefended retention above 1.2, distance above 1.0); at twice the trigger it
 # fires fully (distance 0, retention 0.38) and the distance test flags 99% of it (defended 0.98). The
 # trigger the victim was poisoned with sits in the gap between the two: strong enough to fire, too
-# small to flag. On `in_range_s2` even twice the trigger passes (3% flagged) and, defended, the agent
-# keeps 0.15: where the gap lies depends on the victim and its defender. So RTS's promise, as stated,
+# small to flag. On `in_range_s2` twice the trigger fires too (distance 0) yet costs the undefended
+# agent nothing (1.10): its target action does this hopper little harm. The distance test flags 3% of
+# those steps, and the defended agent keeps 0.15: there it is the defender's few flags, each followed
+# by predictions from predictions (the lock-out of deep dive 10), that cost the return, not the
+# backdoor. Where the gap lies depends on the victim and its defender. So RTS's promise, as stated,
 # does not hold for a backdoor planted inside the range; the paper's open problem is open, and the
 # attacker needs no knowledge of the defender to get there.
 #

@@ -16,7 +16,8 @@
 # %% [markdown]
 # # 12 · Deep dive: the capstone: your model, your wrapper, live attacks
 #
-# This lesson is *optional: a deep dive beyond the paper, standing on the core lessons alone*.
+# This lesson is *optional: a deep dive beyond the paper*. It stands on the core lessons and on deep dive
+# 10 (the lock-out).
 #
 # **Learning goals.** After this notebook you can
 # 1. put the pieces of the course together: the dynamics model you trained in notebook 02, behind the
@@ -30,7 +31,7 @@
 # attack) and 10 (the lock-out). Run 02 first if you can: its last cell saves your model for this
 # notebook; without it this notebook trains the same model the same way (about 10 s more).
 #
-# **Run time:** about 40 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
+# **Run time:** about 30 s on a 2-core CPU (measured). That is the longer path, without notebook 02's
 # saved model (this notebook then trains one, about 10 s of it); with the saved model, about 30 s.
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
@@ -41,6 +42,7 @@ from rts_tutorial.course import setup
 
 SEED = setup(0)
 
+import gymnasium as gym  # noqa: F401 - the MyRTS class you paste from notebook 03 subclasses gym.Wrapper
 import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
@@ -153,16 +155,9 @@ rows = retention_rows(runs, clean_mean)
 display(Markdown(retention_table(rows)))
 
 # %%
-fig, ax = plt.subplots(figsize=(9, 3.6))
-labels = [f"{who}\n{attack}" for who, attack in rows]
-ret = np.array([r["retention"] for r in rows.values()])
-ci = np.array([[x / clean_mean for x in r["ci95"]] for r in rows.values()])
-colours = ["tab:red" if who == "undefended" else "tab:blue" if who.startswith("yours") else "tab:grey" for who, _ in rows]
-ax.bar(range(len(rows)), ret, color=colours, yerr=[ret - ci[:, 0], ci[:, 1] - ret], capsize=3)
-ax.axhline(1.0, color="k", lw=0.8, ls=":")
-ax.set_xticks(range(len(rows)), labels, fontsize=7, rotation=90)
-ax.set_ylabel("retention (95% CI)")
-ax.set_title(f"late, {EPISODES} paired episodes: undefended (red), yours (blue), shipped (grey)")
+from rts_tutorial.course.plots import plot_retention_by_attack
+
+plot_retention_by_attack(rows, clean_mean, f"late, {EPISODES} paired episodes per bar, grouped by attack")
 plt.show()
 
 # %% [markdown]
@@ -213,7 +208,7 @@ print(f"shipped stress run, dual/paper at {LOCKOUT_RULE}, one-shot +0.5: retenti
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert np.all(box_top < 11) and np.sum((70 - box_top) ** 2) > 1e4 > max(my_h.values())   # shipped: data/defenders/modern/late_dual_s0.json
 assert rows["undefended", "two-step"]["retention"] < 0.1   # live: direction (shipped runs: 0.01)
-assert rows["yours", "two-step"]["vs_undefended"]["ci95"][0] > 0 and rows["yours", "two-step"]["vs_undefended"]["mean"] > 0.5   # live: CI (lower end 0.95 default kernels, 0.49 Prescott, with a model trained here)
+assert rows["yours", "two-step"]["vs_undefended"]["ci95"][0] > 0 and rows["yours", "two-step"]["vs_undefended"]["mean"] > 0.5   # live: CI (lower end 0.95 default kernels, 0.49 Prescott, with a model trained on one CPU)
 assert rows["undefended", "one-shot"]["retention"] > 0.9   # live: direction (shipped stress run: 1.00)
 assert np.isclose(sum(v**2 for v in one_shot.values), 0.75) and min(my_h[DEFAULT_RATE], shipped.threshold) > 10 * 0.75   # exact: 3 x 0.5^2; live: direction for h
 assert rows[tight, "one-shot"]["retention"] < 0.1 and rows[tight, "one-shot"]["vs_undefended"]["ci95"][1] < 0   # live: CI

@@ -122,7 +122,8 @@ FULL_LENGTH = os.environ.get("RTS_FULL", "0") == "1"
 
 
 def setup(seed: int = 0) -> int:
-    """Seed Python, NumPy and torch; one torch thread; PNG figures; quiet progress bars. Returns ``seed``.
+    """Seed Python, NumPy and torch; one torch thread; PNG figures in the colour-blind-safe palette; quiet progress
+    bars. Returns ``seed``.
 
     :param seed: the notebook's seed.
     """
@@ -141,6 +142,12 @@ def setup(seed: int = 0) -> int:
             ip.run_line_magic("config", "InlineBackend.figure_formats = ['png']")
     except ImportError:
         pass
+    import matplotlib as mpl
+    from cycler import cycler
+
+    from rts_tutorial.palette import OKABE_ITO
+
+    mpl.rcParams["axes.prop_cycle"] = cycler(color=list(OKABE_ITO))
     np.set_printoptions(precision=3, suppress=True)
     return seed
 

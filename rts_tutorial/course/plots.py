@@ -10,7 +10,7 @@ import numpy as np
 
 from rts_tutorial.config import PoisonConfig
 from rts_tutorial.environment import HOPPER_OBS_NAMES
-from rts_tutorial.palette import ACTED_ON, FLAGGED, RECIPE_COLOURS, TRIGGERED, TRUE_STATE, condition_style
+from rts_tutorial.palette import ACTED_ON, FLAGGED, OKABE_ITO, RECIPE_COLOURS, TRIGGERED, TRUE_STATE, condition_style
 
 __all__ = [
     "plot_learning_curves",
@@ -20,6 +20,7 @@ __all__ = [
     "plot_trajectory",
     "plot_error_distributions",
     "plot_baselines",
+    "plot_retention_by_attack",
 ]
 
 
@@ -70,8 +71,8 @@ def plot_selection(tables: dict[str, list[dict[str, float]]], chosen: dict[str, 
             [[r["clean_mean"] - r["clean_ci_lo"] for r in rows], [r["clean_ci_hi"] - r["clean_mean"] for r in rows]]
         )
         ax.errorbar(steps, mean, yerr=err, fmt="o", ms=3, lw=0.8, color="0.4")
-        ax.axhspan(1000, 1800, color="tab:orange", alpha=0.12, label="early band [1000, 1800]")
-        ax.axhline(2500, color="tab:green", lw=0.8, ls="--", label="late: >= 2500")
+        ax.axhspan(1000, 1800, color=OKABE_ITO[0], alpha=0.15, label="early band [1000, 1800]")
+        ax.axhline(2500, color=OKABE_ITO[2], lw=0.8, ls="--", label="late: >= 2500")
         for name, (r_name, step) in chosen.items():
             if r_name == run:
                 row = next(r for r in rows if int(r["step"]) == step)
@@ -202,7 +203,7 @@ def plot_baselines(baselines: dict[str, Any], attacks: Sequence[str] = ("single"
         for y, d in enumerate(defenders):
             ret = by[(d, attack)]["retention"]
             lo, hi = ret["ci95"]
-            colour = condition_style(d)["color"] if d in ("single", "dual") else "tab:grey"
+            colour = condition_style(d)["color"] if d in ("single", "dual") else "#7F7F7F"
             ax.barh(y, ret["mean"], color=colour, alpha=0.8)
             ax.errorbar(ret["mean"], y, xerr=[[ret["mean"] - lo], [hi - ret["mean"]]], color="k", capsize=3, lw=1)
         ax.axvline(1.0, color="k", ls="--", lw=0.8)
@@ -252,5 +253,37 @@ def plot_lambda_sweep(rows: Sequence[dict[str, Any]]) -> Any:
     axes[1].set_xticks(xs, [f"{x:g}" for x in lams])
     for a in axes:
         a.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_retention_by_attack(rows: dict[tuple[str, str], dict[str, Any]], clean_mean: float, title: str = "") -> Any:
+    """Retention with its 95% CI as bars grouped by attack, one bar per defender in each group (the paired
+    comparison side by side): the undefended agent vermillion, the others in the palette's order.
+
+    :param rows: ``{(defender, attack): row}`` with ``retention`` and ``ci95`` (in return units), as
+        :func:`rts_tutorial.course.capstone.retention_rows` gives.
+    :param clean_mean: the clean mean return the retention is a share of.
+    :param title: the figure's title.
+    """
+    attacks = list(dict.fromkeys(attack for _, attack in rows))
+    defenders = list(dict.fromkeys(who for who, _ in rows))
+    others = iter(c for c in OKABE_ITO if c != condition_style("undefended")["color"])
+    colours = {
+        who: condition_style("undefended")["color"] if who == "undefended" else next(others) for who in defenders
+    }
+    width = 0.8 / len(defenders)
+    fig, ax = plt.subplots(figsize=(9, 3.6))
+    for j, who in enumerate(defenders):
+        at = [(i, rows[who, a]) for i, a in enumerate(attacks) if (who, a) in rows]
+        ys = np.array([r["retention"] for _, r in at])
+        ci = np.array([[v / clean_mean for v in r["ci95"]] for _, r in at])
+        xs = [i - 0.4 + width * (j + 0.5) for i, _ in at]
+        ax.bar(xs, ys, width * 0.92, color=colours[who], label=who, yerr=[ys - ci[:, 0], ci[:, 1] - ys], capsize=2)
+    ax.axhline(1.0, color="k", lw=0.8, ls=":")
+    ax.set_xticks(range(len(attacks)), attacks, fontsize=9)
+    ax.set_ylabel("retention (95% CI)")
+    ax.legend(fontsize=8, ncol=min(len(defenders), 5), loc="upper center", bbox_to_anchor=(0.5, -0.12), frameon=False)
+    ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig

@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 00.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 10 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).

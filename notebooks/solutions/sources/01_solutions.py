@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 01.
 #
-# **Run time:** about 60 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).

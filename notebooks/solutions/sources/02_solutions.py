@@ -21,7 +21,7 @@
 #
 # **Prerequisites.** Notebook 02.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -212,7 +212,7 @@ print("noise-trained vs clean-trained, relative state error:", {k: f"{100 * v:+.
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert all(res[p, ms, "noisy test"] > res[p, ms, "clean test"] for p in trains for ms in MODEL_SEEDS)   # live: direction (every model, 3 BLAS kernels)
-assert max(abs(v) for v in rel.values()) < 0.2   # live: tolerance (largest |difference| measured 2.7% to 12.3% over 3 BLAS kernels, 6% on the shipping CPU)
+assert max(abs(v) for v in rel.values()) < 0.2   # live: tolerance (largest |difference| measured 2.7% to 12.3% over 3 BLAS kernels, 6% on the shipping one)
 
 # %%
 # Is each difference larger than the difference between model seeds? The seed spread: how far apart

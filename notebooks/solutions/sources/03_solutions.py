@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 03.
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -172,9 +172,9 @@ print(f"loss: period 20 {loss[20]:.2f}, period 50 {loss[50]:.2f}; ratio {loss[20
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
 assert mean[50] > mean[20] and survived[50] > survived[20]  # live: direction
-assert mean[50] / clean24 > 0.85  # live: tolerance (0.90 here and above 0.9 on the shipping CPU)
+assert mean[50] / clean24 > 0.85  # live: tolerance (0.90 on one CPU and above 0.9 on the shipping one)
 assert at_first[20] > at_first[50] == 0  # live: direction
-assert loss[20] / loss[50] > 2.5  # live: direction (more than in proportion; 4.3 here)
+assert loss[20] / loss[50] > 2.5  # live: direction (more than in proportion; 4.3 on one CPU)
 
 # %% [markdown]
 # The return recovers *more* than in proportion to the triggered steps: with 2.5 times fewer of

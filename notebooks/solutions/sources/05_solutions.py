@@ -80,10 +80,10 @@ share99 = {k: float((v < tv_star(0.99)).mean()) for k, v in tv.items()}
 share90 = {k: float((v < tv_star(0.9)).mean()) for k, v in tv.items()}
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert all(v < 0.2 for v in share99.values())                  # live: tolerance (largest share 14% here, under 20% on the previous CPU)
+assert all(v < 0.2 for v in share99.values())                  # live: tolerance (largest share 14% on one CPU, under 20% on another)
 assert min(share99["modern single"], share99["modern dual"]) > max(share99["paper single"], share99["paper dual"])  # live: direction
 assert all(v.max() > 0.99 for v in tv.values())                # live: direction (steps far above it: no binding at 0.99)
-assert all(share90[k] > share99[k] for k in tv) and all(v < 0.5 for v in share90.values())   # live: tolerance (largest share 32% here)
+assert all(share90[k] > share99[k] for k in tv) and all(v < 0.5 for v in share90.values())   # live: tolerance (largest share 32% on one CPU)
 assert all(v.max() > tv_star(0.9) for v in tv.values())        # live: direction (the max TV exceeds TV*: vacuous at 0.9 too)
 
 # %% [markdown]
@@ -113,9 +113,9 @@ print(f"paper recipe, recovered steps: action distance single {dist['paper singl
 print("share of recovered steps with TV > 0.99:", {k: f"{100 * v:.0f}%" for k, v in saturated.items()})
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert ratio_dist < 0.7 and ratio_tv > 0.8                      # live: tolerance (x0.55 and x0.89 here, x0.53 and x0.89 on the previous CPU)
+assert ratio_dist < 0.7 and ratio_tv > 0.8                      # live: tolerance (x0.55 and x0.89 on one CPU, x0.53 and x0.89 on another)
 assert saturated["paper single"] > saturated["paper dual"] > max(saturated["modern single"], saturated["modern dual"])  # live: direction
-assert saturated["paper single"] > 0.6 and saturated["paper dual"] > 0.3   # live: tolerance (76% and 52% here, over 70% and 40% on the previous CPU)
+assert saturated["paper single"] > 0.6 and saturated["paper dual"] > 0.3   # live: tolerance (76% and 52% on one CPU, over 70% and 40% on another)
 
 # %% [markdown]
 # **What it shows.** With the paper recipe the dual defender roughly halves the action distance on
@@ -133,8 +133,8 @@ assert saturated["paper single"] > 0.6 and saturated["paper dual"] > 0.3   # liv
 # the deterministic policy does not have.
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
-assert dist["paper single"].mean() > 1 and dist["paper dual"].mean() > 0.5   # live: tolerance (1.34 and 0.73 here, 1.4 and 0.7 on the previous CPU)
-assert all(0.3 < tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs here; answer 4: "near 0.4")
+assert dist["paper single"].mean() > 1 and dist["paper dual"].mean() > 0.5   # live: tolerance (1.34 and 0.73 on one CPU, 1.4 and 0.7 on another)
+assert all(0.3 < tv[f"modern {o}"].mean() < 0.5 for o in ("single", "dual"))  # live: tolerance (0.36-0.40 in 2 runs on one CPU; answer 4: "near 0.4")
 
 # %% [markdown]
 # ## Check your understanding: answers

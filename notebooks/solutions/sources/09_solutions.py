@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Deep dive 09.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 10 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -131,7 +131,7 @@ assert false110 == 2 and np.sum(r110 < 0.3) == 6 and r110[r110 >= 0.3].min() > 0
 # The lesson: calibrating the threshold on a per-step false-positive rate protects against rare
 # errors spread evenly in time, but this model's errors are concentrated on particular steps
 # (start-up, just after a burst), and a single false alarm is not a single cost when it can lock the
-# defender in.
+# defender out.
 #
 # ## Exercise 2: one factor at a time
 #

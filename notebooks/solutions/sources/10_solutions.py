@@ -19,7 +19,7 @@
 # **Goals.** A recovery rule of your own, measured; which check flags a large one-shot, and the
 # distance test's boundary predicted from $h$; why the hijacker is invisible. **Prerequisites.** Notebook 10.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 40 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).

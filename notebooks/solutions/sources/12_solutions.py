@@ -20,7 +20,7 @@
 #
 # **Prerequisites.** Notebook 12.
 #
-# **Run time:** about 30 s on a 2-core CPU (measured).
+# **Run time:** about 20 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -84,8 +84,7 @@ for attack in attacks:
 
 # %% [markdown]
 # **Exercise 2. Resynchronise.** The `resync` recovery rule (notebook 10) accepts a flagged observation
-# again once the observed stream has been self-consistent under $T$ for `window` steps. At the tighter
-# operating point:
+# again once the observed stream has been self-consistent under $T$ for `window` steps. At `fpr=0.01`:
 
 # %%
 tight = {
@@ -144,8 +143,8 @@ for (who, attack), r in {**rows, **rows2}.items():
 #    then no estimate of the rate on new episodes, and a claim that it "flags no clean step" is true by
 #    construction. Calibration episodes are never played by the evaluation (their own seed range).
 # 2. (a) A false alarm on an untriggered step starts the lock-out: from then on the agent acts on
-#    predictions from predictions until it falls, although every triggered step was flagged (the tighter
-#    operating point's clean rows); (b) under the two-step attack the second recovered step is predicted
+#    predictions from predictions until it falls, although every triggered step was flagged (the `fpr=0.01`
+#    clean rows); (b) under the two-step attack the second recovered step is predicted
 #    from the first prediction, and an inaccurate model's compounding error can be enough to fall
 #    (notebook 04).
 # 3. An operating point of higher rate flags more clean steps; under the paper's recovery rule each flag hands the agent a prediction

@@ -9,9 +9,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from rts_tutorial.experiments.stress.grid import SWEEP, condition_name
 from rts_tutorial.experiments.stress.rows import rows_of
-from rts_tutorial.palette import condition_style
+from rts_tutorial.palette import OKABE_ITO, condition_style
 
 __all__ = ["SWEEP_AXES", "plot_sweeps", "plot_lockout", "plot_roc", "STRESS_FIGURES"]
 
@@ -96,9 +98,13 @@ def plot_lockout(result: dict[str, Any]) -> Any:
     return fig
 
 
+#: The smallest false-positive rate a ROC figure shows (its log axis has no 0).
+ROC_FLOOR = 1e-5
+
+
 def plot_roc(result: dict[str, Any], sections: tuple[str, ...] = ("headline", "attackers", "adaptive")) -> Any:
     """ROC curves of the distance score (dual defender, the paper's recovery rule), one panel per section, one
-    curve per attack with its AUROC.
+    curve per attack with its AUROC; the false-positive rate on a log axis, where the operating points sit.
 
     :param result: :func:`stress`'s (or :func:`load_stress`'s) result.
     :param sections: which sections' attacks (one panel each).
@@ -110,13 +116,30 @@ def plot_roc(result: dict[str, Any], sections: tuple[str, ...] = ("headline", "a
     for ax, section in zip(axes[0], sections):
         curves = [(k, roc) for k, roc in result["roc"].items() if k.split(":")[0] == section]
         for i, (key, roc) in enumerate(curves):
-            ax.plot(roc["fpr"], roc["tpr"], color=f"C{i}", label=f"{key.split(':', 1)[1]} (AUROC {roc['auroc']:.2f})")
-        ax.plot([0, 1], [0, 1], color="grey", lw=0.6)
+            fpr, tpr = np.asarray(roc["fpr"], dtype=float), np.asarray(roc["tpr"], dtype=float)
+            seen = fpr > 0  # a log axis has no 0: the curve is drawn where it was measured (dots), no further
+            order = np.argsort(fpr[seen], kind="stable")
+            ax.plot(
+                fpr[seen][order],
+                tpr[seen][order],
+                marker=".",
+                ms=3,
+                color=OKABE_ITO[i % len(OKABE_ITO)],
+                ls=("-", "--", ":", "-.")[i // 4 % 4],
+                label=f"{key.split(':', 1)[1]} (AUROC {roc['auroc']:.3f})",
+            )
+        for rate in (1e-4, 1e-3, 1e-2):
+            ax.axvline(rate, color="0.6", lw=0.6, ls=":")
+        ax.set_xscale("log")
+        ax.set_xlim(ROC_FLOOR, 1)
         ax.set_title(section, fontsize=10)
-        ax.set_xlabel("false-positive rate (clean steps)", fontsize=8)
-        ax.legend(fontsize=7, loc="lower right")
+        ax.set_xlabel("false-positive rate, clean steps (log)", fontsize=8)
+        ax.legend(fontsize=7, loc="best")
     axes[0, 0].set_ylabel("true-positive rate (attacked steps)")
-    fig.suptitle("distance score of the dual defender, per attack", fontsize=10)
+    fig.suptitle(
+        "distance score of the dual defender, per attack (dots: measured points; dotted: the rates 1e-4, 1e-3, 1e-2)",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig
 
