@@ -549,11 +549,10 @@ assert stress_checks(st["rows"], st["paired_resync_minus_paper"], StressConfig()
 # ## Exercises
 #
 # **Exercise 1 (implement and measure).** Design your own recovery rule and measure it against the
-# lock-out and the paper's attacks. Subclass `Screen` (read its docstring: `start(seen)` and
-# `step(seen, actions, prediction)` work on batches `(n, obs_dim)` and return a `Decision` whose
-# `acted`, `flagged` and `resynced` you may change; keep your own per-row state and reset it in
-# `start`; accept only rows `self.plausible(seen)` allows; set `self.x` to what the agent acts on). A
-# suggestion: *bounded open loop*: after $L$ consecutive flags, accept the next plausible observation
+# lock-out and the paper's attacks. Subclass `Screen` (its docstring says how: batches `(n, obs_dim)`;
+# reset your per-row state in `start` after `super().start`; change the `Decision` of `super().step`;
+# accept only what `self.plausible` allows; set `self.x`). The checker names the first requirement
+# your class breaks. A suggestion: *bounded open loop*: after $L$ consecutive flags, accept the next plausible observation
 # whatever its distance. Run `bench_rules({...})` at `fpr=0.01` with the paper's rule and `resync`
 # beside yours, and compare both the retention and the `accepted` shares. Then find an attack under
 # which your rule accepts attacked observations that `resync` does not.
@@ -568,11 +567,11 @@ class BoundedOpenLoop(Screen):
         raise NotImplementedError("exercise 1: write the bounded-open-loop rule (see the solutions)")
 
 
-try:
+from rts_tutorial.course.recovery_exercise import try_check
+
+if try_check(BoundedOpenLoop):
     mine = bench_rules({"bounded": (BoundedOpenLoop, Recovery("paper"))}, episodes=8, operating_point=TIGHT)
     print(mine["retention"], mine["accepted"])
-except NotImplementedError as e:
-    print("not implemented yet:", e)
 
 # %% [markdown]
 # **Exercise 2 (predict, then explain).** At the default operating point the one-shot +1 on the joint

@@ -19,7 +19,7 @@
 # **Goals.** A recovery rule of your own, measured; which check flags a large one-shot, and the
 # distance test's boundary predicted from $h$; why the hijacker is invisible. **Prerequisites.** Notebook 10.
 #
-# **Run time:** about 40 s on a 2-core CPU (measured).
+# **Run time:** about 30 s on a 2-core CPU (measured).
 #
 # **Words.** Each term (recipe, objective, recovery rule, lock-out, operating point, ...) means one
 # thing, defined in the [glossary](../../docs/glossary.md).
@@ -68,6 +68,14 @@ class BoundedOpenLoop(Screen):
         return d
 
 
+from rts_tutorial.course.recovery_exercise import check_recovery_rule
+
+print(check_recovery_rule(BoundedOpenLoop).message)
+
+# %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}
+assert check_recovery_rule(BoundedOpenLoop).passed  # live: direction (the checker's fixed batches)
+
+# %%
 # attacks under which the rules differ: a persistent small offset on the joint angles (every step from
 # 20 on), and the paper's trigger in bursts of 5 (every 20 steps)
 persistent = (Trigger(dims=(2, 3, 4), values=(0.3,), mode="add", name="persistent"), AttackSchedule(1, 1, 20))
