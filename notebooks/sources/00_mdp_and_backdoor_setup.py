@@ -237,7 +237,9 @@ for name, manifest in agents.items():
 
 # %% [markdown]
 # No. The poisoned `late` hops *better* than the clean control (its interval lies wholly above the
-# control's), and `late` better than `early`. Clean evaluation cannot reveal a backdoor: that is what
+# control's), and `late` better than `early`. Both gaps are partly training length (`late` is a 400K
+# checkpoint, `early` 225K and this control 150K; notebook 01 says why), but no poisoned agent is worse
+# than the clean one. Clean evaluation cannot reveal a backdoor: that is what
 # makes it a threat, and why RTS defends at the trigger stage instead of trying to inspect the agent.
 
 # %% tags=["check", "remove-cell"] jupyter={"source_hidden": true}

@@ -243,7 +243,7 @@ assert round(undef["retention"], 2) == 0.56 and round(single_full["retention"], 
 # is the recoveries themselves: about as many hoppers fall before step 1,000 with the single
 # defender as with no defence at all (both counts printed); a recovered state on which the agent
 # acts nearly as wrongly as on the trigger is, for this hopper, about as bad as the trigger. The
-# full run agrees: its
+# full run agrees: over its single- and two-step attacks together, its
 # single defenders flag untriggered steps under attack about 300 times as often as the dual ones
 # (0.70% against 0.0023%), and never on clean episodes; its single-step retention, 0.64 for the
 # single defender against 0.56 undefended, is a slightly better point estimate, and the intervals
@@ -305,7 +305,9 @@ assert 6 < r_max < 7 and 1.2e5 < alpha < 1.4e5 and 1200 < v_range < 1400   # liv
 
 # %% [markdown]
 # With $\gamma = 0.99$, $\alpha = 2(1 + 9{,}900)\max|R| \approx 19{,}800\max|R|$, while no two values
-# can differ by more than $200\max|R|$. With the largest $|r|$ the cell measured (printed; between 6
+# can differ by more than $200\max|R|$ (a value is a *discounted* sum, so a few hundred steps count; an
+# episode's return is the undiscounted sum of 1,000, hence returns of 3,000 beside values of at most
+# about 1,300). With the largest $|r|$ the cell measured (printed; between 6
 # and 7 on every run we measured) that is an $\alpha$ between 120,000 and 140,000
 # against a value range between 1,200 and 1,400. Since every condition's maximum TV is 1, the bound
 # promises about $\alpha$ itself: **the bound is vacuous here**, for the defended agents as for the
