@@ -1,30 +1,29 @@
 """Deep dive 10's checker (rts_tutorial.course.recovery_exercise) passes the rules that end the lock-out safely and
 names the mistake of each wrong one."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from rts_tutorial.course.recovery_exercise import check_recovery_rule, try_check
 from rts_tutorial.defence.rts import Decision, Recovery, Screen
 
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
 
-class Bounded(Screen):
-    """The bounded open loop of the solutions: after 3 consecutive flags, accept the next plausible observation."""
+from build_assignments import SOLUTIONS, definition  # noqa: E402
 
-    limit = 3
 
-    def start(self, seen):
-        self.flag_run = np.zeros(len(seen), dtype=np.int64)
-        return super().start(seen)
+def _solution() -> type[Screen]:
+    """The bounded open loop of deep dive 10's solutions, read from the solutions notebook's source."""
+    scope = {"np": np, "Screen": Screen}
+    exec(definition(SOLUTIONS / "10_solutions.py", "BoundedOpenLoop"), scope)
+    return scope["BoundedOpenLoop"]
 
-    def step(self, seen, actions, prediction=None):
-        d = super().step(seen, actions, prediction)
-        accept = d.flagged & self.plausible(seen) & (self.flag_run >= self.limit)
-        d.acted = np.where(accept[:, None], seen, d.acted)
-        d.flagged, d.resynced = d.flagged & ~accept, d.resynced | accept
-        self.flag_run = np.where(d.flagged, self.flag_run + 1, 0)
-        self.x = d.acted
-        return d
+
+Bounded = _solution()
 
 
 class AcceptsEverything(Bounded):
