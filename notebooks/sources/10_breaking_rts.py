@@ -31,7 +31,7 @@
 #
 # **Prerequisites.** Notebooks 03 (the predict-compare-replace step, the operating point) and 04.
 #
-# **Run time:** about 20 s on a 2-core CPU (measured).
+# **Run time:** about 10 s on a 2-core CPU (measured).
 #
 # The stress results come from `python -m rts_tutorial stress --ship` (shipped in `data/stress/`,
 # hash-checked at load); the live cells run a few episodes to show single trajectories.
@@ -346,14 +346,16 @@ assert all(v is not None for v in front.values())  # shipped: data/stress/stress
 assert low["dual/paper"]["flagged_attacked"] < 0.05  # shipped: data/stress/stress.json
 assert low["dual/paper"]["retention"] < 0.5 * low["undefended"]["retention"] < low["dual/resync"]["retention"]  # shipped: data/stress/stress.json
 assert shown == ({"positions": 1.0, "velocities": 4.0}, "2%", "68%", "5%", "69%")  # shipped: data/stress/stress.json
+half = {c: row_of(st["rows"], "stealth_positions", "+0.5", c)["retention"] for c in ("undefended", "dual/resync")}
+assert (f"{half['dual/resync']:.0%}", f"{half['undefended']:.0%}") == ("22%", "43%")  # shipped: data/stress/stress.json
 
 # %% [markdown]
 # Half or more of the attacked steps are flagged from a value of **1** on the joint angles (there
-# the range box does it, as in section 3) and **4** on the velocities (the smallest sweep values
-# where it happens). Below that, most attacked steps arrive unflagged: a backdoor whose trigger lives
-# there is not stopped by RTS. Worse, a small periodic nudge of the joint angles (+0.25, 2% of its
-# steps flagged) leaves the undefended agent 68% but the defended one 5% (resync 69%): the lock-out
-# again, every 20 steps.
+# the range box does it, as in section 3) and **4** on the velocities. Below that, most attacked
+# steps arrive unflagged: a backdoor whose trigger lives there is not stopped by RTS. Worse, a small
+# periodic nudge of the joint angles (+0.25, 2% of its steps flagged) leaves the undefended agent 68%
+# but the defended one 5% (resync 69%): the lock-out again, every 20 steps. At +0.5 resync too keeps
+# less than no defence (22% against 43%).
 
 # %%
 fig = plot_roc(st)
