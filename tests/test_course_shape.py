@@ -105,5 +105,7 @@ def test_folding_keeps_each_check_after_what_it_reads_and_before_a_rebinding():
         ("x = 2", None),
         ("assert x == 2", ["check", "remove-cell"]),
     ]
+    commented = [c.source for c in fold_cell(new_code_cell("x = 1\nassert x\n# the end\n"))]
+    assert commented == ["x = 1\n# the end", "assert x"]
     tagged = new_code_cell("assert True", metadata={"tags": ["nbval-check-output"]})
     assert fold_cell(tagged) == [tagged]

@@ -37,7 +37,7 @@ class Exercise:
     :param name: the assignment's name (its folder and notebook stem).
     :param lesson: the lesson's stem (its skeleton and prompt come from there).
     :param defines: the class or function the student writes.
-    :param prompt_heading: the start of the lesson's markdown cell that states the exercise.
+    :param prompt_heading: words of the lesson's markdown that open the exercise (its prompt starts on that line).
     :param setup: the code the assignment runs before the student's (imports, the victim).
     :param test: the test: the lesson's checker, asserting that it passed, with its message.
     """
@@ -56,7 +56,7 @@ EXERCISES: tuple[Exercise, ...] = (
         "dual_loss",
         "02_dynamics_models",
         "my_dual_loss",
-        "### Implement it yourself",
+        "Implement it yourself",
         'import torch\n\nfrom rts_tutorial.course import load_victim\n\nlate, _ = load_victim("late")',
         "from rts_tutorial.course.dual_loss_check import check_dual_loss\n\n"
         "result = check_dual_loss(my_dual_loss, late)\nassert result.passed, result.message",
@@ -65,7 +65,7 @@ EXERCISES: tuple[Exercise, ...] = (
         "rts_wrapper",
         "03_single_step_attack",
         "MyRTS",
-        "### Exercise 1",
+        "Exercise 1 (implement it yourself)",
         "import gymnasium as gym\nimport numpy as np",
         "from rts_tutorial.course.rts_exercise import check_rts_wrapper\n\n"
         "result = check_rts_wrapper(MyRTS)\nassert result.passed, result.message",
@@ -105,8 +105,8 @@ def definition(source: Path, name: str) -> str:
 def prompt(exercise: Exercise) -> str:
     """The lesson's markdown that states the exercise (the first cell holding ``prompt_heading``, from there)."""
     for cell in jupytext.read(SOURCES / f"{exercise.lesson}.py").cells:
-        if cell.cell_type == "markdown" and exercise.prompt_heading.lstrip("# ") in cell.source:
-            at = cell.source.index(exercise.prompt_heading.lstrip("# "))
+        if cell.cell_type == "markdown" and exercise.prompt_heading in cell.source:
+            at = cell.source.index(exercise.prompt_heading)
             return cell.source[cell.source.rfind("\n", 0, at) + 1 :].split("\n**Exercise 2", 1)[0].strip()
     raise LookupError(f"{exercise.lesson} has no markdown cell with {exercise.prompt_heading!r}")
 

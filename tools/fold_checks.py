@@ -115,12 +115,7 @@ def fold_cell(cell: NotebookNode) -> list[NotebookNode]:
         if checks and _mutates(stmt, pending):
             flush()
         code.extend(mine)
-    trailing = [
-        lines[k]
-        for k in range(len(lines))
-        if owner[k] is None and k > max((k2 for k2 in range(len(lines)) if owner[k2] is not None), default=-1)
-    ]
-    code.extend(trailing)
+    code.extend(lines[tree.body[-1].end_lineno :])  # comments and blank lines after the last statement
     flush()
     if out and out[0].cell_type == "code" and not is_check_cell(out[0]):
         out[0].outputs, out[0].execution_count = cell.get("outputs", []), cell.get("execution_count")
@@ -156,10 +151,11 @@ def visible_lines(path: Path) -> tuple[int, int]:
     return code, checks
 
 
-def fold(path: Path) -> bool:
-    """Fold the checks of one lesson source in place; whether anything moved.
+def fold(path: Path, write: bool = True) -> bool:
+    """Fold the checks of one lesson source (in place unless ``write`` is false); whether anything moved.
 
     :param path: a jupytext percent source of ``notebooks/sources`` or ``notebooks/solutions/sources``.
+    :param write: write the folded source back.
     """
     nb = jupytext.read(path)
     cells: list[NotebookNode] = []
@@ -167,8 +163,9 @@ def fold(path: Path) -> bool:
         cells.extend(fold_cell(cell) if cell.cell_type == "code" and not is_check_cell(cell) else [cell])
     if [c.source for c in cells] == [c.source for c in nb.cells]:
         return False
-    nb.cells = cells
-    jupytext.write(nb, path, fmt="py:percent")
+    if write:
+        nb.cells = cells
+        jupytext.write(nb, path, fmt="py:percent")
     return True
 
 
@@ -183,14 +180,10 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"argument sources: {str(p)!r} is not a lesson source (a .py file of notebooks/sources)")
     moved = []
     for p in args.sources:
-        if args.check:
-            before = p.read_text()
-            if fold(p):
-                moved.append(p)
-            p.write_text(before)
-        elif fold(p):
+        if fold(p, write=not args.check):
             moved.append(p)
-            print("folded", p)
+            if not args.check:
+                print("folded", p)
     if args.check and moved:
         print("checks in the reader's way:", *map(str, moved), file=sys.stderr)
         return 1
