@@ -291,10 +291,9 @@ assert FULL_LENGTH or min(live_vs_shipped.values()) > 1.5   # live: direction (b
 # recipe's, and its action error (0.18-0.19) is already small.
 #
 # **And the live modern models of section 3, whose dual model did get some action error back?**
-# Trained on a quarter of the data for under half the epochs, they are less accurate: the live
-# modern single model's state and action L2 are both well above the shipped ones' on `late` (about
-# twice, the ratios printed). More action error was left behind, and the dual term removed some of
-# it, as the rule says (one seed of a small model: an illustration, not a finding).
+# Trained on a quarter of the data for under half the epochs, they are about twice as inaccurate
+# (the ratios printed): more action error was left behind, and the dual term removed some of it (one
+# seed of a small model: an illustration, not a finding).
 #
 # ## 5. Looking ahead: when would the dual term matter?
 #
@@ -424,17 +423,15 @@ print(save_student_model(models["modern", "dual"]))
 # - Clean data come from the victim itself, with a little action noise; episodes are split whole.
 # - The dual loss adds $\lambda\,\mathrm{MSE}(\pi(T(s,a)), \pi(s'))$, differentiated through the
 #   frozen victim; at $\lambda = 1$ its value is the larger of the two terms at the end of training.
-# - The dual objective always costs state accuracy. It buys a lower action error **when the model
-#   is inaccurate** (shipped paper-recipe models: 22-34% of a large action error removed; the small,
-#   less accurate live modern model: a little), and none for the shipped modern-recipe models,
-#   whose action error is already small.
+# - The dual objective always costs state accuracy. It buys a lower action error only **when the
+#   model is inaccurate** (shipped paper-recipe models: 22-34% removed), not for the shipped
+#   modern-recipe models, whose action error is already small.
 # - One-step errors compound over a defender's open-loop steps, and the action term can only matter
 #   where they are large: the paper recipe's single model is about 4 times less accurate in state and 7
 #   times in action than the modern one's (notebook 04 measures the consequence).
 # - Of the four factors the recipes differ in, the paper's weight decay of 0.01 costs the most
 #   accuracy (without it both errors more than halve; the recipe factorial, section 5).
-# - The paper's "L2" numbers are per-dimension MSEs; ours are named and defined. Thresholds are
-#   calibrated on separate clean transitions, never on attacked episodes.
+# - The paper's "L2" numbers are per-dimension MSEs; ours are named and defined.
 #
 # ## Exercises
 #

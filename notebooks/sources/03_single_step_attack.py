@@ -169,10 +169,9 @@ passed = try_check(MyRTS)
 # - **Observations outside the clean data's range are always flagged.** The box spans each
 #   dimension's clean training range, widened on each side by `DefenderConfig().box_margin` = 0.5
 #   times that span. Needing no prediction, it screens the first observation, which Algorithm 1
-#   trusts (a flagged one is replaced by the clean data's mean initial state), and it flags an
-#   out-of-range observation even where the prediction is so far off that the distance test would
-#   pass it. At 110 the full run flags none of the 49,196 clean steps of the modern `late` dual
-#   defenders (5 model seeds), by either test.
+#   trusts (a flagged one is replaced by the clean data's mean initial state). At 110 the full run
+#   flags none of the 49,196 clean steps of the modern `late` dual defenders (5 model seeds), by
+#   either test.
 #
 # The next cell shows all three on the fixed inputs.
 
